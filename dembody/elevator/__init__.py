@@ -1,0 +1,1 @@
+"""Bucket-elevator toolkit: design numbers by the standard methods, kinematics, studies."""

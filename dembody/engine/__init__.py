@@ -1,0 +1,1 @@
+"""engine layer of dembody (see docs/architecture.md)."""

@@ -1,0 +1,1 @@
+"""io layer of dembody (see docs/architecture.md)."""

@@ -1,0 +1,1 @@
+"""particles layer of dembody (see docs/architecture.md)."""
