@@ -3,4 +3,14 @@
 SI units throughout (m, kg, s, N, Pa, J), float64 by default.
 """
 
+import os as _os
+
+# Numba's TBB layer showed a per-launch cost that grew to milliseconds on this project's machines;
+# OpenMP (then the workqueue) is preferred unless the user chose a layer.
+if "NUMBA_THREADING_LAYER" not in _os.environ:
+    import numba as _numba
+
+    _numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+    _numba.config.THREADING_LAYER = "default"
+
 __version__ = "0.1.0"

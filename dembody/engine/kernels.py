@@ -1,0 +1,203 @@
+"""Compiled step kernels: pair forces, gathering with wall contacts and gravity, integration.
+
+All loops run over particles (or owned pairs) in `numba.prange` and write only their own rows, so
+results do not depend on the thread count and the loops map one-to-one onto GPU kernels later.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from dembody.engine.walls import wall_contact_geometry
+from dembody.physics.contact import contact_response
+
+
+@njit(cache=True, parallel=True)
+def pair_forces(x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt,
+                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio,
+                pair_force, pair_torque_i, pair_torque_j, owner_contacts, owner_max_overlap):
+    """Loads of every listed pair (owner i, partner j), stored per pair: force on i [N], torque on i
+    and on j [N m]. Pairs not in contact get zero loads and their history is cleared."""
+    n = offsets.shape[0] - 1
+    for i in prange(n):
+        contacts = 0
+        max_ratio = 0.0
+        ri = radius[i]
+        for p in range(offsets[i], offsets[i + 1]):
+            j = partners[p]
+            rj = radius[j]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            dist2 = dx * dx + dy * dy + dz * dz
+            rsum = ri + rj
+            if dist2 >= rsum * rsum or dist2 == 0.0:
+                for s in range(hist.shape[1]):
+                    hist[p, s] = 0.0
+                for a in range(3):
+                    pair_force[p, a] = 0.0
+                    pair_torque_i[p, a] = 0.0
+                    pair_torque_j[p, a] = 0.0
+                continue
+            dist = math.sqrt(dist2)
+            overlap = rsum - dist  # Eq. 109
+            nx = dx / dist
+            ny = dy / dist
+            nz = dz / dist
+            # Lever arms from the centres to the middle of the overlap.
+            li = ri - 0.5 * overlap
+            lj = rj - 0.5 * overlap
+            # Contact-point velocities: v + w x (-li n) for i, v + w x (lj n) for j.
+            vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
+            viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
+            viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
+            vjx = v[j, 0] + lj * (w[j, 1] * nz - w[j, 2] * ny)
+            vjy = v[j, 1] + lj * (w[j, 2] * nx - w[j, 0] * nz)
+            vjz = v[j, 2] + lj * (w[j, 0] * ny - w[j, 1] * nx)
+            r_eff = ri * rj / rsum
+            m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+            inv_ri = 1.0 / (inertia[i] + mass[i] * ri * ri)
+            inv_rj = 1.0 / (inertia[j] + mass[j] * rj * rj)
+            rolling_inertia = 1.0 / (inv_ri + inv_rj)
+            fx, fy, fz, mx, my, mz = contact_response(
+                nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
+                vix - vjx, viy - vjy, viz - vjz,
+                w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                table[material[i], material[j]], hist, p, dt,
+                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+            pair_force[p, 0] = fx
+            pair_force[p, 1] = fy
+            pair_force[p, 2] = fz
+            # Torque on i: (-li n) x F + M; on j: (lj n) x (-F) - M.
+            cx = ny * fz - nz * fy
+            cy = nz * fx - nx * fz
+            cz = nx * fy - ny * fx
+            pair_torque_i[p, 0] = -li * cx + mx
+            pair_torque_i[p, 1] = -li * cy + my
+            pair_torque_i[p, 2] = -li * cz + mz
+            pair_torque_j[p, 0] = -lj * cx - mx
+            pair_torque_j[p, 1] = -lj * cy - my
+            pair_torque_j[p, 2] = -lj * cz - mz
+            contacts += 1
+            ratio = overlap / min(ri, rj)
+            if ratio > max_ratio:
+                max_ratio = ratio
+        owner_contacts[i] = contacts
+        owner_max_overlap[i] = max_ratio
+
+
+@njit(cache=True, parallel=True)
+def gather_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, rev_offsets, rev_pairs,
+                  pair_force, pair_torque_i, pair_torque_j, wall_kind, wall_geometry, wall_motion,
+                  wall_material, wall_hist, table, dt, normal_model, rolling_model, limit_normal_force,
+                  epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap):
+    """Total force [N] and torque [N m] on every particle: gravity, its pairs (owned and not owned,
+    summed in a fixed order) and its wall contacts."""
+    n = offsets.shape[0] - 1
+    n_walls = wall_kind.shape[0]
+    for i in prange(n):
+        fx = mass[i] * gravity[0]
+        fy = mass[i] * gravity[1]
+        fz = mass[i] * gravity[2]
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        for p in range(offsets[i], offsets[i + 1]):
+            fx += pair_force[p, 0]
+            fy += pair_force[p, 1]
+            fz += pair_force[p, 2]
+            tx += pair_torque_i[p, 0]
+            ty += pair_torque_i[p, 1]
+            tz += pair_torque_i[p, 2]
+        for q in range(rev_offsets[i], rev_offsets[i + 1]):
+            p = rev_pairs[q]
+            fx -= pair_force[p, 0]
+            fy -= pair_force[p, 1]
+            fz -= pair_force[p, 2]
+            tx += pair_torque_j[p, 0]
+            ty += pair_torque_j[p, 1]
+            tz += pair_torque_j[p, 2]
+        contacts = 0
+        max_ratio = 0.0
+        ri = radius[i]
+        for k in range(n_walls):
+            overlap, nx, ny, nz = wall_contact_geometry(wall_kind[k], wall_geometry[k], x[i, 0], x[i, 1],
+                                                        x[i, 2], ri)
+            if overlap <= 0.0:
+                for s in range(wall_hist.shape[2]):
+                    wall_hist[i, k, s] = 0.0
+                continue
+            li = ri - 0.5 * overlap
+            # Contact point and wall surface velocity there (translation + spin about the wall axis).
+            px = x[i, 0] - li * nx
+            py = x[i, 1] - li * ny
+            pz = x[i, 2] - li * nz
+            ox = px - wall_geometry[k, 0]
+            oy = py - wall_geometry[k, 1]
+            oz = pz - wall_geometry[k, 2]
+            wwx, wwy, wwz = wall_motion[k, 3], wall_motion[k, 4], wall_motion[k, 5]
+            vwx = wall_motion[k, 0] + wwy * oz - wwz * oy
+            vwy = wall_motion[k, 1] + wwz * ox - wwx * oz
+            vwz = wall_motion[k, 2] + wwx * oy - wwy * ox
+            vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
+            viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
+            viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
+            c_x, c_y, c_z, mx, my, mz = contact_response(
+                nx, ny, nz, overlap, ri, mass[i], inertia[i] + mass[i] * ri * ri,
+                vix - vwx, viy - vwy, viz - vwz,
+                w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
+                table[material[i], wall_material[k]], wall_hist[i], k, dt,
+                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+            fx += c_x
+            fy += c_y
+            fz += c_z
+            tx += -li * (ny * c_z - nz * c_y) + mx
+            ty += -li * (nz * c_x - nx * c_z) + my
+            tz += -li * (nx * c_y - ny * c_x) + mz
+            contacts += 1
+            ratio = overlap / ri
+            if ratio > max_ratio:
+                max_ratio = ratio
+        force[i, 0] = fx
+        force[i, 1] = fy
+        force[i, 2] = fz
+        torque[i, 0] = tx
+        torque[i, 1] = ty
+        torque[i, 2] = tz
+        wall_contacts[i] = contacts
+        wall_max_overlap[i] = max_ratio
+
+
+@njit(cache=True, parallel=True)
+def kick_drift(x, v, w, force, torque, mass, inertia, dt, x_ref, displacement2):
+    """First half of velocity Verlet (Eq. 95-105): half kick with the old loads, then drift.
+    Writes each particle's squared displacement [m^2] since the last neighbour build."""
+    n = x.shape[0]
+    h = 0.5 * dt
+    for i in prange(n):
+        a = h / mass[i]
+        b = h / inertia[i]
+        d2 = 0.0
+        for k in range(3):
+            v[i, k] += a * force[i, k]
+            w[i, k] += b * torque[i, k]
+            x[i, k] += dt * v[i, k]
+            d = x[i, k] - x_ref[i, k]
+            d2 += d * d
+        displacement2[i] = d2
+
+
+@njit(cache=True, parallel=True)
+def kick(v, w, force, torque, mass, inertia, dt):
+    """Second half kick of velocity Verlet with the new loads."""
+    n = v.shape[0]
+    h = 0.5 * dt
+    for i in prange(n):
+        a = h / mass[i]
+        b = h / inertia[i]
+        for k in range(3):
+            v[i, k] += a * force[i, k]
+            w[i, k] += b * torque[i, k]

@@ -1,0 +1,168 @@
+"""Neighbour search: a cell grid over the particles' bounding box and a Verlet list with a skin.
+
+The list holds each pair once, owned by the particle with the smaller persistent id (so a pair keeps
+its orientation across reorderings), as compressed rows (`offsets`, `partners`). A reverse index lets
+every particle gather the loads of the pairs it does not own without atomics. Contact history is
+carried across rebuilds by partner id. Particles are stored in cell order after each rebuild, which
+keeps neighbours close in memory.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+MAX_CELLS_PER_PARTICLE = 8  # the grid grows coarser rather than exceed this many cells per particle
+
+
+def grid_for(positions: np.ndarray, cell_size: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """(origin [m], cell size [m], dims) of a grid over the bounding box of `positions`.
+
+    Cells are at least `cell_size`; coordinates outside are clamped to the edge cells, which keeps
+    every pair within one cell of each other."""
+    n = len(positions)
+    if n == 0:
+        return np.zeros(3), cell_size, np.ones(3, dtype=np.int64)
+    lo = positions.min(axis=0)
+    hi = positions.max(axis=0)
+    size = cell_size
+    while True:
+        dims = np.maximum(1, np.floor((hi - lo) / size).astype(np.int64) + 1)
+        if np.prod(dims) <= MAX_CELLS_PER_PARTICLE * n + 64:
+            return lo, size, dims
+        size *= 1.26
+
+
+@njit(cache=True)
+def cell_indices(x, origin, cell_size, dims):
+    """Cell index of each particle [N] (clamped to the grid)."""
+    n = x.shape[0]
+    out = np.empty(n, np.int64)
+    for i in range(n):
+        c = 0
+        for a in range(2, -1, -1):
+            k = int((x[i, a] - origin[a]) / cell_size)
+            if k < 0:
+                k = 0
+            elif k >= dims[a]:
+                k = dims[a] - 1
+            c = c * dims[a] + k
+        out[i] = c
+    return out
+
+
+@njit(cache=True)
+def counting_sort(cells, keep, n_cells):
+    """Stable order of the kept particles by cell, and the start row of each cell [n_cells + 1]."""
+    counts = np.zeros(n_cells + 1, np.int64)
+    for i in range(cells.shape[0]):
+        if keep[i]:
+            counts[cells[i] + 1] += 1
+    for c in range(n_cells):
+        counts[c + 1] += counts[c]
+    start = counts.copy()
+    fill = counts[:-1].copy()
+    n_keep = start[n_cells]
+    order = np.empty(n_keep, np.int64)
+    for i in range(cells.shape[0]):
+        if keep[i]:
+            order[fill[cells[i]]] = i
+            fill[cells[i]] += 1
+    return order, start
+
+
+@njit(cache=True, parallel=True)
+def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, offsets, partners, count_only):
+    n = x.shape[0]
+    for i in prange(n):
+        c = cells[i]
+        cx = c % dims[0]
+        cy = (c // dims[0]) % dims[1]
+        cz = c // (dims[0] * dims[1])
+        k = 0 if count_only else offsets[i]
+        for dz in range(-1, 2):
+            jz = cz + dz
+            if jz < 0 or jz >= dims[2]:
+                continue
+            for dy in range(-1, 2):
+                jy = cy + dy
+                if jy < 0 or jy >= dims[1]:
+                    continue
+                for dx in range(-1, 2):
+                    jx = cx + dx
+                    if jx < 0 or jx >= dims[0]:
+                        continue
+                    cj = (jz * dims[1] + jy) * dims[0] + jx
+                    for j in range(cell_start[cj], cell_start[cj + 1]):
+                        if ids[j] <= ids[i]:
+                            continue
+                        ddx = x[j, 0] - x[i, 0]
+                        ddy = x[j, 1] - x[i, 1]
+                        ddz = x[j, 2] - x[i, 2]
+                        cut = radius[i] + radius[j] + skin
+                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
+                            if not count_only:
+                                partners[k] = j
+                            k += 1
+        if count_only:
+            offsets[i + 1] = k
+
+
+@njit(cache=True)
+def _sort_rows(offsets, partners):
+    # Deterministic order of the partners in each row (the scan order already is; this is cheap insurance).
+    for i in range(offsets.shape[0] - 1):
+        row = partners[offsets[i]:offsets[i + 1]]
+        row.sort()
+
+
+def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.ndarray,
+                cell_start: np.ndarray, dims: np.ndarray, skin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Verlet list of particles already in cell order: pairs closer than r_i + r_j + skin [m]."""
+    n = len(radius)
+    offsets = np.zeros(n + 1, np.int64)
+    dummy = np.zeros(0, np.int64)
+    _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, offsets, dummy, True)
+    np.cumsum(offsets, out=offsets)
+    partners = np.empty(offsets[-1], np.int64)
+    _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, offsets, partners, False)
+    _sort_rows(offsets, partners)
+    return offsets, partners
+
+
+@njit(cache=True)
+def reverse_index(offsets, partners, n):
+    """For each particle, the pairs in which it is the partner: (rev_offsets [n + 1], rev_pairs)."""
+    rev_offsets = np.zeros(n + 1, np.int64)
+    for p in range(partners.shape[0]):
+        rev_offsets[partners[p] + 1] += 1
+    for i in range(n):
+        rev_offsets[i + 1] += rev_offsets[i]
+    fill = rev_offsets[:-1].copy()
+    rev_pairs = np.empty(partners.shape[0], np.int64)
+    for i in range(n):
+        for p in range(offsets[i], offsets[i + 1]):
+            j = partners[p]
+            rev_pairs[fill[j]] = p
+            fill[j] += 1
+    return rev_offsets, rev_pairs
+
+
+@njit(cache=True, parallel=True)
+def transfer_history(old_row_of, offsets, partners, ids, old_offsets, old_partner_ids, old_hist, hist):
+    """Copy each new pair's history from the old list, matched by owner row and partner id."""
+    n = offsets.shape[0] - 1
+    slots = hist.shape[1]
+    for i in prange(n):
+        o = old_row_of[i]
+        for p in range(offsets[i], offsets[i + 1]):
+            for s in range(slots):
+                hist[p, s] = 0.0
+            if o < 0:
+                continue
+            pid = ids[partners[p]]
+            for q in range(old_offsets[o], old_offsets[o + 1]):
+                if old_partner_ids[q] == pid:
+                    for s in range(slots):
+                        hist[p, s] = old_hist[q, s]
+                    break

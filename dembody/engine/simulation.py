@@ -1,0 +1,398 @@
+"""The DEM simulation: state, neighbour list, walls and the velocity-Verlet step loop.
+
+A `Simulation` is plain data (particle state, walls, settings) plus the compiled kernels; it is built
+from Python or from a case file (`dembody.io.case`). One step:
+1. half kick with the old loads and drift (Eq. 95-105);
+2. walls move to the new time;
+3. neighbour rebuild if any particle moved more than half the skin (deletion and spatial sort then);
+4. pair loads, then per-particle gathering with wall contacts and gravity;
+5. second half kick.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dembody.engine import kernels, neighbours
+from dembody.engine.walls import Wall, WallArrays, build_wall_arrays
+from dembody.materials import MaterialTable, effective_mass
+from dembody.particles.distributions import SizeDistribution
+from dembody.particles.insertion import Region, diameters_for_target, pack_region
+from dembody.particles.state import ParticleState
+from dembody.physics import contact as laws
+from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, hertz_contact_time,
+                                      hooke_contact_time, rayleigh_time)
+
+
+@dataclass
+class ContactSettings:
+    """Contact model choice: `normal` 'hertz' | 'hooke'; `rolling` 'none' | 'cdt' | 'epsd' | 'epsd2';
+    `limit_normal_force` clamps the damped normal force at zero (off by default: the restitution then
+    equals e); `epsd_damping_ratio` viscous part of EPSD; Hooke stiffnesses [N/m] (tangential default
+    2/7 of normal). Cohesion (SJKR) acts where a material pair has a cohesion energy density > 0."""
+
+    normal: str = "hertz"
+    rolling: str = "epsd2"
+    limit_normal_force: bool = False
+    epsd_damping_ratio: float = 0.3
+    hooke_normal_stiffness: float = 0.0
+    hooke_tangential_stiffness: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.normal not in laws.NORMAL_MODELS:
+            raise ValueError(f"contact.normal = {self.normal!r} is unknown; allowed: {', '.join(laws.NORMAL_MODELS)}")
+        if self.rolling not in laws.ROLLING_MODELS:
+            raise ValueError(f"contact.rolling = {self.rolling!r} is unknown; allowed: {', '.join(laws.ROLLING_MODELS)}")
+        if self.normal == "hooke" and not self.hooke_normal_stiffness > 0:
+            raise ValueError(f"contact.hooke_normal_stiffness = {self.hooke_normal_stiffness} is invalid; "
+                             "allowed: > 0 N/m when contact.normal is 'hooke'")
+        if self.hooke_tangential_stiffness is None:
+            self.hooke_tangential_stiffness = 2.0 / 7.0 * self.hooke_normal_stiffness
+
+
+@dataclass
+class Diagnostics:
+    """Per-output summary of the state."""
+
+    time: float
+    step: int
+    particles: int
+    kinetic_energy: float          # J
+    max_overlap_ratio: float       # max overlap / radius
+    contacts: int                  # particle-particle + particle-wall contacts
+    neighbour_rebuilds: int
+    deleted_mass: float            # kg, cumulative
+
+
+@dataclass
+class DeletionRegion:
+    """Particles whose centre enters `region` are removed and their mass counted."""
+
+    region: Region
+    name: str = "deletion"
+    deleted_mass: float = 0.0
+    deleted_count: int = 0
+
+
+class Simulation:
+    """A DEM simulation of spheres with analytic walls.
+
+    materials: the material table; contact: model settings; dt [s]; gravity [m/s^2];
+    domain (lower, upper) [m]: particles leaving it are removed (counted as lost);
+    skin [m]: Verlet skin (default 0.4 x the largest radius, set at the first insertion).
+    """
+
+    def __init__(self, materials: MaterialTable, contact: ContactSettings | None = None, dt: float = 5e-5,
+                 gravity=(0.0, 0.0, -9.81), domain=((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0)),
+                 walls: list[Wall] | None = None, skin: float | None = None,
+                 deletion_regions: list[DeletionRegion] | None = None,
+                 max_impact_speed: float | None = None, allow_unsafe_time_step: bool = False) -> None:
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"time.step = {dt!r} is invalid; allowed: a finite value > 0 s")
+        self.materials = materials
+        self.contact = contact or ContactSettings()
+        self.dt = float(dt)
+        self.gravity = np.asarray(gravity, dtype=float).reshape(3)
+        lo, hi = (np.asarray(c, dtype=float).reshape(3) for c in domain)
+        if np.any(hi <= lo):
+            raise ValueError(f"domain.max = {hi.tolist()} is invalid; allowed: every coordinate > domain.min {lo.tolist()}")
+        self.domain = (lo, hi)
+        self.walls_spec = list(walls or [])
+        self.walls: WallArrays = build_wall_arrays(self.walls_spec, materials.index)
+        self.skin = skin
+        self.deletion_regions = list(deletion_regions or [])
+        self.max_impact_speed = max_impact_speed
+        self.allow_unsafe_time_step = allow_unsafe_time_step
+        self.table = laws.pair_table(materials, self.contact.hooke_normal_stiffness,
+                                     self.contact.hooke_tangential_stiffness)
+        self.normal_model = laws.NORMAL_MODELS[self.contact.normal]
+        self.rolling_model = laws.ROLLING_MODELS[self.contact.rolling]
+        self.particles = ParticleState()
+        self.time = 0.0
+        self.step_count = 0
+        self.rebuilds = 0
+        self.lost_mass = 0.0
+        self.lost_count = 0
+        self._wall_hist = np.zeros((self.particles.capacity, self.walls.count, laws.HISTORY_SLOTS))
+        self._lists_valid = False
+        self._forces_valid = False
+        self._rng_seeds: list[int] = []
+
+    # ------------------------------------------------------------------ set-up
+    def insert_spheres(self, positions, diameters, material: str, velocity=None) -> None:
+        """Add spheres at `positions` [m] with `diameters` [m] of `material` (name)."""
+        k = self.materials.index(material)
+        density = self.materials.materials[k].density
+        self.particles.add_spheres(positions, 0.5 * np.asarray(diameters, float), density, k, velocity)
+        self._grow_wall_history()
+        self._lists_valid = False
+        self._forces_valid = False
+
+    def insert_packed(self, region: Region, distribution: SizeDistribution, material: str, seed: int = 1,
+                      count: int | None = None, mass: float | None = None, fill_height: float | None = None,
+                      velocity=(0.0, 0.0, 0.0), packing_fraction: float = 0.6) -> int:
+        """Random non-overlapping packing of `material` spheres in `region` up to a count, a mass [kg]
+        or a settled fill height [m]; returns the number inserted."""
+        k = self.materials.index(material)
+        rng = np.random.default_rng(seed)
+        d = diameters_for_target(distribution, rng, self.materials.materials[k].density, count=count, mass=mass,
+                                 fill_height=fill_height, region=region, packing_fraction=packing_fraction)
+        positions = pack_region(region, d, seed, self.particles.position, self.particles.radius)
+        v = np.broadcast_to(np.asarray(velocity, float), positions.shape)
+        self.insert_spheres(positions, d, material, v)
+        return len(d)
+
+    def _grow_wall_history(self) -> None:
+        cap = self.particles.capacity
+        if self._wall_hist.shape[0] < cap:
+            grown = np.zeros((cap, self.walls.count, laws.HISTORY_SLOTS))
+            grown[: self._wall_hist.shape[0]] = self._wall_hist
+            self._wall_hist = grown
+
+    # ------------------------------------------------------------------ time step
+    def time_step_estimates(self) -> tuple[float, float]:
+        """(Rayleigh time [s], shortest contact duration [s]) of the particles present, at the largest
+        expected impact speed (`max_impact_speed`, default from gravity over the domain height)."""
+        p = self.particles
+        if p.count == 0:
+            return math.inf, math.inf
+        speed = self.max_impact_speed or self.default_impact_speed()
+        rayleigh = math.inf
+        contact = math.inf
+        for k in np.unique(p.material):
+            mat = self.materials.materials[k]
+            r_min = float(p.radius[p.material == k].min())
+            m_min = mat.density * 4.0 / 3.0 * math.pi * r_min ** 3
+            rayleigh = min(rayleigh, rayleigh_time(r_min, mat.density, mat.shear, mat.poisson_ratio))
+            partners = [(int(k2), r_min, m_min) for k2 in np.unique(p.material)]
+            partners += [(int(wm), math.inf, math.inf) for wm in np.unique(self.walls.material)]
+            for k2, r2, m2 in partners:
+                m_eff = effective_mass(m_min, m2)
+                r_eff = r_min * r2 / (r_min + r2) if math.isfinite(r2) else r_min
+                if self.normal_model == laws.NORMAL_HERTZ:
+                    y_eff = self.table[k, k2, laws.COL_YOUNG]
+                    contact = min(contact, hertz_contact_time(m_eff, r_eff, y_eff, speed))
+                else:
+                    contact = min(contact, hooke_contact_time(m_eff, self.contact.hooke_normal_stiffness))
+        return rayleigh, contact
+
+    def default_impact_speed(self) -> float:
+        """Largest expected impact speed [m/s]: free fall over the domain height, the fastest initial
+        particle and wall speeds, at least 1 m/s."""
+        lo, hi = self.domain
+        height = float(np.dot(hi - lo, np.abs(self.gravity)) / max(np.linalg.norm(self.gravity), 1e-30))
+        fall = math.sqrt(2.0 * np.linalg.norm(self.gravity) * max(height, 0.0))
+        v_part = float(np.sqrt(np.max(np.sum(self.particles.velocity ** 2, axis=1), initial=0.0)))
+        v_wall = 0.0
+        for spec_motion, row in zip(self.walls.motions, self.walls.geometry0):
+            v_wall = max(v_wall, float(np.linalg.norm(spec_motion.velocity)))
+            v_wall = max(v_wall, abs(spec_motion.angular_velocity) * row[11])
+        return max(1.0, fall, v_part, v_wall)
+
+    def check_time_step(self) -> str:
+        """Warn when dt is above a safe fraction of the estimates; refuse (TimeStepError) when above the
+        estimate itself, unless `allow_unsafe_time_step`. Returns the report text."""
+        rayleigh, contact = self.time_step_estimates()
+        if not math.isfinite(rayleigh):
+            return "no particles: time step not assessed"
+        level, text = assess_time_step(self.dt, rayleigh, contact)
+        if level == "refuse" and not self.allow_unsafe_time_step:
+            raise TimeStepError(text + "; lower time.step or set time.allow_unsafe_step: true")
+        if level != "ok":
+            warnings.warn(text, TimeStepWarning, stacklevel=2)
+        return text
+
+    # ------------------------------------------------------------------ neighbour list
+    def _default_skin(self) -> float:
+        return 0.4 * float(self.particles.radius.max(initial=0.0))
+
+    def rebuild(self) -> None:
+        """Delete particles outside the domain or in deletion regions, sort the rest by cell, rebuild
+        the Verlet list and carry the contact history over."""
+        p = self.particles
+        if self.skin is None:
+            self.skin = self._default_skin()
+        n = p.count
+        x = p.position
+        keep = np.ones(n, dtype=bool)
+        lo, hi = self.domain
+        inside = np.all((x >= lo) & (x <= hi), axis=1)
+        if not inside.all():
+            self.lost_mass += float(p.mass[~inside].sum())
+            self.lost_count += int((~inside).sum())
+            keep &= inside
+        for region in self.deletion_regions:
+            hit = region.region.contains(x) & keep
+            if hit.any():
+                region.deleted_mass += float(p.mass[hit].sum())
+                region.deleted_count += int(hit.sum())
+                keep &= ~hit
+        r_max = float(p.radius.max(initial=0.0))
+        origin, cell_size, dims = neighbours.grid_for(x[keep] if n else x, 2.0 * r_max + self.skin)
+        cells = neighbours.cell_indices(x, origin, cell_size, dims)
+        order, cell_start = neighbours.counting_sort(cells, keep, int(np.prod(dims)))
+
+        if self._lists_valid:
+            old_offsets = self._offsets
+            old_partner_ids = p.ids[self._partners]
+            old_hist = self._pair_hist
+        else:
+            old_offsets = np.zeros(n + 1, np.int64)
+            old_partner_ids = np.zeros(0, np.int64)
+            old_hist = np.zeros((0, laws.HISTORY_SLOTS))
+        n_keep = len(order)
+        self._wall_hist[:n_keep] = self._wall_hist[order]
+        p.permute(order, n_keep)
+        self._offsets, self._partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order],
+                                                               cell_start, dims, self.skin)
+        self._pair_hist = np.zeros((len(self._partners), laws.HISTORY_SLOTS))
+        old_row_of = order if self._lists_valid else -np.ones(n_keep, np.int64)
+        neighbours.transfer_history(old_row_of, self._offsets, self._partners, p.ids, old_offsets,
+                                    old_partner_ids, old_hist, self._pair_hist)
+        self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n_keep)
+        n_pairs = len(self._partners)
+        self._pair_force = np.zeros((n_pairs, 3))
+        self._pair_torque_i = np.zeros((n_pairs, 3))
+        self._pair_torque_j = np.zeros((n_pairs, 3))
+        self._x_ref = p.position.copy()
+        self._displacement2 = np.zeros(n_keep)
+        self._owner_contacts = np.zeros(n_keep, np.int64)
+        self._owner_max_overlap = np.zeros(n_keep)
+        self._wall_contacts = np.zeros(n_keep, np.int64)
+        self._wall_max_overlap = np.zeros(n_keep)
+        self._lists_valid = True
+        self.rebuilds += 1
+
+    def _needs_rebuild(self) -> bool:
+        if not self._lists_valid:
+            return True
+        if self.particles.count and self._displacement2.max() > (0.5 * self.skin) ** 2:
+            return True
+        for region in self.deletion_regions:
+            if region.region.contains(self.particles.position).any():
+                return True
+        return False
+
+    # ------------------------------------------------------------------ loads and step
+    def compute_forces(self) -> None:
+        """Loads on all particles at the current positions and velocities."""
+        p = self.particles
+        c = self.contact
+        kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
+                            self._offsets, self._partners, self._pair_hist, self.table, self.dt,
+                            self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
+                            self._pair_force, self._pair_torque_i, self._pair_torque_j,
+                            self._owner_contacts, self._owner_max_overlap)
+        w = self.walls
+        kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
+                              self.gravity, self._offsets, self._rev_offsets, self._rev_pairs,
+                              self._pair_force, self._pair_torque_i, self._pair_torque_j,
+                              w.kind, w.geometry, w.motion, w.material, self._wall_hist, self.table, self.dt,
+                              self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
+                              p.force, p.torque, self._wall_contacts, self._wall_max_overlap)
+        self._forces_valid = True
+
+    def prepare(self) -> None:
+        """Build lists and loads for the current state (done by the first step if needed)."""
+        if not self._lists_valid:
+            self.rebuild()
+        if not self._forces_valid:
+            self.compute_forces()
+
+    def step(self, steps: int = 1) -> None:
+        """Advance `steps` time steps of dt."""
+        self.prepare()
+        p = self.particles
+        for _ in range(steps):
+            kernels.kick_drift(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
+                               p.inertia, self.dt, self._x_ref, self._displacement2)
+            self.step_count += 1
+            self.time = self.step_count * self.dt
+            self.walls.update(self.time)
+            if self._needs_rebuild():
+                self.rebuild()
+                p = self.particles
+            self.compute_forces()
+            kernels.kick(p.velocity, p.angular_velocity, p.force, p.torque, p.mass, p.inertia, self.dt)
+
+    def force_rebuild(self) -> None:
+        """Rebuild the neighbour list now (history is carried over)."""
+        self.rebuild()
+        self.compute_forces()
+
+    # ------------------------------------------------------------------ results
+    def diagnostics(self) -> Diagnostics:
+        """Summary of the current state."""
+        self.prepare()
+        p = self.particles
+        n = p.count
+        max_ratio = 0.0
+        contacts = 0
+        if n:
+            max_ratio = float(max(self._owner_max_overlap.max(), self._wall_max_overlap.max()))
+            contacts = int(self._owner_contacts.sum() + self._wall_contacts.sum())
+        return Diagnostics(time=self.time, step=self.step_count, particles=n, kinetic_energy=p.kinetic_energy(),
+                           max_overlap_ratio=max_ratio, contacts=contacts, neighbour_rebuilds=self.rebuilds,
+                           deleted_mass=sum(r.deleted_mass for r in self.deletion_regions))
+
+    def total_wall_contacts(self) -> int:
+        """Number of particle-wall contacts at the last load evaluation."""
+        return int(self._wall_contacts.sum())
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Everything that determines the future of the run (for exact restarts)."""
+        self.prepare()
+        n = self.particles.count
+        d = self.particles.to_dict()
+        d.update({
+            "time": np.array(self.time), "step_count": np.array(self.step_count), "rebuilds": np.array(self.rebuilds),
+            "skin": np.array(self.skin), "lost_mass": np.array(self.lost_mass), "lost_count": np.array(self.lost_count),
+            "lists/offsets": self._offsets, "lists/partners": self._partners, "lists/pair_hist": self._pair_hist,
+            "lists/x_ref": self._x_ref, "lists/displacement2": self._displacement2,
+            "walls/history": self._wall_hist[:n],
+            "deletion/mass": np.array([r.deleted_mass for r in self.deletion_regions]),
+            "deletion/count": np.array([r.deleted_count for r in self.deletion_regions]),
+            "diag/owner_contacts": self._owner_contacts, "diag/owner_max_overlap": self._owner_max_overlap,
+            "diag/wall_contacts": self._wall_contacts, "diag/wall_max_overlap": self._wall_max_overlap,
+        })
+        return d
+
+    def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
+        """Restore a `state_dict`; the next step continues exactly as the original run would."""
+        self.particles = ParticleState.from_dict(d)
+        n = self.particles.count
+        self.time = float(d["time"])
+        self.step_count = int(d["step_count"])
+        self.rebuilds = int(d["rebuilds"])
+        self.skin = float(d["skin"])
+        self.lost_mass = float(d["lost_mass"])
+        self.lost_count = int(d["lost_count"])
+        self._wall_hist = np.zeros((self.particles.capacity, self.walls.count, laws.HISTORY_SLOTS))
+        self._wall_hist[:n] = d["walls/history"]
+        self._offsets = d["lists/offsets"].copy()
+        self._partners = d["lists/partners"].copy()
+        self._pair_hist = d["lists/pair_hist"].copy()
+        self._x_ref = d["lists/x_ref"].copy()
+        self._displacement2 = d["lists/displacement2"].copy()
+        for r, m, c in zip(self.deletion_regions, d["deletion/mass"], d["deletion/count"]):
+            r.deleted_mass = float(m)
+            r.deleted_count = int(c)
+        self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n)
+        n_pairs = len(self._partners)
+        self._pair_force = np.zeros((n_pairs, 3))
+        self._pair_torque_i = np.zeros((n_pairs, 3))
+        self._pair_torque_j = np.zeros((n_pairs, 3))
+        self._owner_contacts = d["diag/owner_contacts"].copy()
+        self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
+        self._wall_contacts = d["diag/wall_contacts"].copy()
+        self._wall_max_overlap = d["diag/wall_max_overlap"].copy()
+        self._lists_valid = True
+        self.walls.update(self.time)
+        # The loads of the last step are part of the particle state: no re-evaluation (it would
+        # advance the tangential history a second time).
+        self._forces_valid = True

@@ -1,0 +1,218 @@
+"""Contact laws (REFERENCE.md section 2, Eq. 109-126), written once for particle-particle and
+particle-wall contacts.
+
+`contact_response` is a Numba function of one contact: the caller gives the unit normal n (pointing
+from the partner to particle i), the overlap, the effective radius and mass, the relative velocity of
+i against the partner at the contact point and the relative angular velocity; it returns the force on
+i and the rolling-resistance torque on i, and updates the contact's history row in place
+(tangential spring displacement [m] and elastic rolling torque [N m]).
+
+Model selection is by small integer codes fixed per simulation (the branch is uniform over a whole
+step, so it costs nothing measurable); all material data come from one row of the pair table built by
+`pair_table`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Normal models.
+NORMAL_HERTZ = 0  # Hertz-Mindlin, Eq. 110-122
+NORMAL_HOOKE = 1  # linear spring-dashpot with constant stiffness (MFiX-DEM DEM-01...06, LIGGGHTS hooke)
+NORMAL_MODELS = {"hertz": NORMAL_HERTZ, "hooke": NORMAL_HOOKE}
+
+# Rolling-resistance models (section 3.2.3.2).
+ROLLING_NONE = 0
+ROLLING_CDT = 1    # type A, constant directional torque
+ROLLING_EPSD = 2   # type C, elastic-plastic spring-dashpot with a viscous part
+ROLLING_EPSD2 = 3  # type C without the viscous part, Eq. 125-126
+ROLLING_MODELS = {"none": ROLLING_NONE, "cdt": ROLLING_CDT, "epsd": ROLLING_EPSD, "epsd2": ROLLING_EPSD2}
+
+# Columns of the pair table.
+COL_YOUNG = 0        # Y* [Pa]
+COL_SHEAR = 1        # G* [Pa]
+COL_BETA = 2         # beta = ln e / sqrt(ln^2 e + pi^2) (<= 0), Eq. 121
+COL_FRICTION = 3     # mu
+COL_ROLLING = 4      # mu_r
+COL_COHESION = 5     # k_coh [J/m^3]
+COL_KN_HOOKE = 6     # k_n [N/m] (Hooke)
+COL_KT_HOOKE = 7     # k_t [N/m] (Hooke)
+COL_RESTITUTION = 8  # e (kept for reports)
+PAIR_COLUMNS = 9
+
+HISTORY_SLOTS = 6  # tangential spring displacement (3), elastic rolling torque (3)
+
+SQRT_5_6 = math.sqrt(5.0 / 6.0)
+
+
+def damping_beta(restitution: float) -> float:
+    """beta = ln e / sqrt(ln^2 e + pi^2) (Eq. 121); 0 for e = 1."""
+    if restitution >= 1.0:
+        return 0.0
+    ln_e = math.log(restitution)
+    return ln_e / math.sqrt(ln_e * ln_e + math.pi * math.pi)
+
+
+def pair_table(materials, hooke_normal_stiffness: float = 0.0, hooke_tangential_stiffness: float = 0.0):
+    """Pair table [n_materials, n_materials, PAIR_COLUMNS] of a `MaterialTable` for the kernels.
+
+    hooke_*_stiffness [N/m] are used by the Hooke normal model only.
+    """
+    n = len(materials.materials)
+    table = np.zeros((n, n, PAIR_COLUMNS))
+    for i in range(n):
+        for j in range(n):
+            p = materials.pair(i, j)
+            table[i, j, COL_YOUNG] = p.effective_young
+            table[i, j, COL_SHEAR] = p.effective_shear
+            table[i, j, COL_BETA] = damping_beta(p.restitution)
+            table[i, j, COL_FRICTION] = p.friction
+            table[i, j, COL_ROLLING] = p.rolling_friction
+            table[i, j, COL_COHESION] = p.cohesion_energy_density
+            table[i, j, COL_KN_HOOKE] = hooke_normal_stiffness
+            table[i, j, COL_KT_HOOKE] = hooke_tangential_stiffness
+            table[i, j, COL_RESTITUTION] = p.restitution
+    return table
+
+
+@njit(cache=True, inline="always")
+def hertz_normal_force(young_eff, r_eff, overlap):
+    """Elastic Hertz force [N]: F = 4/3 Y* sqrt(R*) delta^1.5 (Eq. 110-111 with k_n = 4/3 Y* sqrt(R* delta))."""
+    return 4.0 / 3.0 * young_eff * math.sqrt(r_eff * overlap) * overlap
+
+
+@njit(cache=True, inline="always")
+def sjkr_force(cohesion_energy_density, r_eff, overlap):
+    """SJKR attraction [N]: k_coh A with A = 2 pi delta (2 R*) (Eq. 123-124)."""
+    return cohesion_energy_density * 2.0 * math.pi * overlap * 2.0 * r_eff
+
+
+@njit(cache=True, inline="always")
+def _keep_in_tangent_plane(hist, h, k0, nx, ny, nz):
+    """Rotate the 3-vector hist[h, k0:k0+3] into the plane normal to n, keeping its length (the
+    contact frame turns as the particles roll over each other)."""
+    ax, ay, az = hist[h, k0], hist[h, k0 + 1], hist[h, k0 + 2]
+    old2 = ax * ax + ay * ay + az * az
+    if old2 == 0.0:
+        return
+    an = ax * nx + ay * ny + az * nz
+    ax -= an * nx
+    ay -= an * ny
+    az -= an * nz
+    new2 = ax * ax + ay * ay + az * az
+    if new2 > 0.0:
+        s = math.sqrt(old2 / new2)
+        ax *= s
+        ay *= s
+        az *= s
+    hist[h, k0], hist[h, k0 + 1], hist[h, k0 + 2] = ax, ay, az
+
+
+@njit(cache=True, inline="always")
+def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
+                     vx, vy, vz, wx, wy, wz, pair, hist, h, dt,
+                     normal_model, rolling_model, limit_normal_force, epsd_damping_ratio):
+    """Force [N] and rolling torque [N m] on particle i of one contact with overlap > 0 [m].
+
+    n: unit normal from the partner towards i; r_eff R* [m], m_eff m* [kg]; rolling_inertia [kg m^2]
+    (EPSD viscous part only); v: velocity of i relative to the partner at the contact point [m/s];
+    w: angular velocity of i relative to the partner [rad/s]; pair: row of the pair table;
+    hist[h]: this contact's history, updated in place; dt [s].
+    Returns (fx, fy, fz, mx, my, mz).
+    """
+    beta = pair[COL_BETA]
+    vn = vx * nx + vy * ny + vz * nz
+    vtx = vx - vn * nx
+    vty = vy - vn * ny
+    vtz = vz - vn * nz
+
+    if normal_model == NORMAL_HERTZ:
+        root = math.sqrt(r_eff * overlap)
+        k_n = 4.0 / 3.0 * pair[COL_YOUNG] * root
+        s_n = 2.0 * pair[COL_YOUNG] * root
+        k_t = 8.0 * pair[COL_SHEAR] * root
+        gamma_n = -2.0 * SQRT_5_6 * beta * math.sqrt(s_n * m_eff)  # Eq. 119
+        gamma_t = -2.0 * SQRT_5_6 * beta * math.sqrt(k_t * m_eff)  # Eq. 120
+    else:
+        k_n = pair[COL_KN_HOOKE]
+        k_t = pair[COL_KT_HOOKE]
+        gamma_n = -2.0 * beta * math.sqrt(k_n * m_eff)
+        gamma_t = -2.0 * beta * math.sqrt(k_t * m_eff)
+
+    f_normal = k_n * overlap - gamma_n * vn
+    if limit_normal_force and f_normal < 0.0:
+        f_normal = 0.0
+    f_normal_total = f_normal - sjkr_force(pair[COL_COHESION], r_eff, overlap)
+    # Coulomb and rolling limits use the compressive part of the contact force.
+    f_press = f_normal if f_normal > 0.0 else 0.0
+
+    # Tangential spring with history, Coulomb limit mu |F_n| (Eq. 112-113).
+    _keep_in_tangent_plane(hist, h, 0, nx, ny, nz)
+    sx = hist[h, 0] + vtx * dt
+    sy = hist[h, 1] + vty * dt
+    sz = hist[h, 2] + vtz * dt
+    ftx = -k_t * sx - gamma_t * vtx
+    fty = -k_t * sy - gamma_t * vty
+    ftz = -k_t * sz - gamma_t * vtz
+    ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    ft_max = pair[COL_FRICTION] * f_press
+    if ft > ft_max:
+        scale = ft_max / ft if ft > 0.0 else 0.0
+        ftx *= scale
+        fty *= scale
+        ftz *= scale
+        # Sliding: the spring alone carries the limited force.
+        if k_t > 0.0:
+            sx = -ftx / k_t
+            sy = -fty / k_t
+            sz = -ftz / k_t
+    hist[h, 0] = sx
+    hist[h, 1] = sy
+    hist[h, 2] = sz
+
+    # Rolling resistance (section 3.2.3.2) on the tangential part of the relative rotation.
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
+    if rolling_model != ROLLING_NONE:
+        wn = wx * nx + wy * ny + wz * nz
+        wtx = wx - wn * nx
+        wty = wy - wn * ny
+        wtz = wz - wn * nz
+        m_max = pair[COL_ROLLING] * r_eff * f_press
+        if rolling_model == ROLLING_CDT:
+            wt = math.sqrt(wtx * wtx + wty * wty + wtz * wtz)
+            if wt > 0.0:
+                mx = -m_max * wtx / wt
+                my = -m_max * wty / wt
+                mz = -m_max * wtz / wt
+        else:
+            k_r = r_eff * r_eff * k_t  # Eq. 126
+            _keep_in_tangent_plane(hist, h, 3, nx, ny, nz)
+            rx = hist[h, 3] - k_r * wtx * dt  # Eq. 125
+            ry = hist[h, 4] - k_r * wty * dt
+            rz = hist[h, 5] - k_r * wtz * dt
+            rm = math.sqrt(rx * rx + ry * ry + rz * rz)
+            at_limit = rm > m_max
+            if at_limit:
+                scale = m_max / rm
+                rx *= scale
+                ry *= scale
+                rz *= scale
+            hist[h, 3] = rx
+            hist[h, 4] = ry
+            hist[h, 5] = rz
+            mx, my, mz = rx, ry, rz
+            if rolling_model == ROLLING_EPSD and not at_limit:
+                c_r = epsd_damping_ratio * 2.0 * math.sqrt(rolling_inertia * k_r)
+                mx -= c_r * wtx
+                my -= c_r * wty
+                mz -= c_r * wtz
+
+    fx = f_normal_total * nx + ftx
+    fy = f_normal_total * ny + fty
+    fz = f_normal_total * nz + ftz
+    return fx, fy, fz, mx, my, mz
