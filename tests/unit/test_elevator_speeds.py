@@ -1,0 +1,51 @@
+"""Table 5-1 (speed series of the test elevator) against Eq. 9 and Table 2-2."""
+
+import math
+
+import pytest
+
+from dembody.elevator.speeds import check_speed_table
+
+
+def test_table_5_1_discharge_classes_reproduced():
+    """Table 2-2 with Eq. 9 (r_T = 0.205 m, r_T/r_a = 0.659) gives the printed class in all
+    8 rows of Table 5-1."""
+    c = check_speed_table()
+    assert len(c.rows) == 8
+    assert c.discharge_mismatches == []
+
+
+def test_table_5_1_froude_row_VIII_hand_value():
+    """Eq. 9, row VIII: Fr^2 = 4.22^2/(9.81 * 0.205) = 8.8553 with the model's r_T; the print says
+    9.701. The check marks that row as not matching."""
+    c = check_speed_table()
+    row = c.rows[-1]
+    assert row.series == "VIII"
+    assert row.froude_squared_eq9 == pytest.approx(8.8553, rel=1e-4)
+    assert not row.froude_squared_ok
+
+
+def test_table_5_1_print_is_self_consistent_with_one_radius():
+    """The printed Fr^2 of rows II-VIII all follow Eq. 9 with one radius r* = v^2/(g Fr^2) taken
+    from row VIII (4.22^2/(9.81 * 9.701) = 0.18713 m), within the rounding of printed v (+-0.005)
+    and Fr^2 (+-0.0005); r* is 9 % below r_T = 0.205 m, so Eq. 9 with r_T misses rows II-VIII
+    and the check lists exactly those."""
+    c = check_speed_table()
+    r_star = 4.22**2 / (9.81 * 9.701)
+    assert r_star == pytest.approx(0.18713, abs=1e-5)
+    for row in c.rows[1:]:
+        v, fr_p = row.belt_speed_printed, float(row.froude_squared_printed)
+        lo = (v - 0.005) ** 2 / (9.81 * r_star)
+        hi = (v + 0.005) ** 2 / (9.81 * r_star)
+        assert lo - 0.0005 <= fr_p <= hi + 0.0005, row.series
+    assert r_star / 0.205 - 1.0 == pytest.approx(-0.087, abs=0.002)
+    assert [r.series for r in c.froude_mismatches] == ["II", "III", "IV", "V", "VI", "VII", "VIII"]
+    mean, lo, hi = c.implied_radius()
+    assert lo > 0.185 and hi < 0.189
+
+
+def test_table_5_1_rpm_and_speed_imply_0_211_m():
+    """Printed N and v: r = v/omega, row VIII 4.22/(2 pi 191/60) = 0.21099 m, not 0.205 m."""
+    row = check_speed_table().rows[-1]
+    assert row.radius_from_rpm_m == pytest.approx(4.22 / (2 * math.pi * 191 / 60), rel=1e-12)
+    assert row.radius_from_rpm_m == pytest.approx(0.21099, abs=1e-5)
