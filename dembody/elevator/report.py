@@ -80,7 +80,7 @@ def render_figure(r: "DesignResult", path: Path) -> Path:
     z = np.array([0.0, h])
     fig = plt.figure(figsize=(11.69, 8.27))  # A4 landscape
     gs = fig.add_gridspec(2, 2, height_ratios=[3.2, 1.0], width_ratios=[1.25, 1.0],
-                          hspace=0.32, wspace=0.28, left=0.07, right=0.97, top=0.90, bottom=0.05)
+                          hspace=0.32, wspace=0.28, left=0.07, right=0.97, top=0.90, bottom=0.08)
     ax_f = fig.add_subplot(gs[0, 0])
     ax_p = fig.add_subplot(gs[0, 1])
     ax_t = fig.add_subplot(gs[1, :])
@@ -178,6 +178,12 @@ def render_figure(r: "DesignResult", path: Path) -> Path:
     for t in (t1, t2):
         t.auto_set_font_size(False)
         t.set_fontsize(7.5)
+    srcs = []
+    for v in r.variants:
+        t = v.source if len(v.source) <= 150 else v.source[:147] + "..."
+        srcs.append(f"{v.short}: {t}")
+    fig.text(0.07, 0.012, "W_SS sources - " + " | ".join(srcs), fontsize=6, color="0.3",
+             wrap=True, va="bottom")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
