@@ -1,0 +1,432 @@
+"""Case files (YAML or TOML) validated by a schema, and the builder that turns a case into a
+`Simulation`. An error names the field, the value and what is allowed."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from dembody.engine.simulation import ContactSettings, DeletionRegion, Simulation
+from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
+from dembody.materials import FRICTION_MAX, PRESETS, Material, MaterialTable, PairOverride, preset
+from dembody.particles.distributions import SizeFixed, SizeSieve, SizeUniform
+from dembody.particles.insertion import RegionBox, RegionCylinder
+
+Vector = tuple[float, float, float]
+
+
+class CaseError(ValueError):
+    """A case file that cannot be used; the message says which field and why."""
+
+
+class Strict(BaseModel):
+    """Base of all case sections: unknown fields are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# ---------------------------------------------------------------- materials
+class MaterialSpec(Strict):
+    """A material: a preset and/or explicit values (SI units)."""
+
+    preset: str | None = None
+    density: float | None = Field(None, gt=0, description="kg/m^3")
+    youngs_modulus: float | None = Field(None, gt=0, description="Pa")
+    shear_modulus: float | None = Field(None, gt=0, description="Pa")
+    poisson_ratio: float | None = Field(None, gt=-1, lt=0.5)
+    restitution: float | None = Field(None, gt=0, le=1)
+    friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
+    rolling_friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
+    cohesion_energy_density: float | None = Field(None, ge=0, description="J/m^3")
+
+    @field_validator("preset")
+    @classmethod
+    def _known_preset(cls, v: str | None) -> str | None:
+        if v is not None and v not in PRESETS:
+            raise ValueError(f"unknown preset {v!r}; allowed: {', '.join(sorted(PRESETS))}")
+        return v
+
+    def build(self, name: str) -> Material:
+        """The `Material` this spec describes."""
+        values = self.model_dump(exclude={"preset"}, exclude_none=True)
+        if self.preset is not None:
+            return preset(self.preset, name=name, **values)
+        missing = [k for k in ("density", "poisson_ratio") if k not in values]
+        if missing or ("youngs_modulus" not in values and "shear_modulus" not in values):
+            need = missing + ([] if ("youngs_modulus" in values or "shear_modulus" in values)
+                              else ["youngs_modulus or shear_modulus"])
+            raise ValueError(f"materials.{name}: without a preset these fields are required: {', '.join(need)}")
+        return Material(name=name, **values)
+
+
+class InteractionSpec(Strict):
+    """Explicit values for a pair of materials."""
+
+    materials: tuple[str, str]
+    restitution: float | None = Field(None, gt=0, le=1)
+    friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
+    rolling_friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
+    cohesion_energy_density: float | None = Field(None, ge=0)
+
+
+class ContactSpec(Strict):
+    """Contact model choice (see `ContactSettings`)."""
+
+    normal: Literal["hertz", "hooke"] = "hertz"
+    rolling: Literal["none", "cdt", "epsd", "epsd2"] = "epsd2"
+    limit_normal_force: bool = False
+    epsd_damping_ratio: float = Field(0.3, ge=0)
+    hooke_normal_stiffness: float = Field(0.0, ge=0, description="N/m")
+    hooke_tangential_stiffness: float | None = Field(None, ge=0, description="N/m")
+
+
+# ---------------------------------------------------------------- regions and sizes
+class BoxRegionSpec(Strict):
+    """Axis-aligned box [m]."""
+
+    type: Literal["box"]
+    min: Vector
+    max: Vector
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "BoxRegionSpec":
+        if any(hi <= lo for lo, hi in zip(self.min, self.max)):
+            raise ValueError(f"max {list(self.max)} must exceed min {list(self.min)} in every coordinate")
+        return self
+
+    def build(self) -> RegionBox:
+        return RegionBox(self.min, self.max)
+
+
+class CylinderRegionSpec(Strict):
+    """Vertical cylinder [m]."""
+
+    type: Literal["cylinder"]
+    center: tuple[float, float]
+    radius: float = Field(gt=0)
+    z_min: float
+    z_max: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "CylinderRegionSpec":
+        if self.z_max <= self.z_min:
+            raise ValueError(f"z_max {self.z_max} must exceed z_min {self.z_min}")
+        return self
+
+    def build(self) -> RegionCylinder:
+        return RegionCylinder(self.center, self.radius, self.z_min, self.z_max)
+
+
+RegionSpec = Annotated[Union[BoxRegionSpec, CylinderRegionSpec], Field(discriminator="type")]
+
+
+class FixedSizeSpec(Strict):
+    """One diameter [m]."""
+
+    distribution: Literal["fixed"]
+    diameter: float = Field(gt=0)
+
+    def build(self) -> SizeFixed:
+        return SizeFixed(self.diameter)
+
+
+class UniformSizeSpec(Strict):
+    """Diameters uniform in [min_diameter, max_diameter] [m]."""
+
+    distribution: Literal["uniform"]
+    min_diameter: float = Field(gt=0)
+    max_diameter: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "UniformSizeSpec":
+        if self.max_diameter < self.min_diameter:
+            raise ValueError(f"max_diameter {self.max_diameter} must be >= min_diameter {self.min_diameter}")
+        return self
+
+    def build(self) -> SizeUniform:
+        return SizeUniform(self.min_diameter, self.max_diameter)
+
+
+class SieveClassSpec(Strict):
+    """One sieve class: diameters [m] and its mass fraction."""
+
+    min_diameter: float = Field(gt=0)
+    max_diameter: float = Field(gt=0)
+    mass_fraction: float = Field(gt=0, le=1)
+
+
+class SieveSizeSpec(Strict):
+    """Sieve table by mass fraction."""
+
+    distribution: Literal["sieve"]
+    classes: list[SieveClassSpec] = Field(min_length=1)
+
+    def build(self) -> SizeSieve:
+        return SizeSieve(tuple((c.min_diameter, c.max_diameter, c.mass_fraction) for c in self.classes))
+
+
+SizeSpec = Annotated[Union[FixedSizeSpec, UniformSizeSpec, SieveSizeSpec], Field(discriminator="distribution")]
+
+
+class InsertionSpec(Strict):
+    """Random non-overlapping packing of one material in a region, up to count, mass or fill height."""
+
+    material: str
+    size: SizeSpec
+    region: RegionSpec
+    count: int | None = Field(None, gt=0)
+    mass: float | None = Field(None, gt=0, description="kg")
+    fill_height: float | None = Field(None, gt=0, description="m, settled bed height")
+    packing_fraction: float = Field(0.6, gt=0, lt=0.75, description="assumed for fill_height")
+    velocity: Vector = (0.0, 0.0, 0.0)
+    seed: int = 1
+
+    @model_validator(mode="after")
+    def _one_target(self) -> "InsertionSpec":
+        given = [k for k in ("count", "mass", "fill_height") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of count, mass, fill_height (given: {', '.join(given) or 'none'})")
+        return self
+
+
+# ---------------------------------------------------------------- walls
+class MotionSpec(Strict):
+    """Prescribed wall motion: translation velocity [m/s] from start to end [s]; spin [rad/s] about
+    a cylinder's axis."""
+
+    velocity: Vector = (0.0, 0.0, 0.0)
+    angular_velocity: float = 0.0
+    start: float = Field(0.0, ge=0)
+    end: float = math.inf
+
+    def build(self) -> WallMotion:
+        return WallMotion(self.velocity, self.angular_velocity, self.start, self.end)
+
+
+class PlaneSpec(Strict):
+    """Infinite plane; particles on the side the normal points to."""
+
+    type: Literal["plane"]
+    name: str = "plane"
+    material: str
+    point: Vector
+    normal: Vector
+    motion: MotionSpec = MotionSpec()
+
+    def build(self) -> WallPlane:
+        return WallPlane(self.point, self.normal, self.material, self.motion.build(), self.name)
+
+
+class RectangleSpec(Strict):
+    """Finite rectangular plate (both sides, edges included)."""
+
+    type: Literal["rectangle"]
+    name: str = "rectangle"
+    material: str
+    center: Vector
+    normal: Vector
+    u_axis: Vector
+    size_u: float = Field(gt=0)
+    size_v: float = Field(gt=0)
+    motion: MotionSpec = MotionSpec()
+
+    def build(self) -> WallRectangle:
+        return WallRectangle(self.center, self.normal, self.u_axis, self.size_u, self.size_v, self.material,
+                             self.motion.build(), self.name)
+
+
+class BoxWallSpec(Strict):
+    """Axis-aligned box container (particles inside)."""
+
+    type: Literal["box"]
+    name: str = "box"
+    material: str
+    min: Vector
+    max: Vector
+    open_top: bool = False
+    motion: MotionSpec = MotionSpec()
+
+    def build(self) -> WallBox:
+        return WallBox(self.min, self.max, self.material, self.open_top, self.motion.build(), self.name)
+
+
+class CylinderWallSpec(Strict):
+    """Cylinder wall; side inner = particles inside, outer = particles outside."""
+
+    type: Literal["cylinder"]
+    name: str = "cylinder"
+    material: str
+    point: Vector
+    axis: Vector
+    radius: float = Field(gt=0)
+    side: Literal["inner", "outer"] = "inner"
+    axial_min: float = -math.inf
+    axial_max: float = math.inf
+    motion: MotionSpec = MotionSpec()
+
+    def build(self) -> WallCylinder:
+        return WallCylinder(self.point, self.axis, self.radius, self.material, self.side, self.axial_min,
+                            self.axial_max, self.motion.build(), self.name)
+
+
+WallSpec = Annotated[Union[PlaneSpec, RectangleSpec, BoxWallSpec, CylinderWallSpec], Field(discriminator="type")]
+
+
+class DeletionSpec(Strict):
+    """Region whose particles are removed (mass counted)."""
+
+    name: str = "deletion"
+    region: RegionSpec
+
+
+# ---------------------------------------------------------------- run control
+class DomainSpec(Strict):
+    """Simulation box [m]; particles leaving it are removed and counted as lost."""
+
+    min: Vector
+    max: Vector
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "DomainSpec":
+        if any(hi <= lo for lo, hi in zip(self.min, self.max)):
+            raise ValueError(f"max {list(self.max)} must exceed min {list(self.min)} in every coordinate")
+        return self
+
+
+class TimeSpec(Strict):
+    """Time step and end time [s]."""
+
+    step: float = Field(gt=0, le=1e-2)
+    end: float = Field(gt=0)
+    max_impact_speed: float | None = Field(None, gt=0, description="m/s, for the contact-time estimate")
+    allow_unsafe_step: bool = False
+
+
+class OutputSpec(Strict):
+    """What is written and how often (intervals in s of simulated time)."""
+
+    interval: float = Field(0.01, gt=0)
+    vtk: bool = True
+    checkpoint_interval: float | None = Field(None, gt=0)
+
+
+class NeighbourSpec(Strict):
+    """Verlet skin [m] (default 0.4 x the largest radius)."""
+
+    skin: float | None = Field(None, gt=0)
+
+
+class Case(Strict):
+    """A whole simulation case."""
+
+    name: str = "case"
+    description: str = ""
+    domain: DomainSpec
+    gravity: Vector = (0.0, 0.0, -9.81)
+    materials: dict[str, MaterialSpec] = Field(min_length=1)
+    interactions: list[InteractionSpec] = []
+    contact: ContactSpec = ContactSpec()
+    particles: list[InsertionSpec] = []
+    walls: list[WallSpec] = []
+    deletion: list[DeletionSpec] = []
+    time: TimeSpec
+    output: OutputSpec = OutputSpec()
+    neighbour: NeighbourSpec = NeighbourSpec()
+    threads: int | None = Field(None, ge=1)
+
+    @model_validator(mode="after")
+    def _materials_defined(self) -> "Case":
+        names = set(self.materials)
+        used = [("particles", k, p.material) for k, p in enumerate(self.particles)]
+        used += [("walls", k, w.material) for k, w in enumerate(self.walls)]
+        used += [("interactions", k, m) for k, i in enumerate(self.interactions) for m in i.materials]
+        for section, k, name in used:
+            if name not in names:
+                raise ValueError(f"{section}.{k}.material: {name!r} is not defined; defined materials: "
+                                 f"{', '.join(sorted(names))}")
+        return self
+
+
+def _format_validation_error(err: ValidationError, source: str) -> str:
+    lines = [f"{source}: invalid case"]
+    for e in err.errors():
+        loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        value = e.get("input")
+        shown = repr(value)
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown field"
+        lines.append(f"  field '{loc}' = {shown}: {msg}")
+    return "\n".join(lines)
+
+
+def parse_case(data: dict, source: str = "case") -> Case:
+    """Validate a case given as a dict; raises CaseError naming field, value and what is allowed."""
+    if not isinstance(data, dict):
+        raise CaseError(f"{source}: a case must be a mapping of sections, got {type(data).__name__}")
+    try:
+        case = Case.model_validate(data)
+    except ValidationError as err:
+        raise CaseError(_format_validation_error(err, source)) from None
+    try:
+        for name, spec in case.materials.items():
+            spec.build(name)
+    except ValueError as err:
+        raise CaseError(f"{source}: {err}") from None
+    return case
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a YAML (.yaml/.yml) or TOML (.toml) case file."""
+    path = Path(path)
+    if not path.is_file():
+        raise CaseError(f"case file {str(path)!r} does not exist")
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = tomllib.loads(text) if path.suffix == ".toml" else yaml.safe_load(text)
+    except (yaml.YAMLError, tomllib.TOMLDecodeError) as err:
+        raise CaseError(f"{path}: not valid {'TOML' if path.suffix == '.toml' else 'YAML'}: {err}") from None
+    return parse_case(data, str(path))
+
+
+def build_simulation(case: Case) -> Simulation:
+    """A ready-to-run `Simulation` of `case` (particles inserted, time step checked)."""
+    table = MaterialTable()
+    for name, spec in case.materials.items():
+        table.add(spec.build(name), spec.preset)
+    for inter in case.interactions:
+        table.overrides[frozenset(inter.materials)] = PairOverride(
+            restitution=inter.restitution, friction=inter.friction, rolling_friction=inter.rolling_friction,
+            cohesion_energy_density=inter.cohesion_energy_density)
+    c = case.contact
+    try:
+        contact = ContactSettings(normal=c.normal, rolling=c.rolling, limit_normal_force=c.limit_normal_force,
+                                  epsd_damping_ratio=c.epsd_damping_ratio,
+                                  hooke_normal_stiffness=c.hooke_normal_stiffness,
+                                  hooke_tangential_stiffness=c.hooke_tangential_stiffness)
+        sim = Simulation(table, contact, dt=case.time.step, gravity=case.gravity,
+                         domain=(case.domain.min, case.domain.max), walls=[w.build() for w in case.walls],
+                         skin=case.neighbour.skin,
+                         deletion_regions=[DeletionRegion(d.region.build(), d.name) for d in case.deletion],
+                         max_impact_speed=case.time.max_impact_speed,
+                         allow_unsafe_time_step=case.time.allow_unsafe_step)
+        for k, ins in enumerate(case.particles):
+            try:
+                sim.insert_packed(ins.region.build(), ins.size.build(), ins.material, seed=ins.seed, count=ins.count,
+                                  mass=ins.mass, fill_height=ins.fill_height, velocity=ins.velocity,
+                                  packing_fraction=ins.packing_fraction)
+            except ValueError as err:
+                raise CaseError(f"particles.{k}: {err}") from None
+    except CaseError:
+        raise
+    except ValueError as err:
+        raise CaseError(str(err)) from None
+    sim.check_time_step()
+    return sim
