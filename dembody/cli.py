@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import sys
+import warnings
+from pathlib import Path
+from typing import Optional
+
 import typer
 
 from dembody.elevator.cli import app as elevator_app
@@ -9,6 +14,56 @@ from dembody.elevator.cli import app as elevator_app
 app = typer.Typer(help="dembody: coupled DEM and multibody simulation of bulk-handling machines.",
                   no_args_is_help=True, add_completion=False)
 app.add_typer(elevator_app, name="elevator")
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code=2)
+
+
+def _warn_to_stderr(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
+@app.command()
+def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."),
+        out: Path = typer.Option(..., "--out", "-o", help="Output folder."),
+        restart: bool = typer.Option(False, "--restart", help="Continue from the latest checkpoint in --out."),
+        overwrite: bool = typer.Option(False, "--overwrite", help="Replace a finished run in --out."),
+        until: Optional[float] = typer.Option(None, "--until", help="Stop at this time [s] instead of time.end."),
+        threads: Optional[int] = typer.Option(None, "--threads", "-t", min=1, help="Worker threads."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display.")) -> None:
+    """Run a DEM case: VTK series for ParaView, time-series CSV and checkpoints in --out."""
+    from dembody.io.case import CaseError, load_case
+    from dembody.io.files import OutputError
+    from dembody.io.runner import run_case
+
+    warnings.showwarning = _warn_to_stderr
+    try:
+        case = load_case(case_file)
+        summary = run_case(case, out, restart=restart, overwrite=overwrite, until=until, threads=threads,
+                           progress=not quiet)
+    except (CaseError, OutputError, ValueError) as err:
+        _fail(str(err))
+    resumed = f" (resumed from {summary.resumed_from.name})" if summary.resumed_from else ""
+    typer.echo(f"finished {case.name}: t = {summary.time:.6g} s, {summary.steps} steps in {summary.wall_seconds:.1f} s "
+               f"({summary.steps_per_second:.0f} steps/s, {summary.particles} particles){resumed}; "
+               f"results in {summary.out_dir} (open particles.pvd in ParaView)")
+
+
+@app.command()
+def check(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml).")) -> None:
+    """Validate a case, insert its particles and print the time-step estimates."""
+    from dembody.io.case import CaseError, build_simulation, load_case
+
+    warnings.showwarning = _warn_to_stderr
+    try:
+        case = load_case(case_file)
+        sim = build_simulation(case)
+    except (CaseError, ValueError) as err:
+        _fail(str(err))
+    typer.echo(f"case {case.name}: {sim.particles.count} particles, {sim.walls.count} wall primitives")
+    typer.echo(sim.check_time_step())
 
 
 @app.command()

@@ -162,12 +162,12 @@ PRESET_PAIRS: dict[frozenset[str], PairOverride] = {
 }
 
 
-def preset(name: str, **changes: object) -> Material:
-    """A preset material by name (`pvc`, `pvc_cohesive`, `pvc_shear_reading`, `steel`, `wheat`),
-    optionally with changed fields; the material keeps its preset name unless `name` is changed."""
-    if name not in PRESETS:
-        raise ValueError(f"preset = {name!r} is unknown; allowed: {', '.join(sorted(PRESETS))}")
-    base = PRESETS[name]
+def preset(preset_name: str, **changes: object) -> Material:
+    """A preset material (`pvc`, `pvc_cohesive`, `pvc_shear_reading`, `steel`, `wheat`), optionally
+    with changed fields; the material keeps the preset's name unless `name` is among the changes."""
+    if preset_name not in PRESETS:
+        raise ValueError(f"preset = {preset_name!r} is unknown; allowed: {', '.join(sorted(PRESETS))}")
+    base = PRESETS[preset_name]
     if "youngs_modulus" in changes and "shear_modulus" not in changes:
         changes["shear_modulus"] = None
     if "shear_modulus" in changes and "youngs_modulus" not in changes:

@@ -320,9 +320,10 @@ class Simulation:
             kernels.kick(p.velocity, p.angular_velocity, p.force, p.torque, p.mass, p.inertia, self.dt)
 
     def force_rebuild(self) -> None:
-        """Rebuild the neighbour list now (history is carried over)."""
+        """Rebuild the neighbour list now (history is carried over; the loads of the current step
+        stay as they are, they move with their particles)."""
+        self.prepare()
         self.rebuild()
-        self.compute_forces()
 
     # ------------------------------------------------------------------ results
     def diagnostics(self) -> Diagnostics:

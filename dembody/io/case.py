@@ -396,8 +396,9 @@ def load_case(path: str | Path) -> Case:
     return parse_case(data, str(path))
 
 
-def build_simulation(case: Case) -> Simulation:
-    """A ready-to-run `Simulation` of `case` (particles inserted, time step checked)."""
+def build_simulation(case: Case, insert: bool = True) -> Simulation:
+    """A ready-to-run `Simulation` of `case`: particles inserted and the time step checked (with
+    `insert` False the particles come later, from a checkpoint)."""
     table = MaterialTable()
     for name, spec in case.materials.items():
         table.add(spec.build(name), spec.preset)
@@ -417,7 +418,7 @@ def build_simulation(case: Case) -> Simulation:
                          deletion_regions=[DeletionRegion(d.region.build(), d.name) for d in case.deletion],
                          max_impact_speed=case.time.max_impact_speed,
                          allow_unsafe_time_step=case.time.allow_unsafe_step)
-        for k, ins in enumerate(case.particles):
+        for k, ins in enumerate(case.particles if insert else []):
             try:
                 sim.insert_packed(ins.region.build(), ins.size.build(), ins.material, seed=ins.seed, count=ins.count,
                                   mass=ins.mass, fill_height=ins.fill_height, velocity=ins.velocity,
@@ -428,5 +429,6 @@ def build_simulation(case: Case) -> Simulation:
         raise
     except ValueError as err:
         raise CaseError(str(err)) from None
-    sim.check_time_step()
+    if insert:
+        sim.check_time_step()
     return sim

@@ -23,6 +23,22 @@ def ensure_writable_folder(path: str | Path) -> Path:
     return path
 
 
+def check_writable_folder(path: str | Path) -> None:
+    """Raise OutputError unless `path` exists as a writable folder or could be created as one;
+    creates nothing."""
+    path = Path(path).absolute()
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"output folder {str(path)!r} cannot be written: {str(probe)!r} is not a folder")
+    try:
+        with tempfile.NamedTemporaryFile(dir=probe, prefix=".write-test-", delete=True):
+            pass
+    except OSError as err:
+        raise OutputError(f"output folder {str(path)!r} cannot be written: {err.strerror or err}") from None
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write `data` to `path` through a temporary file in the same folder and a rename."""
     path = Path(path)

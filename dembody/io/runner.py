@@ -1,0 +1,192 @@
+"""`run_case`: a case from start (or from its latest checkpoint) to its end, with outputs and progress.
+
+Output folder layout:
+  case.yaml           the validated case as run
+  run.json            metadata (version, threads, case digest, status, timings)
+  timeseries.csv      one row per output (time, particles, kinetic energy, overlap, contacts, rebuilds)
+  particles.pvd       ParaView collection of particles/particles_NNNNNNNNN.vtu
+  checkpoints/        checkpoint_NNNNNNNNN.npz (exact restart)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba
+import yaml
+
+from dembody import __version__
+from dembody.engine.simulation import Simulation
+from dembody.io.case import Case, build_simulation
+from dembody.io.files import OutputError, atomic_write_text, check_writable_folder, ensure_writable_folder
+from dembody.io.output import (TimeSeries, latest_checkpoint, read_checkpoint, read_collection, write_checkpoint,
+                               write_collection, write_particles_vtk)
+
+
+def case_digest(case: Case) -> str:
+    """Digest of everything in the case except its end time (a run may be extended)."""
+    data = case.model_dump(mode="json", exclude={"time": {"end"}})
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass
+class RunSummary:
+    """What a run did."""
+
+    out_dir: Path
+    steps: int
+    time: float
+    particles: int
+    wall_seconds: float
+    steps_per_second: float
+    resumed_from: Path | None
+
+
+class Progress:
+    """Progress on a terminal (rich bar) or as periodic log lines elsewhere (CI, files)."""
+
+    def __init__(self, end_time: float, enabled: bool = True) -> None:
+        self.end_time = end_time
+        self.enabled = enabled
+        self.start_wall = time.perf_counter()
+        self.start_sim_time: float | None = None
+        self.last_line = -1.0
+        self._bar = None
+        if enabled and sys.stderr.isatty():
+            from rich.progress import BarColumn, Progress as RichProgress, TextColumn, TimeRemainingColumn
+
+            self._bar = RichProgress(TextColumn("t = {task.fields[t]:.4f} / {task.total:.4f} s"), BarColumn(),
+                                     TextColumn("{task.fields[rate]:.0f} steps/s"), TextColumn("ETA"),
+                                     TimeRemainingColumn(), transient=False)
+            self._task = self._bar.add_task("run", total=end_time, t=0.0, rate=0.0)
+            self._bar.start()
+
+    def update(self, sim: Simulation, steps_done: int) -> None:
+        """Report the state after `steps_done` steps of this session."""
+        if not self.enabled:
+            return
+        if self.start_sim_time is None:
+            self.start_sim_time = sim.time
+        elapsed = time.perf_counter() - self.start_wall
+        rate = steps_done / elapsed if elapsed > 0 else 0.0
+        if self._bar is not None:
+            self._bar.update(self._task, completed=sim.time, t=sim.time, rate=rate)
+            return
+        fraction = sim.time / self.end_time if self.end_time > 0 else 1.0
+        if fraction - self.last_line >= 0.1 or fraction >= 1.0:
+            self.last_line = fraction
+            done_sim = sim.time - self.start_sim_time
+            eta = (self.end_time - sim.time) / done_sim * elapsed if done_sim > 0 else math.nan
+            print(f"t = {sim.time:.4f} / {self.end_time:.4f} s ({fraction:4.0%}), {sim.particles.count} particles, "
+                  f"{rate:.0f} steps/s, ETA {eta:.0f} s", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """Finish the display."""
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def prepare_output(out_dir: Path, overwrite: bool) -> Path:
+    """Create the output folders; with `overwrite`, remove the files of the earlier run first."""
+    out_dir = ensure_writable_folder(out_dir)
+    if overwrite:
+        for pattern in ("checkpoints/checkpoint_*.npz", "particles/particles_*.vtu", "timeseries.csv",
+                        "particles.pvd", "run.json"):
+            for old in out_dir.glob(pattern):
+                old.unlink()
+    for sub in ("particles", "checkpoints"):
+        ensure_writable_folder(out_dir / sub)
+    return out_dir
+
+
+def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: bool = False,
+             until: float | None = None, threads: int | None = None, progress: bool = True) -> RunSummary:
+    """Run `case` into `out_dir` up to `until` [s] (default: the case's end), resuming from the latest
+    checkpoint with `restart`. Writes outputs at `case.output.interval`, checkpoints at
+    `case.output.checkpoint_interval` and always at the end."""
+    out_dir = Path(out_dir)
+    check_writable_folder(out_dir)
+    if (out_dir / "run.json").exists() and not restart and not overwrite:
+        raise OutputError(f"output folder {str(out_dir)!r} already holds a run; use --restart to continue it "
+                          "or --overwrite to replace it")
+    n_threads = threads or case.threads
+    if n_threads:
+        numba.set_num_threads(min(n_threads, numba.config.NUMBA_NUM_THREADS))
+    digest = case_digest(case)
+    end_time = case.time.end if until is None else until
+    if not end_time > 0:
+        raise ValueError(f"until = {end_time} is invalid; allowed: > 0 s")
+    resumed_from = None
+    timeseries = TimeSeries(out_dir / "timeseries.csv")
+    if restart:
+        checkpoint = latest_checkpoint(out_dir / "checkpoints")
+        if checkpoint is None:
+            raise OutputError(f"--restart: no checkpoint in {str(out_dir / 'checkpoints')!r}")
+        meta = json.loads((out_dir / "run.json").read_text())
+        if meta.get("case_digest") != digest:
+            raise ValueError(f"--restart: the case differs from the one that wrote {str(out_dir)!r} "
+                             "(only time.end may change)")
+        sim = build_simulation(case, insert=False)
+        sim.load_state_dict(read_checkpoint(checkpoint))
+        prepare_output(out_dir, overwrite=False)
+        resumed_from = checkpoint
+        timeseries.load(up_to_step=sim.step_count)
+        collection = [(t, f) for t, f in read_collection(out_dir / "particles.pvd") if t <= sim.time + 0.5 * sim.dt]
+    else:
+        sim = build_simulation(case)  # a bad case fails here, before anything is written
+        prepare_output(out_dir, overwrite)
+        collection = []
+    atomic_write_text(out_dir / "case.yaml", yaml.safe_dump(case.model_dump(mode="json"), sort_keys=False))
+    meta = {"dembody_version": __version__, "case": case.name, "case_digest": digest,
+            "threads": numba.get_num_threads(), "threading_layer": None, "status": "running",
+            "resumed_from": str(resumed_from) if resumed_from else None}
+    atomic_write_text(out_dir / "run.json", json.dumps(meta, indent=2))
+
+    dt = sim.dt
+    end_step = int(round(end_time / dt))
+    out_every = max(1, int(round(case.output.interval / dt)))
+    ckpt_every = int(round(case.output.checkpoint_interval / dt)) if case.output.checkpoint_interval else None
+
+    def write_outputs() -> None:
+        timeseries.append(sim.diagnostics())
+        if case.output.vtk:
+            name = f"particles/particles_{sim.step_count:09d}.vtu"
+            write_particles_vtk(sim, out_dir / name)
+            collection.append((sim.time, name))
+            write_collection(out_dir / "particles.pvd", collection)
+
+    if not restart:
+        write_outputs()
+    bar = Progress(end_time, enabled=progress)
+    start_steps = sim.step_count
+    wall0 = time.perf_counter()
+    try:
+        while sim.step_count < end_step:
+            next_out = (sim.step_count // out_every + 1) * out_every
+            next_stop = min(next_out, end_step)
+            if ckpt_every:
+                next_stop = min(next_stop, (sim.step_count // ckpt_every + 1) * ckpt_every)
+            chunk_end = min(next_stop, sim.step_count + max(1, out_every // 10))  # progress at least 10x per output
+            sim.step(chunk_end - sim.step_count)
+            if sim.step_count % out_every == 0 or sim.step_count == end_step:
+                write_outputs()
+            if ckpt_every and sim.step_count % ckpt_every == 0:
+                write_checkpoint(sim, out_dir / "checkpoints" / f"checkpoint_{sim.step_count:09d}.npz")
+            bar.update(sim, sim.step_count - start_steps)
+    finally:
+        bar.close()
+    write_checkpoint(sim, out_dir / "checkpoints" / f"checkpoint_{sim.step_count:09d}.npz")
+    wall = time.perf_counter() - wall0
+    steps = sim.step_count - start_steps
+    meta.update({"status": "finished", "time": sim.time, "steps": sim.step_count, "wall_seconds": wall,
+                 "threading_layer": numba.threading_layer() if steps else None,
+                 "particles": sim.particles.count, "lost_particles": sim.lost_count})
+    atomic_write_text(out_dir / "run.json", json.dumps(meta, indent=2))
+    return RunSummary(out_dir=out_dir, steps=steps, time=sim.time, particles=sim.particles.count, wall_seconds=wall,
+                      steps_per_second=steps / wall if wall > 0 else 0.0, resumed_from=resumed_from)
