@@ -67,6 +67,23 @@ def check(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)
 
 
 @app.command()
+def plot(run_dir: Path = typer.Argument(..., help="Output folder of a run."),
+         frames: int = typer.Option(4, "--frames", min=1, help="Number of side views.")) -> None:
+    """Plot a run: timeseries.png and side views of the particles (side_views.png)."""
+    from dembody.io.output import read_collection
+    from dembody.io.plots import plot_side_views, plot_timeseries
+
+    if not (run_dir / "timeseries.csv").exists():
+        _fail(f"{str(run_dir)!r} holds no run (timeseries.csv missing)")
+    typer.echo(plot_timeseries(run_dir))
+    entries = read_collection(run_dir / "particles.pvd")
+    if entries:
+        picks = sorted({round(k * (len(entries) - 1) / max(frames - 1, 1)) for k in range(frames)})
+        chosen = [entries[k] for k in picks]
+        typer.echo(plot_side_views([run_dir / f for _, f in chosen], [t for t, _ in chosen], run_dir / "side_views.png"))
+
+
+@app.command()
 def version() -> None:
     """Print the dembody version."""
     from dembody import __version__

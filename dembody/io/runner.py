@@ -4,6 +4,7 @@ Output folder layout:
   case.yaml           the validated case as run
   run.json            metadata (version, threads, case digest, status, timings)
   timeseries.csv      one row per output (time, particles, kinetic energy, overlap, contacts, rebuilds)
+  timeseries.png      plot of the time series
   particles.pvd       ParaView collection of particles/particles_NNNNNNNNN.vtu
   checkpoints/        checkpoint_NNNNNNNNN.npz (exact restart)
 """
@@ -24,6 +25,7 @@ import yaml
 from dembody import __version__
 from dembody.engine.simulation import Simulation
 from dembody.io.case import Case, build_simulation
+from dembody.io.plots import plot_timeseries
 from dembody.io.files import OutputError, atomic_write_text, check_writable_folder, ensure_writable_folder
 from dembody.io.output import (TimeSeries, latest_checkpoint, read_checkpoint, read_collection, write_checkpoint,
                                write_collection, write_particles_vtk)
@@ -188,5 +190,6 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
                  "threading_layer": numba.threading_layer() if steps else None,
                  "particles": sim.particles.count, "lost_particles": sim.lost_count})
     atomic_write_text(out_dir / "run.json", json.dumps(meta, indent=2))
+    plot_timeseries(out_dir)
     return RunSummary(out_dir=out_dir, steps=steps, time=sim.time, particles=sim.particles.count, wall_seconds=wall,
                       steps_per_second=steps / wall if wall > 0 else 0.0, resumed_from=resumed_from)
