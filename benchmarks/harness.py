@@ -1,0 +1,507 @@
+"""Shared pieces of the dembody benchmarks: machine description, timing of a `Simulation` at a thread
+count, memory accounting, compile time, and running the same case in LIGGGHTS for comparison.
+
+A benchmark script (e.g. `settled_bed.py`) builds its case and calls these; results are plain dicts
+(one per case, engine and setting) so the text report and the `--json` output come from the same data.
+Nothing here is specific to one case: the LIGGGHTS deck is written from a `Simulation`'s materials,
+contact settings, gravity, domain and axis-aligned plane walls.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import os
+import platform
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+import dembody  # noqa: F401  (selects the OpenMP threading layer before numba starts its pool)
+import numba
+import numpy as np
+
+# ---------------------------------------------------------------------------------------------- machine
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _physical_cores() -> int | None:
+    """Distinct (physical id, core id) pairs in /proc/cpuinfo; None when not listed."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return None
+    cores = set()
+    for block in text.strip().split("\n\n"):
+        fields = dict(line.split(":", 1) for line in block.splitlines() if ":" in line)
+        fields = {k.strip(): v.strip() for k, v in fields.items()}
+        if "core id" in fields:
+            cores.add((fields.get("physical id", "0"), fields["core id"]))
+    return len(cores) or None
+
+
+def _memory_total() -> int | None:
+    """Installed memory [bytes] from /proc/meminfo."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def threading_layer() -> str:
+    """Numba's threading layer, after running one parallel function (numba only knows it then)."""
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        @numba.njit(parallel=True)
+        def _touch(a):
+            for i in numba.prange(a.shape[0]):
+                a[i] += 1.0
+        _touch(np.zeros(4))
+        return numba.threading_layer()
+
+
+def machine_info() -> dict:
+    """CPU, cores, memory and the software versions the numbers depend on."""
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {
+        "cpu": _cpu_model(),
+        "logical_cores": os.cpu_count(),
+        "physical_cores": _physical_cores(),
+        "usable_cores": usable,
+        "memory_bytes": _memory_total(),
+        "python": platform.python_version(),
+        "numba": numba.__version__,
+        "numpy": np.__version__,
+        "dembody": getattr(dembody, "__version__", "?"),
+        "numba_threading_layer": threading_layer(),
+        "numba_max_threads": numba.config.NUMBA_NUM_THREADS,
+        "platform": platform.platform(),
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "others_busy_cores": others_busy_cores(),
+    }
+
+
+def format_machine(m: dict) -> list[str]:
+    """The machine as report lines."""
+    mem = f"{m['memory_bytes'] / 2 ** 30:.1f} GiB" if m.get("memory_bytes") else "memory unknown"
+    phys = f", {m['physical_cores']} physical" if m.get("physical_cores") else ""
+    lines = [
+        f"machine : {m['cpu']}",
+        f"          {m['logical_cores']} logical cores{phys}, {m['usable_cores']} usable, {mem}, {m['platform']}",
+        f"software: python {m['python']}, numba {m['numba']} (threading layer {m['numba_threading_layer']}, "
+        f"max {m['numba_max_threads']} threads), numpy {m['numpy']}, dembody {m['dembody']}",
+    ]
+    if m.get("liggghts"):
+        lines.append(f"          {m['liggghts']}; {m.get('mpirun', 'mpirun ?')}")
+    if m.get("load_average"):
+        la = m["load_average"]
+        busy = m.get("others_busy_cores")
+        now = f"; other processes busy on {busy:.1f} cores now" if busy is not None else ""
+        warn = "  (timings unreliable while others compete for the cores)" if (busy or 0.0) > 0.2 else ""
+        lines.append(f"load    : {la[0]:.2f} {la[1]:.2f} {la[2]:.2f} (1, 5, 15 min){now}{warn}")
+    return lines
+
+
+# ---------------------------------------------------------------------------------------------- memory
+
+
+def rss_bytes() -> int:
+    """Resident set size of this process now [bytes]."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError):
+        return 0
+
+
+def peak_rss_bytes() -> int:
+    """Peak resident set size of this process so far [bytes] (Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def simulation_arrays(sim) -> dict[str, np.ndarray]:
+    """Every numpy array the simulation holds: particle fields (at their capacity), neighbour lists,
+    pair loads and histories, wall arrays, the pair table."""
+    found: dict[str, np.ndarray] = {}
+    for name, arr in sim.particles.arrays.items():
+        found[f"particles.{name}"] = arr
+    for name, value in vars(sim).items():
+        if isinstance(value, np.ndarray):
+            found[name] = value
+    for name, value in vars(sim.walls).items():
+        if isinstance(value, np.ndarray):
+            found[f"walls.{name}"] = value
+    return found
+
+
+def memory_report(sim) -> dict:
+    """Bytes held in the simulation's arrays, per particle; neighbour pairs per particle."""
+    n = sim.particles.count
+    arrays = simulation_arrays(sim)
+    total = int(sum(a.nbytes for a in arrays.values()))
+    particle_part = int(sum(a.nbytes for k, a in arrays.items() if k.startswith("particles.")))
+    pairs = len(getattr(sim, "_partners", ()))
+    return {
+        "particles": n,
+        "array_bytes": total,
+        "bytes_per_particle": total / max(n, 1),
+        "particle_field_bytes_per_particle": particle_part / max(n, 1),
+        "pair_bytes_per_particle": (total - particle_part) / max(n, 1),
+        "neighbour_pairs": pairs,
+        "pairs_per_particle": pairs / max(n, 1),
+    }
+
+
+# ---------------------------------------------------------------------------------------------- timing
+
+
+def _cpu_jiffies() -> tuple[int, int] | None:
+    try:
+        values = [int(v) for v in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
+    except (OSError, ValueError, IndexError):
+        return None
+    idle = values[3] + (values[4] if len(values) > 4 else 0)  # idle + iowait
+    return sum(values[:8]), idle
+
+
+def others_busy_cores(interval: float = 0.3) -> float | None:
+    """Cores kept busy by other processes: the machine's CPU use over `interval` seconds while this
+    process sleeps (others' work on the cores distorts the timings). None where /proc/stat is missing."""
+    a = _cpu_jiffies()
+    time.sleep(interval)
+    b = _cpu_jiffies()
+    if a is None or b is None or b[0] <= a[0]:
+        return None
+    busy = 1.0 - (b[1] - a[1]) / (b[0] - a[0])
+    return max(0.0, busy) * (os.cpu_count() or 1)
+
+
+def usable_threads(requested: list[int]) -> tuple[list[int], list[int]]:
+    """(thread counts numba can run, those it cannot: above NUMBA_NUM_THREADS)."""
+    limit = numba.config.NUMBA_NUM_THREADS
+    return [k for k in requested if 1 <= k <= limit], [k for k in requested if not 1 <= k <= limit]
+
+
+def time_dembody(sim, state: dict, threads: int, steps: int, warmup: int, repeat: int = 1) -> dict:
+    """Restore `state`, run `warmup` steps, then time `steps` steps at `threads` numba threads; the
+    best of `repeat` tries (each from the restored state). Returns the timing and the neighbour-list
+    rebuilds inside the timed steps."""
+    numba.set_num_threads(threads)
+    others_busy = others_busy_cores()
+    best = None
+    for _ in range(max(1, repeat)):
+        sim.load_state_dict(state)
+        if warmup:
+            sim.step(warmup)
+        rebuilds0 = sim.rebuilds
+        gc.collect()
+        gc.disable()
+        try:
+            t0 = time.perf_counter()
+            sim.step(steps)
+            seconds = time.perf_counter() - t0
+        finally:
+            gc.enable()
+        if best is None or seconds < best[0]:
+            best = (seconds, sim.rebuilds - rebuilds0)
+    seconds, rebuilds = best
+    n = sim.particles.count
+    return {"engine": "dembody", "particles": n, "threads": threads, "steps": steps,
+            "seconds": seconds, "particle_steps_per_s": n * steps / seconds, "rebuilds": rebuilds,
+            "warmup_steps": warmup, "repeat": repeat, "others_busy_cores": others_busy}
+
+
+# ---------------------------------------------------------------------------------------------- compile time
+
+_COMPILE_PROBE = textwrap.dedent("""
+    import json, time
+    t0 = time.perf_counter()
+    import dembody
+    from dembody.studies.settled_bed import build_settling_bed
+    t_import = time.perf_counter() - t0
+    t0 = time.perf_counter(); sim = build_settling_bed(count=300, seed=1); build1 = time.perf_counter() - t0
+    t0 = time.perf_counter(); build_settling_bed(count=300, seed=2); build2 = time.perf_counter() - t0
+    t0 = time.perf_counter(); sim.step(1); step1 = time.perf_counter() - t0
+    t0 = time.perf_counter(); sim.step(1); step2 = time.perf_counter() - t0
+    print("COMPILE_PROBE " + json.dumps({"import_s": t_import, "build1_s": build1, "build2_s": build2,
+                                         "step1_s": step1, "step2_s": step2}))
+""")
+
+
+def _run_probe(cache_dir: str, timeout: float) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    out = subprocess.run([sys.executable, "-c", _COMPILE_PROBE], env=env, capture_output=True, text=True,
+                         timeout=timeout)
+    for line in out.stdout.splitlines():
+        if line.startswith("COMPILE_PROBE "):
+            return json.loads(line.split(" ", 1)[1])
+    raise RuntimeError(f"compile probe failed (rc {out.returncode}): {out.stderr.strip()[-2000:]}")
+
+
+def compile_time(timeout: float = 1800.0) -> dict:
+    """JIT compile time of the engine: a fresh process with an empty NUMBA_CACHE_DIR builds a tiny
+    settling bed (the packing kernel compiles) and steps it (the neighbour and step kernels compile);
+    compile = (first build - second build) + (first step - second step). A second process with the
+    now filled cache gives the start-up cost when the cache is warm."""
+    with tempfile.TemporaryDirectory(prefix="dembody_numba_cache_") as cache:
+        cold = _run_probe(cache, timeout)
+        warm = _run_probe(cache, timeout)
+
+    def split(p: dict) -> dict:
+        build = max(0.0, p["build1_s"] - p["build2_s"])
+        step = max(0.0, p["step1_s"] - p["step2_s"])
+        return {"total_s": build + step, "packing_s": build, "first_step_s": step, "import_s": p["import_s"]}
+
+    return {"cold": split(cold), "cached": split(warm)}
+
+
+# ---------------------------------------------------------------------------------------------- LIGGGHTS
+
+LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+MEMORY_RE = re.compile(r"Memory usage per processor = ([0-9.eE+-]+) Mbytes")
+
+
+def liggghts_binary(explicit: str | None = None) -> str | None:
+    """Path of the LIGGGHTS executable (`liggghts` on PATH, Debian package), or None."""
+    if explicit:
+        return explicit if (Path(explicit).exists() or shutil.which(explicit)) else None
+    return shutil.which("liggghts")
+
+
+def liggghts_versions(binary: str) -> dict:
+    """Version banners of LIGGGHTS and mpirun (empty strings when they cannot be read)."""
+    info = {"liggghts": "", "mpirun": ""}
+    with tempfile.TemporaryDirectory(prefix="liggghts_version_") as tmp:
+        try:
+            out = subprocess.run([binary, "-log", "none"], input="", capture_output=True, text=True,
+                                 timeout=60, cwd=tmp)
+            m = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out.stdout + out.stderr)
+            info["liggghts"] = m.group(1) if m else "LIGGGHTS (version not printed)"
+        except (OSError, subprocess.SubprocessError):
+            pass
+    mpirun = shutil.which("mpirun")
+    if mpirun:
+        try:
+            out = subprocess.run([mpirun, "--version"], capture_output=True, text=True, timeout=60)
+            info["mpirun"] = (out.stdout or out.stderr).strip().splitlines()[0]
+        except (OSError, subprocess.SubprocessError, IndexError):
+            pass
+    return info
+
+
+def _types_used(sim) -> int:
+    return len(sim.materials.materials)
+
+
+def _peratomtype(values) -> str:
+    return " ".join(f"{v:.10g}" for v in values)
+
+
+def _peratomtypepair(sim, getter) -> str:
+    n = _types_used(sim)
+    vals = [getter(sim.materials.pair(i, j)) for i in range(n) for j in range(n)]
+    return f"{n} " + " ".join(f"{v:.10g}" for v in vals)
+
+
+def _liggghts_models(sim) -> str:
+    c = sim.contact
+    if c.normal != "hertz":
+        raise NotImplementedError(f"LIGGGHTS deck: normal model {c.normal!r} is not translated (only hertz)")
+    if c.limit_normal_force:
+        raise NotImplementedError("LIGGGHTS deck: limit_normal_force is not translated")
+    if any(m.cohesion_energy_density > 0 for m in sim.materials.materials):
+        raise NotImplementedError("LIGGGHTS deck: cohesion (SJKR) is not translated")
+    rolling = {"none": "", "cdt": " rolling_friction cdt", "epsd2": " rolling_friction epsd2"}
+    if c.rolling not in rolling:
+        raise NotImplementedError(f"LIGGGHTS deck: rolling model {c.rolling!r} is not translated")
+    return "model hertz tangential history" + rolling[c.rolling]
+
+
+def _liggghts_walls(sim, models: str) -> list[str]:
+    """One `fix wall/gran ... primitive` per axis-aligned plane wall of the simulation."""
+    from dembody.engine.walls import G_NORMAL, G_POINT, WALL_PLANE
+
+    w = sim.walls
+    lines = []
+    for k in range(w.count):
+        if w.kind[k] != WALL_PLANE:
+            raise NotImplementedError(f"LIGGGHTS deck: wall {w.names[k]!r} is not a plane")
+        motion = w.motions[k]
+        if np.any(np.asarray(motion.velocity, float) != 0.0) or motion.angular_velocity != 0.0:
+            raise NotImplementedError(f"LIGGGHTS deck: wall {w.names[k]!r} moves")
+        normal = w.geometry[k, G_NORMAL:G_NORMAL + 3]
+        axis = int(np.argmax(np.abs(normal)))
+        if abs(abs(normal[axis]) - 1.0) > 1e-12:
+            raise NotImplementedError(f"LIGGGHTS deck: wall {w.names[k]!r} is not axis-aligned")
+        pos = w.geometry[k, G_POINT + axis]
+        name = re.sub(r"[^A-Za-z0-9_]", "_", w.names[k])
+        lines.append(f"fix wall_{name} all wall/gran {models} primitive type {int(w.material[k]) + 1} "
+                     f"{'xyz'[axis]}plane {pos:.10g}")
+    return lines
+
+
+def write_liggghts_data(sim, path: Path) -> None:
+    """LIGGGHTS data file (atom_style granular): id type diameter density x y z, then velocities and
+    angular velocities. Atom type = material index + 1."""
+    p = sim.particles
+    n = p.count
+    lo, hi = sim.domain
+    density = np.array([m.density for m in sim.materials.materials])[p.material]
+    head = [f"LIGGGHTS data written by dembody benchmarks ({n} spheres)", "",
+            f"{n} atoms", f"{_types_used(sim)} atom types", "",
+            f"{lo[0]:.10g} {hi[0]:.10g} xlo xhi", f"{lo[1]:.10g} {hi[1]:.10g} ylo yhi",
+            f"{lo[2]:.10g} {hi[2]:.10g} zlo zhi", "", "Atoms", ""]
+    ids = np.arange(1, n + 1)
+    atoms = np.column_stack([ids, p.material + 1, 2.0 * p.radius, density, p.position])
+    vel = np.column_stack([ids, p.velocity, p.angular_velocity])
+    with open(path, "w") as f:
+        f.write("\n".join(head) + "\n")
+        np.savetxt(f, atoms, fmt=["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
+        f.write("\nVelocities\n\n")
+        np.savetxt(f, vel, fmt=["%d"] + ["%.17g"] * 6)
+
+
+def liggghts_deck(sim, data_file: str, warmup: int, steps: int) -> str:
+    """Input deck for the simulation's current state: same materials, contact model, walls, gravity,
+    time step and neighbour skin; `run warmup` (history builds up from zero) then `run steps` (timed)."""
+    models = _liggghts_models(sim)
+    mats = sim.materials.materials
+    g = np.asarray(sim.gravity, float)
+    g_mag = float(np.linalg.norm(g))
+    skin = sim.skin if sim.skin is not None else 0.4 * float(sim.particles.radius.max())
+    lines = [
+        "# generated by dembody benchmarks/harness.py",
+        "atom_style granular",
+        "atom_modify map array",
+        "boundary f f f",
+        "newton off",
+        "communicate single vel yes",
+        "units si",
+        "processors * * 1",
+        # LIGGGHTS refuses Young's moduli above 1e9 Pa in SI units (steel walls) unless told.
+        "hard_particles yes" if max(m.young for m in mats) > 1e9 else "",
+        f"read_data {data_file}",
+        f"neighbor {skin:.10g} bin",
+        "neigh_modify delay 0",
+        f"fix m1 all property/global youngsModulus peratomtype {_peratomtype(m.young for m in mats)}",
+        f"fix m2 all property/global poissonsRatio peratomtype {_peratomtype(m.poisson_ratio for m in mats)}",
+        f"fix m3 all property/global coefficientRestitution peratomtypepair "
+        f"{_peratomtypepair(sim, lambda q: q.restitution)}",
+        f"fix m4 all property/global coefficientFriction peratomtypepair {_peratomtypepair(sim, lambda q: q.friction)}",
+    ]
+    if sim.contact.rolling != "none":
+        lines.append(f"fix m5 all property/global coefficientRollingFriction peratomtypepair "
+                     f"{_peratomtypepair(sim, lambda q: q.rolling_friction)}")
+    lines += [f"pair_style gran {models}", "pair_coeff * *", f"timestep {sim.dt:.10g}"]
+    if g_mag > 0:
+        d = g / g_mag
+        lines.append(f"fix grav all gravity {g_mag:.10g} vector {d[0]:.10g} {d[1]:.10g} {d[2]:.10g}")
+    lines += _liggghts_walls(sim, models)
+    lines += [
+        "fix integr all nve/sphere",
+        "thermo_style custom step atoms ke",
+        f"thermo {max(warmup, steps, 1) * 10}",
+        "thermo_modify lost ignore norm no",
+        f"run {warmup}" if warmup > 0 else "",
+        f"run {steps}",
+        "",
+    ]
+    return "\n".join(line for line in lines if line is not None)
+
+
+def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir: Path | None = None,
+                 timeout: float = 3600.0) -> dict:
+    """Run the simulation's current state in LIGGGHTS on `ranks` MPI ranks and time the last run."""
+    mpirun = shutil.which("mpirun")
+    others_busy = others_busy_cores()
+    work = Path(tempfile.mkdtemp(prefix="dembody_liggghts_")) if keep_dir is None else keep_dir
+    work.mkdir(parents=True, exist_ok=True)
+    try:
+        write_liggghts_data(sim, work / "bed.data")
+        (work / "in.bench").write_text(liggghts_deck(sim, "bed.data", warmup, steps))
+        if mpirun:
+            cmd = [mpirun, "--oversubscribe", "-np", str(ranks)]
+            if hasattr(os, "geteuid") and os.geteuid() == 0:
+                cmd.insert(1, "--allow-run-as-root")
+        elif ranks == 1:
+            cmd = []
+        else:
+            raise RuntimeError("mpirun not found: LIGGGHTS can run on 1 rank only")
+        cmd += [binary, "-in", "in.bench", "-log", "log.liggghts", "-echo", "none"]
+        # Containers often forbid the cross-memory attach that Open MPI's shared-memory transport tries.
+        env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_MCA_btl_vader_single_copy_mechanism="none")
+        t0 = time.perf_counter()
+        out = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace",
+                             timeout=timeout, env=env)
+        wall = time.perf_counter() - t0
+        text = out.stdout + "\n" + out.stderr
+        (work / "stdout.txt").write_text(text)
+        loops = LOOP_RE.findall(text)
+        if out.returncode != 0 or not loops:
+            tail = "\n".join(text.strip().splitlines()[-25:])
+            raise RuntimeError(f"LIGGGHTS failed (rc {out.returncode}, files in {work}):\n{tail}")
+        seconds, procs, nsteps, atoms = loops[-1]
+        seconds, procs, nsteps, atoms = float(seconds), int(procs), int(nsteps), int(atoms)
+        mem = MEMORY_RE.findall(text)
+        result = {"engine": "liggghts", "particles": atoms, "ranks": procs, "steps": nsteps,
+                  "seconds": seconds, "particle_steps_per_s": atoms * nsteps / seconds,
+                  "warmup_steps": warmup, "process_wall_s": wall,
+                  "memory_mbytes_per_rank": float(mem[-1]) if mem else None,
+                  "atoms_at_start": sim.particles.count, "others_busy_cores": others_busy}
+        if "not located in any whitelist" in text:
+            result["unoptimized_contact_model"] = True  # LIGGGHTS runs a generic, slower template
+        if atoms != sim.particles.count:
+            result["warning"] = f"LIGGGHTS ended with {atoms} of {sim.particles.count} atoms (some lost)"
+        return result
+    finally:
+        if keep_dir is None:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+# ---------------------------------------------------------------------------------------------- output
+
+
+def format_rate(x: float) -> str:
+    return f"{x:,.0f}"
+
+
+def result_table(rows: list[dict]) -> list[str]:
+    """Timing rows as aligned text."""
+    out = [f"  {'engine':<9} {'setting':<10} {'particles':>9} {'steps':>6} {'seconds':>9} "
+           f"{'particle-steps/s':>17}  notes"]
+    for r in rows:
+        setting = (f"{r['threads']} thread{'s' if r['threads'] != 1 else ''}" if "threads" in r
+                   else f"{r['ranks']} rank{'s' if r['ranks'] != 1 else ''}")
+        notes = []
+        if (r.get("others_busy_cores") or 0.0) > 0.2:
+            notes.append(f"other processes busy on {r['others_busy_cores']:.1f} cores: unreliable")
+        if "rebuilds" in r:
+            notes.append(f"{r['rebuilds']} list rebuilds")
+        if r.get("memory_mbytes_per_rank"):
+            notes.append(f"{r['memory_mbytes_per_rank']:.1f} MB/rank")
+        if r.get("unoptimized_contact_model"):
+            notes.append("contact model not whitelisted (unoptimized build)")
+        if r.get("warning"):
+            notes.append(r["warning"])
+        out.append(f"  {r['engine']:<9} {setting:<10} {r['particles']:>9,} {r['steps']:>6} {r['seconds']:>9.2f} "
+                   f"{format_rate(r['particle_steps_per_s']):>17}  {'; '.join(notes)}")
+    return out
