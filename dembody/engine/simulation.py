@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dembody.engine import kernels, neighbours
+from dembody.bodies import RigidBody
+from dembody.engine import kernels, mesh_contact, neighbours
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
@@ -90,7 +91,8 @@ class Simulation:
                  gravity=(0.0, 0.0, -9.81), domain=((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0)),
                  walls: list[Wall] | None = None, skin: float | None = None,
                  deletion_regions: list[DeletionRegion] | None = None,
-                 max_impact_speed: float | None = None, allow_unsafe_time_step: bool = False) -> None:
+                 max_impact_speed: float | None = None, allow_unsafe_time_step: bool = False,
+                 bodies: list[RigidBody] | None = None) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time.step = {dt!r} is invalid; allowed: a finite value > 0 s")
         self.materials = materials
@@ -120,7 +122,13 @@ class Simulation:
         self._wall_hist = np.zeros((self.particles.capacity, self.walls.count, laws.HISTORY_SLOTS))
         self._lists_valid = False
         self._forces_valid = False
-        self._rng_seeds: list[int] = []
+        self.bodies: list[RigidBody] = []
+        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity)
+        self._mesh_contacts = np.zeros(0, np.int64)
+        self._mesh_max_overlap = np.zeros(0)
+        # Called as hook(sim, t) after the drift to set body states for the new time t (machine models).
+        self.body_state_hook = None
+        self._set_bodies(list(bodies or []))
 
     # ------------------------------------------------------------------ set-up
     def insert_spheres(self, positions, diameters, material: str, velocity=None) -> None:
@@ -148,10 +156,88 @@ class Simulation:
 
     def _grow_wall_history(self) -> None:
         cap = self.particles.capacity
+        self._mesh_slots.grow(cap)
         if self._wall_hist.shape[0] < cap:
             grown = np.zeros((cap, self.walls.count, laws.HISTORY_SLOTS))
             grown[: self._wall_hist.shape[0]] = self._wall_hist
             self._wall_hist = grown
+
+    # ------------------------------------------------------------------ bodies and meshes
+    def _set_bodies(self, bodies: list[RigidBody]) -> None:
+        names = [b.name for b in bodies]
+        if len(set(names)) != len(names):
+            raise ValueError(f"bodies: names must be unique, got {names}")
+        self.bodies = bodies
+        local, tri_body, tri_edges, tri_vertices, edge_vertices = [], [], [], [], []
+        v_off = e_off = 0
+        for b_index, body in enumerate(bodies):
+            for m in body.meshes:
+                local.append(m.vertices[m.triangles])
+                tri_body.append(np.full(m.triangle_count, b_index, np.int64))
+                tri_edges.append(m.triangle_edges + e_off)
+                tri_vertices.append(m.triangles + v_off)
+                edge_vertices.append(m.edges + v_off)
+                v_off += len(m.vertices)
+                e_off += len(m.edges)
+        self._body_material = np.array([self.materials.index(b.material) for b in bodies], np.int32)
+        if local:
+            self._tri_local = np.ascontiguousarray(np.concatenate(local))
+            self._tri_body = np.concatenate(tri_body)
+            self._tri_edges = np.ascontiguousarray(np.concatenate(tri_edges))
+            self._tri_vertices = np.ascontiguousarray(np.concatenate(tri_vertices))
+            self._edge_vertices = np.ascontiguousarray(np.concatenate(edge_vertices))
+        else:
+            self._tri_local = np.zeros((0, 3, 3))
+            self._tri_body = np.zeros(0, np.int64)
+            self._tri_edges = np.zeros((0, 3), np.int64)
+            self._tri_vertices = np.zeros((0, 3), np.int64)
+            self._edge_vertices = np.zeros((0, 2), np.int64)
+        self._tri_world = self._tri_local.copy()
+        self._mesh_scratch = mesh_contact.mesh_scratch()
+        self._body_arrays = np.zeros((4, len(bodies), 3))  # position, velocity, omega, reference point
+        self._body_force = np.zeros((len(bodies), 3))
+        self._body_torque = np.zeros((len(bodies), 3))
+        self._posed = None
+        self._tri_grid = None
+        for body in bodies:
+            body.apply_motion(self.time)
+        self._update_meshes()
+
+    def _update_meshes(self) -> None:
+        """World triangles and body arrays from the bodies' current poses; regrid when any moved."""
+        if not self.bodies:
+            return
+        poses = np.array([np.r_[b.position, b.quaternion] for b in self.bodies])
+        moved = self._posed is None or not np.array_equal(poses, self._posed)
+        for k, b in enumerate(self.bodies):
+            self._body_arrays[0, k] = b.position
+            self._body_arrays[1, k] = b.velocity
+            self._body_arrays[2, k] = b.angular_velocity
+            self._body_arrays[3, k] = b.reference_point_world()
+        if not moved and self._tri_grid is not None:
+            return
+        if len(self._tri_local):
+            for k, b in enumerate(self.bodies):
+                rows = self._tri_body == k
+                if rows.any():
+                    self._tri_world[rows] = self._tri_local[rows] @ b.rotation.T + b.position
+        self._posed = poses
+        self._tri_grid = None  # rebuilt lazily with the current largest radius
+
+    def _ensure_triangle_grid(self) -> None:
+        if self._tri_grid is not None or not len(self._tri_local):
+            return
+        r_max = float(self.particles.radius.max(initial=0.0)) if self.particles.count else 1e-3
+        origin, cell, dims = mesh_contact.grid_for_triangles(self._tri_world, max(2.0 * r_max, 1e-6))
+        start, items = mesh_contact.bin_triangles(self._tri_world, origin, cell, dims)
+        self._tri_grid = (origin, cell, dims, start, items)
+
+    def body(self, name: str) -> RigidBody:
+        """The body called `name`."""
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(f"body {name!r} is not defined; bodies: {', '.join(b.name for b in self.bodies) or 'none'}")
 
     # ------------------------------------------------------------------ time step
     def time_step_estimates(self) -> tuple[float, float]:
@@ -246,6 +332,7 @@ class Simulation:
             old_hist = np.zeros((0, laws.HISTORY_SLOTS))
         n_keep = len(order)
         self._wall_hist[:n_keep] = self._wall_hist[order]
+        self._mesh_slots.permute(order)
         p.permute(order, n_keep)
         self._offsets, self._partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order],
                                                                cell_start, dims, self.skin)
@@ -264,7 +351,10 @@ class Simulation:
         self._owner_max_overlap = np.zeros(n_keep)
         self._wall_contacts = np.zeros(n_keep, np.int64)
         self._wall_max_overlap = np.zeros(n_keep)
+        self._mesh_contacts = np.zeros(n_keep, np.int64)
+        self._mesh_max_overlap = np.zeros(n_keep)
         self._lists_valid = True
+        self._tri_grid = None if r_max * 2.0 > (self._tri_grid[1] if self._tri_grid else np.inf) else self._tri_grid
         self.rebuilds += 1
 
     def _needs_rebuild(self) -> bool:
@@ -294,6 +384,29 @@ class Simulation:
                               w.kind, w.geometry, w.motion, w.material, self._wall_hist, self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
                               p.force, p.torque, self._wall_contacts, self._wall_max_overlap)
+        if len(self._tri_local):
+            self._ensure_triangle_grid()
+            origin, cell, dims, start, items = self._tri_grid
+            ms = self._mesh_slots
+            overflow = np.zeros(1, np.int64)
+            mesh_contact.mesh_forces(
+                p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
+                self._tri_world, self._tri_body, self._tri_edges, self._tri_vertices, self._edge_vertices,
+                self._body_material, self._body_arrays[0], self._body_arrays[1], self._body_arrays[2],
+                origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point,
+                self.table, self.dt, self.normal_model, self.rolling_model, c.limit_normal_force,
+                c.epsd_damping_ratio, p.force, p.torque, self._mesh_contacts, self._mesh_max_overlap, overflow,
+                *self._mesh_scratch)
+            if overflow[0]:
+                raise RuntimeError("a particle touches more mesh features than the engine holds "
+                                   f"({mesh_contact.MESH_SLOTS} contacts, {mesh_contact.MAX_CANDIDATES} "
+                                   "candidate triangles): coarsen the mesh near the particles")
+        if self.bodies:
+            mesh_contact.body_loads(self._mesh_slots.body, self._mesh_slots.force, self._mesh_slots.point,
+                                    p.count, self._body_arrays[3], self._body_force, self._body_torque)
+            for k, b in enumerate(self.bodies):
+                b.force = self._body_force[k].copy()
+                b.torque = self._body_torque[k].copy()
         self._forces_valid = True
 
     def prepare(self) -> None:
@@ -313,6 +426,12 @@ class Simulation:
             self.step_count += 1
             self.time = self.step_count * self.dt
             self.walls.update(self.time)
+            if self.bodies:
+                for body in self.bodies:
+                    body.apply_motion(self.time)
+                if self.body_state_hook is not None:
+                    self.body_state_hook(self, self.time)
+                self._update_meshes()
             if self._needs_rebuild():
                 self.rebuild()
                 p = self.particles
@@ -334,15 +453,16 @@ class Simulation:
         max_ratio = 0.0
         contacts = 0
         if n:
-            max_ratio = float(max(self._owner_max_overlap.max(), self._wall_max_overlap.max()))
-            contacts = int(self._owner_contacts.sum() + self._wall_contacts.sum())
+            max_ratio = float(max(self._owner_max_overlap.max(), self._wall_max_overlap.max(),
+                                  self._mesh_max_overlap.max(initial=0.0)))
+            contacts = int(self._owner_contacts.sum() + self._wall_contacts.sum() + self._mesh_contacts.sum())
         return Diagnostics(time=self.time, step=self.step_count, particles=n, kinetic_energy=p.kinetic_energy(),
                            max_overlap_ratio=max_ratio, contacts=contacts, neighbour_rebuilds=self.rebuilds,
                            deleted_mass=sum(r.deleted_mass for r in self.deletion_regions))
 
     def total_wall_contacts(self) -> int:
-        """Number of particle-wall contacts at the last load evaluation."""
-        return int(self._wall_contacts.sum())
+        """Number of particle-wall contacts (analytic walls and meshes) at the last load evaluation."""
+        return int(self._wall_contacts.sum() + self._mesh_contacts.sum())
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, np.ndarray]:
@@ -360,7 +480,13 @@ class Simulation:
             "deletion/count": np.array([r.deleted_count for r in self.deletion_regions]),
             "diag/owner_contacts": self._owner_contacts, "diag/owner_max_overlap": self._owner_max_overlap,
             "diag/wall_contacts": self._wall_contacts, "diag/wall_max_overlap": self._wall_max_overlap,
+            "diag/mesh_contacts": self._mesh_contacts, "diag/mesh_max_overlap": self._mesh_max_overlap,
         })
+        for name, arr in self._mesh_slots.arrays().items():
+            d[f"mesh_slots/{name}"] = arr[:n]
+        for k, b in enumerate(self.bodies):
+            d[f"bodies/{k}/state"] = np.r_[b.position, b.quaternion, b.velocity, b.angular_velocity]
+            d[f"bodies/{k}/loads"] = np.r_[b.force, b.torque]
         return d
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
@@ -392,6 +518,17 @@ class Simulation:
         self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
         self._wall_contacts = d["diag/wall_contacts"].copy()
         self._wall_max_overlap = d["diag/wall_max_overlap"].copy()
+        self._mesh_contacts = d["diag/mesh_contacts"].copy()
+        self._mesh_max_overlap = d["diag/mesh_max_overlap"].copy()
+        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity)
+        for name, arr in self._mesh_slots.arrays().items():
+            arr[:n] = d[f"mesh_slots/{name}"]
+        for k, b in enumerate(self.bodies):
+            st = d[f"bodies/{k}/state"]
+            b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
+            b.force, b.torque = d[f"bodies/{k}/loads"][:3].copy(), d[f"bodies/{k}/loads"][3:].copy()
+        self._posed = None
+        self._update_meshes()
         self._lists_valid = True
         self.walls.update(self.time)
         # The loads of the last step are part of the particle state: no re-evaluation (it would

@@ -1,0 +1,417 @@
+"""Particle-triangle contacts of the meshes carried by rigid bodies.
+
+Broad phase: a uniform grid of triangles in world coordinates (rebuilt when a body moves); each
+particle looks up the cells its sphere overlaps, so the cost grows with the contacts rather than with
+particles x triangles. Narrow phase: the closest point on each candidate triangle, classified as face,
+edge or vertex. A sphere touching the shared edge or vertex of neighbouring triangles is counted once:
+face contacts are kept; an edge or vertex contact is dropped when it belongs to a triangle already in
+face contact, repeats a feature already kept, or points (within `SAME_SURFACE_ANGLE`) along a contact
+already kept - so a sphere on a triangulated plane feels what it feels on one plane.
+
+Contact history lives in a few slots per particle, matched from step to step by body and normal
+direction, so it is kept while a contact slides from one triangle to its neighbour.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numba
+from numba import njit, prange
+
+from dembody.physics.contact import HISTORY_SLOTS, contact_response
+
+MESH_SLOTS = 6            # mesh contacts one particle can hold at once
+MAX_CANDIDATES = 256      # triangles one particle may test in a step
+SAME_SURFACE_ANGLE = math.radians(20.0)
+SLOT_MATCH_COS = math.cos(math.radians(45.0))
+MAX_GRID_CELLS = 4_000_000
+
+FACE = 0
+EDGE = 1
+VERTEX = 2
+
+
+class MeshContactState:
+    """Per-particle mesh-contact slots (permuted with the particles)."""
+
+    def __init__(self, capacity: int) -> None:
+        self.body = -np.ones((capacity, MESH_SLOTS), np.int64)
+        self.normal = np.zeros((capacity, MESH_SLOTS, 3))
+        self.history = np.zeros((capacity, MESH_SLOTS, HISTORY_SLOTS))
+        self.force = np.zeros((capacity, MESH_SLOTS, 3))
+        self.point = np.zeros((capacity, MESH_SLOTS, 3))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The slot arrays by name."""
+        return {"body": self.body, "normal": self.normal, "history": self.history, "force": self.force,
+                "point": self.point}
+
+    def grow(self, capacity: int) -> None:
+        """Make room for `capacity` particles."""
+        for name, arr in self.arrays().items():
+            if arr.shape[0] < capacity:
+                grown = (-np.ones if name == "body" else np.zeros)((capacity,) + arr.shape[1:], arr.dtype)
+                grown[: arr.shape[0]] = arr
+                setattr(self, name, grown)
+
+    def permute(self, order: np.ndarray) -> None:
+        """Reorder the first len(order) rows as `order`."""
+        k = len(order)
+        for arr in self.arrays().values():
+            arr[:k] = arr[order]
+
+
+@njit(cache=True, inline="always")
+def closest_point_on_triangle(px, py, pz, t):
+    """Closest point of triangle t [3, 3] to p and its feature: (cx, cy, cz, kind, local index),
+    kind FACE / EDGE (0: v0-v1, 1: v1-v2, 2: v2-v0) / VERTEX (0, 1, 2). Barycentric regions as in
+    Ericson, Real-Time Collision Detection, 5.1.5."""
+    ax, ay, az = t[0, 0], t[0, 1], t[0, 2]
+    abx, aby, abz = t[1, 0] - ax, t[1, 1] - ay, t[1, 2] - az
+    acx, acy, acz = t[2, 0] - ax, t[2, 1] - ay, t[2, 2] - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    if d1 <= 0.0 and d2 <= 0.0:
+        return ax, ay, az, VERTEX, 0
+    bpx, bpy, bpz = px - t[1, 0], py - t[1, 1], pz - t[1, 2]
+    d3 = abx * bpx + aby * bpy + abz * bpz
+    d4 = acx * bpx + acy * bpy + acz * bpz
+    if d3 >= 0.0 and d4 <= d3:
+        return t[1, 0], t[1, 1], t[1, 2], VERTEX, 1
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        v = d1 / (d1 - d3)
+        return ax + v * abx, ay + v * aby, az + v * abz, EDGE, 0
+    cpx, cpy, cpz = px - t[2, 0], py - t[2, 1], pz - t[2, 2]
+    d5 = abx * cpx + aby * cpy + abz * cpz
+    d6 = acx * cpx + acy * cpy + acz * cpz
+    if d6 >= 0.0 and d5 <= d6:
+        return t[2, 0], t[2, 1], t[2, 2], VERTEX, 2
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        w = d2 / (d2 - d6)
+        return ax + w * acx, ay + w * acy, az + w * acz, EDGE, 2
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        bx, by, bz = t[1, 0], t[1, 1], t[1, 2]
+        return bx + w * (t[2, 0] - bx), by + w * (t[2, 1] - by), bz + w * (t[2, 2] - bz), EDGE, 1
+    denom = 1.0 / (va + vb + vc)
+    v = vb * denom
+    w = vc * denom
+    return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w, FACE, 0
+
+
+def grid_for_triangles(tri: np.ndarray, cell_size: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """(origin, cell size, dims) of a grid over the triangles' bounds; cells grow beyond `cell_size`
+    when the grid would exceed MAX_GRID_CELLS."""
+    lo = tri.reshape(-1, 3).min(axis=0)
+    hi = tri.reshape(-1, 3).max(axis=0)
+    size = cell_size
+    while True:
+        dims = np.maximum(1, np.floor((hi - lo) / size).astype(np.int64) + 1)
+        if np.prod(dims) <= MAX_GRID_CELLS:
+            return lo, size, dims
+        size *= 1.26
+
+
+@njit(cache=True)
+def bin_triangles(tri, origin, cell_size, dims):
+    """Cells of every triangle's bounding box: (cell_start [n_cells + 1], cell_triangles)."""
+    n_cells = dims[0] * dims[1] * dims[2]
+    counts = np.zeros(n_cells + 1, np.int64)
+    lo_c = np.empty(3, np.int64)
+    hi_c = np.empty(3, np.int64)
+    for pass_ in range(2):
+        if pass_ == 1:
+            for c in range(n_cells):
+                counts[c + 1] += counts[c]
+            fill = counts[:-1].copy()
+            items = np.empty(counts[n_cells], np.int64)
+        for k in range(tri.shape[0]):
+            for a in range(3):
+                lo = min(tri[k, 0, a], tri[k, 1, a], tri[k, 2, a])
+                hi = max(tri[k, 0, a], tri[k, 1, a], tri[k, 2, a])
+                lo_c[a] = min(max(int((lo - origin[a]) / cell_size), 0), dims[a] - 1)
+                hi_c[a] = min(max(int((hi - origin[a]) / cell_size), 0), dims[a] - 1)
+            for cz in range(lo_c[2], hi_c[2] + 1):
+                for cy in range(lo_c[1], hi_c[1] + 1):
+                    for cx in range(lo_c[0], hi_c[0] + 1):
+                        c = (cz * dims[1] + cy) * dims[0] + cx
+                        if pass_ == 0:
+                            counts[c + 1] += 1
+                        else:
+                            items[fill[c]] = k
+                            fill[c] += 1
+    return counts, items
+
+
+def mesh_scratch() -> tuple[np.ndarray, np.ndarray]:
+    """Per-thread work arrays of `mesh_forces` (integer and float), sized for all possible threads."""
+    threads = numba.config.NUMBA_NUM_THREADS
+    return (np.zeros((threads, 6, MAX_CANDIDATES), np.int64),
+            np.zeros((threads, 6, MAX_CANDIDATES)))
+
+
+@njit(cache=True, parallel=True)
+def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edges, tri_vertices, edge_vertices,
+                body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
+                cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, table, dt,
+                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio, force, torque,
+                mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float):
+    """Add the loads of all particle-triangle contacts to `force` [N] and `torque` [N m]; store each
+    kept contact's force on the particle and contact point in its slot (for the body loads)."""
+    n = x.shape[0]
+    cos_same = math.cos(SAME_SURFACE_ANGLE)
+    for i in prange(n):
+        ri = radius[i]
+        px, py, pz = x[i, 0], x[i, 1], x[i, 2]
+        lo0 = min(max(int((px - ri - origin[0]) / cell_size), 0), dims[0] - 1)
+        hi0 = min(max(int((px + ri - origin[0]) / cell_size), 0), dims[0] - 1)
+        lo1 = min(max(int((py - ri - origin[1]) / cell_size), 0), dims[1] - 1)
+        hi1 = min(max(int((py + ri - origin[1]) / cell_size), 0), dims[1] - 1)
+        lo2 = min(max(int((pz - ri - origin[2]) / cell_size), 0), dims[2] - 1)
+        hi2 = min(max(int((pz + ri - origin[2]) / cell_size), 0), dims[2] - 1)
+        near = 0
+        for cz in range(lo2, hi2 + 1):
+            for cy in range(lo1, hi1 + 1):
+                for cx in range(lo0, hi0 + 1):
+                    c = (cz * dims[1] + cy) * dims[0] + cx
+                    near += cell_start[c + 1] - cell_start[c]
+        if near == 0:  # the common case far from any mesh: no work, no contacts
+            for s in range(MESH_SLOTS):
+                slot_body[i, s] = -1
+            mesh_contacts[i] = 0
+            mesh_max_overlap[i] = 0.0
+            continue
+        tid = numba.get_thread_id()
+        seen = scratch_int[tid, 0]
+        c_tri = scratch_int[tid, 1]
+        c_kind = scratch_int[tid, 2]
+        c_feature = scratch_int[tid, 3]
+        order = scratch_int[tid, 4]
+        keep = scratch_int[tid, 5]
+        c_overlap = scratch_float[tid, 0]
+        c_nx = scratch_float[tid, 1]
+        c_ny = scratch_float[tid, 2]
+        c_nz = scratch_float[tid, 3]
+        old = scratch_float[tid, 4]  # old slots: body, normal (3), history, flattened
+        for s in range(MESH_SLOTS):
+            base = s * (4 + HISTORY_SLOTS)
+            old[base] = slot_body[i, s]
+            for a in range(3):
+                old[base + 1 + a] = slot_normal[i, s, a]
+            for h in range(HISTORY_SLOTS):
+                old[base + 4 + h] = slot_hist[i, s, h]
+            slot_body[i, s] = -1
+        n_seen = 0
+        n_cand = 0
+        for cz in range(lo2, hi2 + 1):
+            for cy in range(lo1, hi1 + 1):
+                for cx in range(lo0, hi0 + 1):
+                    c = (cz * dims[1] + cy) * dims[0] + cx
+                    for q in range(cell_start[c], cell_start[c + 1]):
+                        k = cell_triangles[q]
+                        dup = False
+                        for s in range(n_seen):
+                            if seen[s] == k:
+                                dup = True
+                                break
+                        if dup:
+                            continue
+                        if n_seen >= MAX_CANDIDATES:
+                            overflow[0] = 1
+                            continue
+                        seen[n_seen] = k
+                        n_seen += 1
+                        qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri[k])
+                        dx, dy, dz = px - qx, py - qy, pz - qz
+                        d2 = dx * dx + dy * dy + dz * dz
+                        if d2 >= ri * ri:
+                            continue
+                        d = math.sqrt(d2)
+                        if d > 1e-12 * ri:
+                            nx, ny, nz = dx / d, dy / d, dz / d
+                        else:  # centre on the triangle: use its face normal
+                            e1x = tri[k, 1, 0] - tri[k, 0, 0]
+                            e1y = tri[k, 1, 1] - tri[k, 0, 1]
+                            e1z = tri[k, 1, 2] - tri[k, 0, 2]
+                            e2x = tri[k, 2, 0] - tri[k, 0, 0]
+                            e2y = tri[k, 2, 1] - tri[k, 0, 1]
+                            e2z = tri[k, 2, 2] - tri[k, 0, 2]
+                            nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+                            nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+                            nx, ny, nz = nx / nn, ny / nn, nz / nn
+                        c_tri[n_cand] = k
+                        c_kind[n_cand] = kind
+                        if kind == FACE:
+                            c_feature[n_cand] = k
+                        elif kind == EDGE:
+                            c_feature[n_cand] = tri_edges[k, local]
+                        else:
+                            c_feature[n_cand] = tri_vertices[k, local]
+                        c_overlap[n_cand] = ri - d
+                        c_nx[n_cand] = nx
+                        c_ny[n_cand] = ny
+                        c_nz[n_cand] = nz
+                        # Insertion into `order`, deepest first (ties keep the scan order).
+                        pos = n_cand
+                        while pos > 0 and c_overlap[order[pos - 1]] < ri - d:
+                            order[pos] = order[pos - 1]
+                            pos -= 1
+                        order[pos] = n_cand
+                        keep[n_cand] = 0
+                        n_cand += 1
+        # Keep: faces (deepest first), then edges, then vertices, dropping duplicates.
+        for kind_pass in range(3):
+            for oo in range(n_cand):
+                a = order[oo]
+                if c_kind[a] != kind_pass:
+                    continue
+                ok = True
+                for bb in range(n_cand):
+                    if not keep[bb]:
+                        continue
+                    if c_kind[bb] == c_kind[a] and c_feature[bb] == c_feature[a] and c_body_eq(tri_body, c_tri, a, bb):
+                        ok = False
+                        break
+                    if kind_pass == FACE:
+                        continue
+                    if tri_body[c_tri[bb]] != tri_body[c_tri[a]]:
+                        continue
+                    dot = c_nx[a] * c_nx[bb] + c_ny[a] * c_ny[bb] + c_nz[a] * c_nz[bb]
+                    if dot > cos_same:
+                        ok = False
+                        break
+                    kb = c_tri[bb]
+                    if c_kind[bb] == FACE:
+                        if kind_pass == EDGE:
+                            for e in range(3):
+                                if tri_edges[kb, e] == c_feature[a]:
+                                    ok = False
+                        else:
+                            for e in range(3):
+                                if tri_vertices[kb, e] == c_feature[a]:
+                                    ok = False
+                    elif c_kind[bb] == EDGE and kind_pass == VERTEX:
+                        eid = c_feature[bb]
+                        if edge_vertices[eid, 0] == c_feature[a] or edge_vertices[eid, 1] == c_feature[a]:
+                            ok = False
+                    if not ok:
+                        break
+                keep[a] = 1 if ok else 0
+        # Contact law for the kept contacts, history matched by body and normal.
+        used = 0  # bit mask of old slots already matched
+        n_slot = 0
+        fx_sum = 0.0
+        fy_sum = 0.0
+        fz_sum = 0.0
+        tx_sum = 0.0
+        ty_sum = 0.0
+        tz_sum = 0.0
+        max_ratio = 0.0
+        hist_row = scratch_float[tid, 5:6, :HISTORY_SLOTS]
+        for oo in range(n_cand):
+            a = order[oo]
+            if not keep[a]:
+                continue
+            if n_slot >= MESH_SLOTS:
+                overflow[0] = 1
+                break
+            b = tri_body[c_tri[a]]
+            nx, ny, nz = c_nx[a], c_ny[a], c_nz[a]
+            best = -1
+            best_dot = SLOT_MATCH_COS
+            for s in range(MESH_SLOTS):
+                base = s * (4 + HISTORY_SLOTS)
+                if int(old[base]) == b and not (used >> s) & 1:
+                    dot = old[base + 1] * nx + old[base + 2] * ny + old[base + 3] * nz
+                    if dot > best_dot:
+                        best_dot = dot
+                        best = s
+            for h in range(HISTORY_SLOTS):
+                hist_row[0, h] = old[best * (4 + HISTORY_SLOTS) + 4 + h] if best >= 0 else 0.0
+            if best >= 0:
+                used |= 1 << best
+            overlap = c_overlap[a]
+            li = ri - 0.5 * overlap
+            cpx = px - li * nx
+            cpy = py - li * ny
+            cpz = pz - li * nz
+            ox = cpx - body_position[b, 0]
+            oy = cpy - body_position[b, 1]
+            oz = cpz - body_position[b, 2]
+            wwx, wwy, wwz = body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]
+            vwx = body_velocity[b, 0] + wwy * oz - wwz * oy
+            vwy = body_velocity[b, 1] + wwz * ox - wwx * oz
+            vwz = body_velocity[b, 2] + wwx * oy - wwy * ox
+            vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
+            viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
+            viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
+            c_x, c_y, c_z, mx, my, mz = contact_response(
+                nx, ny, nz, overlap, ri, mass[i], inertia[i] + mass[i] * ri * ri,
+                vix - vwx, viy - vwy, viz - vwz, w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
+                table[material[i], body_material[b]], hist_row, 0, dt,
+                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+            fx_sum += c_x
+            fy_sum += c_y
+            fz_sum += c_z
+            tx_sum += -li * (ny * c_z - nz * c_y) + mx
+            ty_sum += -li * (nz * c_x - nx * c_z) + my
+            tz_sum += -li * (nx * c_y - ny * c_x) + mz
+            slot_body[i, n_slot] = b
+            slot_normal[i, n_slot, 0] = nx
+            slot_normal[i, n_slot, 1] = ny
+            slot_normal[i, n_slot, 2] = nz
+            for h in range(HISTORY_SLOTS):
+                slot_hist[i, n_slot, h] = hist_row[0, h]
+            slot_force[i, n_slot, 0] = c_x
+            slot_force[i, n_slot, 1] = c_y
+            slot_force[i, n_slot, 2] = c_z
+            slot_point[i, n_slot, 0] = cpx
+            slot_point[i, n_slot, 1] = cpy
+            slot_point[i, n_slot, 2] = cpz
+            n_slot += 1
+            ratio = overlap / ri
+            if ratio > max_ratio:
+                max_ratio = ratio
+        force[i, 0] += fx_sum
+        force[i, 1] += fy_sum
+        force[i, 2] += fz_sum
+        torque[i, 0] += tx_sum
+        torque[i, 1] += ty_sum
+        torque[i, 2] += tz_sum
+        mesh_contacts[i] = n_slot
+        mesh_max_overlap[i] = max_ratio
+
+
+@njit(cache=True, inline="always")
+def c_body_eq(tri_body, c_tri, a, b):
+    """True when candidates a and b lie on the same body."""
+    return tri_body[c_tri[a]] == tri_body[c_tri[b]]
+
+
+@njit(cache=True)
+def body_loads(slot_body, slot_force, slot_point, n, reference_points, body_force, body_torque):
+    """Force [N] on each body (minus the particles' contact forces) and torque [N m] about its
+    reference point, summed over particles in a fixed order."""
+    body_force[:] = 0.0
+    body_torque[:] = 0.0
+    for i in range(n):
+        for s in range(slot_body.shape[1]):
+            b = slot_body[i, s]
+            if b < 0:
+                continue
+            fx, fy, fz = -slot_force[i, s, 0], -slot_force[i, s, 1], -slot_force[i, s, 2]
+            rx = slot_point[i, s, 0] - reference_points[b, 0]
+            ry = slot_point[i, s, 1] - reference_points[b, 1]
+            rz = slot_point[i, s, 2] - reference_points[b, 2]
+            body_force[b, 0] += fx
+            body_force[b, 1] += fy
+            body_force[b, 2] += fz
+            body_torque[b, 0] += ry * fz - rz * fy
+            body_torque[b, 1] += rz * fx - rx * fz
+            body_torque[b, 2] += rx * fy - ry * fx
