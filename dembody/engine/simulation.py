@@ -22,7 +22,7 @@ from dembody.engine import kernels, mesh_contact, neighbours
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
-from dembody.particles.insertion import Region, diameters_for_target, pack_region
+from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
 from dembody.particles.state import ParticleState
 from dembody.physics import contact as laws
 from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, hertz_contact_time,
@@ -66,7 +66,8 @@ class Diagnostics:
     max_overlap_ratio: float       # max overlap / radius
     contacts: int                  # particle-particle + particle-wall contacts
     neighbour_rebuilds: int
-    deleted_mass: float            # kg, cumulative
+    deleted_mass: float            # kg, cumulative, in deletion regions
+    inserted_mass: float = 0.0     # kg, cumulative, by rate insertions
 
 
 @dataclass
@@ -92,7 +93,7 @@ class Simulation:
                  walls: list[Wall] | None = None, skin: float | None = None,
                  deletion_regions: list[DeletionRegion] | None = None,
                  max_impact_speed: float | None = None, allow_unsafe_time_step: bool = False,
-                 bodies: list[RigidBody] | None = None) -> None:
+                 bodies: list[RigidBody] | None = None, insertions: list[RateInsertion] | None = None) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time.step = {dt!r} is invalid; allowed: a finite value > 0 s")
         self.materials = materials
@@ -121,7 +122,11 @@ class Simulation:
         self.lost_count = 0
         self._wall_hist = np.zeros((self.particles.capacity, self.walls.count, laws.HISTORY_SLOTS))
         self._lists_valid = False
+        self._rebuild_due = False
         self._forces_valid = False
+        self.insertions = list(insertions or [])
+        for ins in self.insertions:
+            materials.index(ins.material)
         self.bodies: list[RigidBody] = []
         self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity)
         self._mesh_contacts = np.zeros(0, np.int64)
@@ -135,9 +140,14 @@ class Simulation:
         """Add spheres at `positions` [m] with `diameters` [m] of `material` (name)."""
         k = self.materials.index(material)
         density = self.materials.materials[k].density
-        self.particles.add_spheres(positions, 0.5 * np.asarray(diameters, float), density, k, velocity)
+        first = self.particles.count
+        rows = self.particles.add_spheres(positions, 0.5 * np.asarray(diameters, float), density, k, velocity)
         self._grow_wall_history()
-        self._lists_valid = False
+        # Rows may hold data of deleted particles: the new ones start without contacts.
+        self._wall_hist[first:self.particles.count] = 0.0
+        for name, arr in self._mesh_slots.arrays().items():
+            arr[first:self.particles.count] = -1 if name == "body" else 0.0
+        self._rebuild_due = len(rows) > 0 or self._rebuild_due
         self._forces_valid = False
 
     def insert_packed(self, region: Region, distribution: SizeDistribution, material: str, seed: int = 1,
@@ -322,6 +332,7 @@ class Simulation:
         cells = neighbours.cell_indices(x, origin, cell_size, dims)
         order, cell_start = neighbours.counting_sort(cells, keep, int(np.prod(dims)))
 
+        n_listed = len(self._offsets) - 1 if self._lists_valid else 0
         if self._lists_valid:
             old_offsets = self._offsets
             old_partner_ids = p.ids[self._partners]
@@ -337,7 +348,7 @@ class Simulation:
         self._offsets, self._partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order],
                                                                cell_start, dims, self.skin)
         self._pair_hist = np.zeros((len(self._partners), laws.HISTORY_SLOTS))
-        old_row_of = order if self._lists_valid else -np.ones(n_keep, np.int64)
+        old_row_of = np.where(order < n_listed, order, -1)  # inserted particles have no old row
         neighbours.transfer_history(old_row_of, self._offsets, self._partners, p.ids, old_offsets,
                                     old_partner_ids, old_hist, self._pair_hist)
         self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n_keep)
@@ -354,11 +365,12 @@ class Simulation:
         self._mesh_contacts = np.zeros(n_keep, np.int64)
         self._mesh_max_overlap = np.zeros(n_keep)
         self._lists_valid = True
+        self._rebuild_due = False
         self._tri_grid = None if r_max * 2.0 > (self._tri_grid[1] if self._tri_grid else np.inf) else self._tri_grid
         self.rebuilds += 1
 
     def _needs_rebuild(self) -> bool:
-        if not self._lists_valid:
+        if not self._lists_valid or self._rebuild_due:
             return True
         if self.particles.count and self._displacement2.max() > (0.5 * self.skin) ** 2:
             return True
@@ -411,8 +423,9 @@ class Simulation:
 
     def prepare(self) -> None:
         """Build lists and loads for the current state (done by the first step if needed)."""
-        if not self._lists_valid:
+        if not self._lists_valid or self._rebuild_due:
             self.rebuild()
+            self._forces_valid = False
         if not self._forces_valid:
             self.compute_forces()
 
@@ -432,11 +445,21 @@ class Simulation:
                 if self.body_state_hook is not None:
                     self.body_state_hook(self, self.time)
                 self._update_meshes()
+            for ins in self.insertions:
+                if ins.due(self.time):
+                    self._insert_batch(ins)
             if self._needs_rebuild():
                 self.rebuild()
                 p = self.particles
             self.compute_forces()
             kernels.kick(p.velocity, p.angular_velocity, p.force, p.torque, p.mass, p.inertia, self.dt)
+
+    def _insert_batch(self, ins: RateInsertion) -> None:
+        density = self.materials.materials[self.materials.index(ins.material)].density
+        positions, d = ins.batch(self.time, density, self.particles.position, self.particles.radius)
+        if len(d):
+            self.insert_spheres(positions, d, ins.material, np.broadcast_to(np.asarray(ins.velocity, float),
+                                                                         positions.shape))
 
     def force_rebuild(self) -> None:
         """Rebuild the neighbour list now (history is carried over; the loads of the current step
@@ -458,7 +481,8 @@ class Simulation:
             contacts = int(self._owner_contacts.sum() + self._wall_contacts.sum() + self._mesh_contacts.sum())
         return Diagnostics(time=self.time, step=self.step_count, particles=n, kinetic_energy=p.kinetic_energy(),
                            max_overlap_ratio=max_ratio, contacts=contacts, neighbour_rebuilds=self.rebuilds,
-                           deleted_mass=sum(r.deleted_mass for r in self.deletion_regions))
+                           deleted_mass=sum(r.deleted_mass for r in self.deletion_regions),
+                           inserted_mass=sum(i.inserted_mass for i in self.insertions))
 
     def total_wall_contacts(self) -> int:
         """Number of particle-wall contacts (analytic walls and meshes) at the last load evaluation."""
@@ -484,6 +508,8 @@ class Simulation:
         })
         for name, arr in self._mesh_slots.arrays().items():
             d[f"mesh_slots/{name}"] = arr[:n]
+        d["insertions/state"] = np.array([[i.inserted_mass, i.inserted_count, i.batches] for i in self.insertions],
+                                         dtype=float).reshape(-1, 3)
         for k, b in enumerate(self.bodies):
             d[f"bodies/{k}/state"] = np.r_[b.position, b.quaternion, b.velocity, b.angular_velocity]
             d[f"bodies/{k}/loads"] = np.r_[b.force, b.torque]
@@ -527,9 +553,12 @@ class Simulation:
             st = d[f"bodies/{k}/state"]
             b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
             b.force, b.torque = d[f"bodies/{k}/loads"][:3].copy(), d[f"bodies/{k}/loads"][3:].copy()
+        for ins, row in zip(self.insertions, d["insertions/state"]):
+            ins.inserted_mass, ins.inserted_count, ins.batches = float(row[0]), int(row[1]), int(row[2])
         self._posed = None
         self._update_meshes()
         self._lists_valid = True
+        self._rebuild_due = False
         self.walls.update(self.time)
         # The loads of the last step are part of the particle state: no re-evaluation (it would
         # advance the tangential history a second time).

@@ -191,10 +191,11 @@ def _pack(radii, kind, lo, hi, cyl_cx, cyl_cy, cyl_r, existing_x, existing_r, se
 
 
 def pack_region(region: Region, diameters: np.ndarray, seed: int, existing_positions: np.ndarray,
-                existing_radii: np.ndarray, max_attempts: int = 5000) -> np.ndarray:
+                existing_radii: np.ndarray, max_attempts: int = 5000, allow_partial: bool = False):
     """Non-overlapping random positions [m] for spheres of `diameters` [m] fully inside `region`,
     not overlapping the existing spheres. Larger spheres are placed first (their order in the result
-    follows the input). Raises ValueError when the region is too small."""
+    follows the input). Raises ValueError when the region is too small; with `allow_partial` returns
+    (positions, placed mask) instead, placing what fits."""
     radii = 0.5 * np.asarray(diameters, float)
     lo, hi = region.bounds()
     if np.any(2 * radii.max(initial=0.0) > hi - lo):
@@ -208,6 +209,14 @@ def pack_region(region: Region, diameters: np.ndarray, seed: int, existing_posit
     pos_sorted, placed = _pack(radii[order], kind, lo, hi, cx, cy, cr,
                                np.ascontiguousarray(existing_positions, dtype=np.float64).reshape(-1, 3),
                                np.ascontiguousarray(existing_radii, dtype=np.float64), int(seed), int(max_attempts))
+    if allow_partial:
+        mask_sorted = np.zeros(len(radii), bool)
+        mask_sorted[:placed] = True
+        positions = np.empty_like(pos_sorted)
+        positions[order] = pos_sorted
+        mask = np.empty(len(radii), bool)
+        mask[order] = mask_sorted
+        return positions[mask], mask
     if placed < len(radii):
         solid = np.sum(4.0 / 3.0 * np.pi * radii ** 3)
         volume = np.prod(hi - lo)
@@ -218,3 +227,71 @@ def pack_region(region: Region, diameters: np.ndarray, seed: int, existing_posit
     positions = np.empty_like(pos_sorted)
     positions[order] = pos_sorted
     return positions
+
+
+@dataclass
+class RateInsertion:
+    """Particles inserted at a mass flow [kg/s] with an initial `velocity` [m/s] into a box `region`
+    (for a feed chute: a thin box over the chute's mouth), from `start` to `end` [s], in batches every
+    `interval` [s]. Mass that does not fit in a batch (region crowded) is owed to the next one."""
+
+    region: RegionBox
+    distribution: SizeDistribution
+    material: str
+    mass_flow: float
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    start: float = 0.0
+    end: float = float("inf")
+    interval: float | None = None
+    seed: int = 1
+    name: str = "insertion"
+    inserted_mass: float = 0.0
+    inserted_count: int = 0
+    batches: int = 0
+
+    def __post_init__(self) -> None:
+        if not (self.mass_flow > 0 and np.isfinite(self.mass_flow)):
+            raise ValueError(f"insertion '{self.name}': mass_flow = {self.mass_flow!r} is invalid; allowed: > 0 kg/s")
+        if self.interval is None:
+            # A batch fills the region's depth along the velocity, or 10 ms at rest.
+            lo, hi = self.region.bounds()
+            speed = float(np.linalg.norm(self.velocity))
+            if speed > 0:
+                direction = np.abs(np.asarray(self.velocity, float)) / speed
+                depth = float(np.min((hi - lo)[direction > 0.5])) if np.any(direction > 0.5) else float(np.min(hi - lo))
+                self.interval = max(depth / speed, 1e-4)
+            else:
+                self.interval = 0.01
+        if not self.interval > 0:
+            raise ValueError(f"insertion '{self.name}': interval = {self.interval!r} is invalid; allowed: > 0 s")
+
+    def due(self, t: float) -> bool:
+        """True when a batch is due at time t [s]."""
+        if t < self.start - 1e-12 or t > self.end + 1e-12:
+            return False
+        return t >= self.start + self.batches * self.interval - 1e-12
+
+    def batch(self, t: float, density: float, existing_positions: np.ndarray, existing_radii: np.ndarray):
+        """(positions [m], diameters [m]) of the batch due at t: the mass owed up to t + interval."""
+        horizon = min(t + self.interval, self.end) if np.isfinite(self.end) else t + self.interval
+        owed = self.mass_flow * (horizon - self.start) - self.inserted_mass
+        self.batches += 1
+        rng = np.random.default_rng([self.seed, self.batches])
+        if owed <= 0:
+            return np.zeros((0, 3)), np.zeros(0)
+        d = self.distribution.sample(rng, max(1, int(owed / (density * self.distribution.mean_volume())) + 8))
+        mass = density * np.pi / 6.0 * d ** 3
+        # Take particles while the total stays nearest the owed mass.
+        cum = np.cumsum(mass)
+        k = int(np.searchsorted(cum, owed))
+        if k < len(d) and abs(cum[k] - owed) < abs((cum[k - 1] if k > 0 else 0.0) - owed):
+            k += 1
+        d = d[:k]
+        if len(d) == 0:
+            return np.zeros((0, 3)), np.zeros(0)
+        positions, placed = pack_region(self.region, d, int(rng.integers(2**31)), existing_positions, existing_radii,
+                                        max_attempts=200, allow_partial=True)
+        d = d[placed]
+        self.inserted_mass += float(np.sum(density * np.pi / 6.0 * d ** 3))
+        self.inserted_count += len(d)
+        return positions, d
