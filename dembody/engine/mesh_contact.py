@@ -52,7 +52,7 @@ class MeshContactState:
         """Make room for `capacity` particles."""
         for name, arr in self.arrays().items():
             if arr.shape[0] < capacity:
-                grown = (-np.ones if name == "body" else np.zeros)((capacity,) + arr.shape[1:], arr.dtype)
+                grown = np.full((capacity,) + arr.shape[1:], -1 if name == "body" else 0, arr.dtype)
                 grown[: arr.shape[0]] = arr
                 setattr(self, name, grown)
 

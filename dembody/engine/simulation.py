@@ -207,6 +207,8 @@ class Simulation:
         self._body_arrays = np.zeros((4, len(bodies), 3))  # position, velocity, omega, reference point
         self._body_force = np.zeros((len(bodies), 3))
         self._body_torque = np.zeros((len(bodies), 3))
+        self._body_load_sum = np.zeros((len(bodies), 6))
+        self._body_load_steps = 0
         self._posed = None
         self._tri_grid = None
         for body in bodies:
@@ -241,6 +243,13 @@ class Simulation:
         origin, cell, dims = mesh_contact.grid_for_triangles(self._tri_world, max(2.0 * r_max, 1e-6))
         start, items = mesh_contact.bin_triangles(self._tri_world, origin, cell, dims)
         self._tri_grid = (origin, cell, dims, start, items)
+
+    def take_mean_body_loads(self) -> np.ndarray:
+        """Mean force [N] and torque [N m] of each body [B, 6] over the steps since the last call."""
+        mean = self._body_load_sum / max(self._body_load_steps, 1)
+        self._body_load_sum[:] = 0.0
+        self._body_load_steps = 0
+        return mean
 
     def body(self, name: str) -> RigidBody:
         """The body called `name`."""
@@ -419,6 +428,9 @@ class Simulation:
             for k, b in enumerate(self.bodies):
                 b.force = self._body_force[k].copy()
                 b.torque = self._body_torque[k].copy()
+            self._body_load_sum[:, :3] += self._body_force
+            self._body_load_sum[:, 3:] += self._body_torque
+            self._body_load_steps += 1
         self._forces_valid = True
 
     def prepare(self) -> None:
@@ -513,6 +525,8 @@ class Simulation:
         for k, b in enumerate(self.bodies):
             d[f"bodies/{k}/state"] = np.r_[b.position, b.quaternion, b.velocity, b.angular_velocity]
             d[f"bodies/{k}/loads"] = np.r_[b.force, b.torque]
+        d["bodies/load_sum"] = self._body_load_sum.copy()
+        d["bodies/load_steps"] = np.array(self._body_load_steps)
         return d
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
@@ -553,6 +567,8 @@ class Simulation:
             st = d[f"bodies/{k}/state"]
             b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
             b.force, b.torque = d[f"bodies/{k}/loads"][:3].copy(), d[f"bodies/{k}/loads"][3:].copy()
+        self._body_load_sum = d["bodies/load_sum"].copy()
+        self._body_load_steps = int(d["bodies/load_steps"])
         for ins, row in zip(self.insertions, d["insertions/state"]):
             ins.inserted_mass, ins.inserted_count, ins.batches = float(row[0]), int(row[1]), int(row[2])
         self._posed = None

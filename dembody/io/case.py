@@ -11,11 +11,14 @@ from typing import Annotated, Literal, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid, MotionSuperposition, RigidBody
 from dembody.engine.simulation import ContactSettings, DeletionRegion, Simulation
+from dembody.geometry import mesh as meshes
+from dembody.geometry.rotation import axis_angle_matrix, matrix_to_quaternion
 from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
 from dembody.materials import FRICTION_MAX, PRESETS, Material, MaterialTable, PairOverride, preset
 from dembody.particles.distributions import SizeFixed, SizeSieve, SizeUniform
-from dembody.particles.insertion import RegionBox, RegionCylinder
+from dembody.particles.insertion import RateInsertion, RegionBox, RegionCylinder
 
 Vector = tuple[float, float, float]
 
@@ -284,6 +287,195 @@ class DeletionSpec(Strict):
     region: RegionSpec
 
 
+# ---------------------------------------------------------------- bodies, meshes, motions
+class Placement(Strict):
+    """Where a mesh sits in its body: rotation by `angle` [deg] about `axis`, then `offset` [m]."""
+
+    offset: Vector = (0.0, 0.0, 0.0)
+    axis: Vector = (0.0, 0.0, 1.0)
+    angle: float = 0.0
+
+    def apply(self, m: meshes.TriangleMesh) -> meshes.TriangleMesh:
+        if self.angle == 0.0 and self.offset == (0.0, 0.0, 0.0):
+            return m
+        return m.transformed(axis_angle_matrix(self.axis, math.radians(self.angle)), self.offset)
+
+
+class StlMeshSpec(Placement):
+    """A mesh from an STL file (binary or ASCII); `scale` multiplies its coordinates (0.001 for mm)."""
+
+    type: Literal["stl"]
+    path: str
+    scale: float = Field(1.0, gt=0)
+
+    def build(self) -> meshes.TriangleMesh:
+        return self.apply(meshes.load_stl(self.path, self.scale))
+
+
+class PlateMeshSpec(Placement):
+    """Plate in the body's x-y plane, centred, normal +z."""
+
+    type: Literal["plate"]
+    size: tuple[float, float]
+    divisions: tuple[int, int] = (1, 1)
+
+    def build(self) -> meshes.TriangleMesh:
+        return self.apply(meshes.plate(self.size[0], self.size[1], self.divisions))
+
+
+class BoxMeshSpec(Placement):
+    """Closed box centred at the body origin."""
+
+    type: Literal["box"]
+    size: Vector
+
+    def build(self) -> meshes.TriangleMesh:
+        return self.apply(meshes.box(self.size))
+
+
+class CylinderMeshSpec(Placement):
+    """Cylinder shell about the body z axis."""
+
+    type: Literal["cylinder"]
+    radius: float = Field(gt=0)
+    length: float = Field(gt=0)
+    segments: int = Field(48, ge=3)
+    caps: bool = False
+
+    def build(self) -> meshes.TriangleMesh:
+        return self.apply(meshes.cylinder(self.radius, self.length, self.segments, self.caps))
+
+
+class DrumMeshSpec(Placement):
+    """Closed drum about the body z axis with radial lifters inside."""
+
+    type: Literal["drum"]
+    radius: float = Field(gt=0)
+    length: float = Field(gt=0)
+    lifters: int = Field(4, ge=0)
+    lifter_height: float = Field(0.0, ge=0)
+    segments: int = Field(64, ge=3)
+
+    def build(self) -> meshes.TriangleMesh:
+        return self.apply(meshes.drum(self.radius, self.length, self.lifters, self.lifter_height, self.segments))
+
+
+class ChuteMeshSpec(Placement):
+    """Open chute along the body x axis."""
+
+    type: Literal["chute"]
+    width: float = Field(gt=0)
+    length: float = Field(gt=0)
+    wall_height: float = Field(gt=0)
+
+    def build(self) -> meshes.TriangleMesh:
+        return self.apply(meshes.chute(self.width, self.length, self.wall_height))
+
+
+MeshSpec = Annotated[Union[StlMeshSpec, PlateMeshSpec, BoxMeshSpec, CylinderMeshSpec, DrumMeshSpec, ChuteMeshSpec],
+                     Field(discriminator="type")]
+
+
+class LinearMotionSpec(Strict):
+    """Constant translation [m/s] from `start` [s]."""
+
+    type: Literal["linear"]
+    velocity: Vector
+    start: float = Field(0.0, ge=0)
+
+    def build(self):
+        return MotionLinear(self.velocity, self.start)
+
+
+class RotationMotionSpec(Strict):
+    """Rotation about `axis` through `point` [m] at `angular_speed` [rad/s] (or `rpm`)."""
+
+    type: Literal["rotation"]
+    axis: Vector
+    point: Vector = (0.0, 0.0, 0.0)
+    angular_speed: float | None = None
+    rpm: float | None = None
+    start: float = Field(0.0, ge=0)
+
+    @model_validator(mode="after")
+    def _one_speed(self) -> "RotationMotionSpec":
+        if (self.angular_speed is None) == (self.rpm is None):
+            raise ValueError("give exactly one of angular_speed [rad/s] or rpm")
+        return self
+
+    def build(self):
+        w = self.angular_speed if self.angular_speed is not None else self.rpm * 2 * math.pi / 60.0
+        return MotionRotation(self.axis, self.point, w, self.start)
+
+
+class SinusoidMotionSpec(Strict):
+    """Translation amplitude [m] x (sin(2 pi f t + phase) - sin(phase))."""
+
+    type: Literal["sinusoid"]
+    amplitude: Vector
+    frequency: float = Field(gt=0)
+    phase: float = 0.0
+
+    def build(self):
+        return MotionSinusoid(self.amplitude, self.frequency, self.phase)
+
+
+ElementaryMotion = Annotated[Union[LinearMotionSpec, RotationMotionSpec, SinusoidMotionSpec], Field(discriminator="type")]
+
+
+class SuperpositionMotionSpec(Strict):
+    """Motions applied one after the other."""
+
+    type: Literal["superposition"]
+    motions: list[ElementaryMotion] = Field(min_length=1)
+
+    def build(self):
+        return MotionSuperposition([m.build() for m in self.motions])
+
+
+BodyMotionSpec = Annotated[Union[LinearMotionSpec, RotationMotionSpec, SinusoidMotionSpec, SuperpositionMotionSpec],
+                           Field(discriminator="type")]
+
+
+class BodySpec(Strict):
+    """A rigid body with meshes: initial pose (rotation `angle` [deg] about `axis`, then `position` [m]),
+    a reference point in the body frame [m], an optional prescribed motion."""
+
+    name: str
+    material: str
+    meshes: list[MeshSpec] = Field(min_length=1)
+    position: Vector = (0.0, 0.0, 0.0)
+    axis: Vector = (0.0, 0.0, 1.0)
+    angle: float = 0.0
+    reference_point: Vector = (0.0, 0.0, 0.0)
+    motion: BodyMotionSpec | None = None
+
+    def build(self) -> RigidBody:
+        q = matrix_to_quaternion(axis_angle_matrix(self.axis, math.radians(self.angle)))
+        return RigidBody(self.name, [m.build() for m in self.meshes], self.material, position=self.position,
+                         quaternion=q, reference_point=self.reference_point,
+                         motion=self.motion.build() if self.motion else None)
+
+
+class RateInsertionSpec(Strict):
+    """Particles inserted at a mass flow [kg/s] with an initial velocity [m/s] in a box region."""
+
+    name: str = "insertion"
+    material: str
+    size: SizeSpec
+    region: BoxRegionSpec
+    mass_flow: float = Field(gt=0)
+    velocity: Vector = (0.0, 0.0, 0.0)
+    start: float = Field(0.0, ge=0)
+    end: float = math.inf
+    interval: float | None = Field(None, gt=0)
+    seed: int = 1
+
+    def build(self) -> RateInsertion:
+        return RateInsertion(self.region.build(), self.size.build(), self.material, self.mass_flow, self.velocity,
+                             self.start, self.end, self.interval, self.seed, self.name)
+
+
 # ---------------------------------------------------------------- run control
 class DomainSpec(Strict):
     """Simulation box [m]; particles leaving it are removed and counted as lost."""
@@ -332,7 +524,9 @@ class Case(Strict):
     interactions: list[InteractionSpec] = []
     contact: ContactSpec = ContactSpec()
     particles: list[InsertionSpec] = []
+    insertions: list[RateInsertionSpec] = []
     walls: list[WallSpec] = []
+    bodies: list[BodySpec] = []
     deletion: list[DeletionSpec] = []
     time: TimeSpec
     output: OutputSpec = OutputSpec()
@@ -345,6 +539,8 @@ class Case(Strict):
         used = [("particles", k, p.material) for k, p in enumerate(self.particles)]
         used += [("walls", k, w.material) for k, w in enumerate(self.walls)]
         used += [("interactions", k, m) for k, i in enumerate(self.interactions) for m in i.materials]
+        used += [("bodies", k, b.material) for k, b in enumerate(self.bodies)]
+        used += [("insertions", k, i.material) for k, i in enumerate(self.insertions)]
         for section, k, name in used:
             if name not in names:
                 raise ValueError(f"{section}.{k}.material: {name!r} is not defined; defined materials: "
@@ -383,6 +579,16 @@ def parse_case(data: dict, source: str = "case") -> Case:
     return case
 
 
+def _resolve_mesh_paths(data, base: Path) -> None:
+    # STL paths in a case are relative to the case file.
+    if not isinstance(data, dict):
+        return
+    for body in data.get("bodies") or []:
+        for m in (body.get("meshes") or []) if isinstance(body, dict) else []:
+            if isinstance(m, dict) and m.get("type") == "stl" and isinstance(m.get("path"), str):
+                m["path"] = str((base / m["path"]).resolve()) if not Path(m["path"]).is_absolute() else m["path"]
+
+
 def load_case(path: str | Path) -> Case:
     """Read and validate a YAML (.yaml/.yml) or TOML (.toml) case file."""
     path = Path(path)
@@ -393,7 +599,15 @@ def load_case(path: str | Path) -> Case:
         data = tomllib.loads(text) if path.suffix == ".toml" else yaml.safe_load(text)
     except (yaml.YAMLError, tomllib.TOMLDecodeError) as err:
         raise CaseError(f"{path}: not valid {'TOML' if path.suffix == '.toml' else 'YAML'}: {err}") from None
+    _resolve_mesh_paths(data, path.parent)
     return parse_case(data, str(path))
+
+
+def _build_body(k: int, spec: BodySpec) -> RigidBody:
+    try:
+        return spec.build()
+    except ValueError as err:
+        raise CaseError(f"bodies.{k} ('{spec.name}'): {err}") from None
 
 
 def build_simulation(case: Case, insert: bool = True) -> Simulation:
@@ -417,7 +631,9 @@ def build_simulation(case: Case, insert: bool = True) -> Simulation:
                          skin=case.neighbour.skin,
                          deletion_regions=[DeletionRegion(d.region.build(), d.name) for d in case.deletion],
                          max_impact_speed=case.time.max_impact_speed,
-                         allow_unsafe_time_step=case.time.allow_unsafe_step)
+                         allow_unsafe_time_step=case.time.allow_unsafe_step,
+                         bodies=[_build_body(k, b) for k, b in enumerate(case.bodies)],
+                         insertions=[i.build() for i in case.insertions])
         for k, ins in enumerate(case.particles if insert else []):
             try:
                 sim.insert_packed(ins.region.build(), ins.size.build(), ins.material, seed=ins.seed, count=ins.count,

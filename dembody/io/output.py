@@ -63,12 +63,45 @@ def read_collection(path: str | Path) -> list[tuple[float, str]]:
     return [(float(d.get("timestep")), d.get("file")) for d in root.iter("DataSet")]
 
 
+def write_meshes_vtk(sim: Simulation, path: str | Path) -> None:
+    """All body meshes in their current world position as one VTK grid of triangles (.vtu), with the
+    body index as cell data."""
+    tri = sim._tri_world
+    n = len(tri)
+    mesh = meshio.Mesh(points=tri.reshape(-1, 3), cells=[("triangle", np.arange(3 * n, dtype=np.int64).reshape(-1, 3))],
+                       cell_data={"body": [sim._tri_body.astype(np.int32)]})
+    path = Path(path)
+    tmp = temporary_sibling(path, ".vtu")
+    try:
+        meshio.write(tmp, mesh, file_format="vtu")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+BODY_COLUMNS = ["time", "step", "body", "fx", "fy", "fz", "tx", "ty", "tz", "mean_fx", "mean_fy", "mean_fz",
+                "mean_tx", "mean_ty", "mean_tz", "ref_x", "ref_y", "ref_z"]
+
+
+def body_rows(sim: Simulation) -> list[dict]:
+    """One row per body: loads now and mean since the last output (torques about the reference point)."""
+    mean = sim.take_mean_body_loads()
+    rows = []
+    for k, b in enumerate(sim.bodies):
+        ref = b.reference_point_world()
+        values = [sim.time, sim.step_count, b.name, *b.force, *b.torque, *mean[k], *ref]
+        rows.append(dict(zip(BODY_COLUMNS, values)))
+    return rows
+
+
 class TimeSeries:
-    """The run's time-series CSV (one row per output), rewritten atomically on every append so a
+    """A run's CSV file (one row per output and item), rewritten atomically on every append so a
     crash never leaves a torn line."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, columns: list[str] | None = None) -> None:
         self.path = Path(path)
+        self.columns = columns or TIMESERIES_COLUMNS
         self.rows: list[dict] = []
 
     def load(self, up_to_step: int | None = None) -> None:
@@ -80,11 +113,11 @@ class TimeSeries:
                 if up_to_step is None or int(row["step"]) <= up_to_step:
                     self.rows.append(row)
 
-    def append(self, d: Diagnostics) -> None:
-        """Add one row and rewrite the file."""
-        self.rows.append(asdict(d))
+    def append(self, d: Diagnostics | list[dict]) -> None:
+        """Add a row (diagnostics) or rows (dicts) and rewrite the file."""
+        self.rows.extend(d if isinstance(d, list) else [asdict(d)])
         buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=TIMESERIES_COLUMNS, lineterminator="\n")
+        writer = csv.DictWriter(buf, fieldnames=self.columns, lineterminator="\n")
         writer.writeheader()
         for row in self.rows:
             writer.writerow(row)

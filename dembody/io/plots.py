@@ -48,8 +48,11 @@ def plot_timeseries(run_dir: str | Path, path: str | Path | None = None) -> Path
     axes[1, 1].plot(t, col("particles"), label="particles in the domain")
     axes[1, 1].set_ylabel("particles [-]")
     ax2 = axes[1, 1].twinx()
-    ax2.plot(t, col("deleted_mass"), color="tab:red")
-    ax2.set_ylabel("mass removed [kg]", color="tab:red")
+    ax2.plot(t, col("deleted_mass"), color="tab:red", label="removed")
+    if "inserted_mass" in rows[0]:
+        ax2.plot(t, col("inserted_mass"), color="tab:green", label="inserted")
+    ax2.set_ylabel("mass inserted / removed [kg]")
+    ax2.legend(loc="center right", fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel("time [s]")
     for ax in axes.flat:

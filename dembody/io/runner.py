@@ -6,6 +6,8 @@ Output folder layout:
   timeseries.csv      one row per output (time, particles, kinetic energy, overlap, contacts, rebuilds)
   timeseries.png      plot of the time series
   particles.pvd       ParaView collection of particles/particles_NNNNNNNNN.vtu
+  meshes.pvd          ParaView collection of meshes/meshes_NNNNNNNNN.vtu (bodies in their current pose)
+  bodies.csv          per output and body: force and torque about its reference point, now and mean
   checkpoints/        checkpoint_NNNNNNNNN.npz (exact restart)
 """
 
@@ -27,8 +29,9 @@ from dembody.engine.simulation import Simulation
 from dembody.io.case import Case, build_simulation
 from dembody.io.plots import plot_timeseries
 from dembody.io.files import OutputError, atomic_write_text, check_writable_folder, ensure_writable_folder
-from dembody.io.output import (TimeSeries, latest_checkpoint, read_checkpoint, read_collection, write_checkpoint,
-                               write_collection, write_particles_vtk)
+from dembody.io.output import (BODY_COLUMNS, TimeSeries, body_rows, latest_checkpoint, read_checkpoint,
+                               read_collection, write_checkpoint, write_collection, write_meshes_vtk,
+                               write_particles_vtk)
 
 
 def case_digest(case: Case) -> str:
@@ -98,11 +101,11 @@ def prepare_output(out_dir: Path, overwrite: bool) -> Path:
     """Create the output folders; with `overwrite`, remove the files of the earlier run first."""
     out_dir = ensure_writable_folder(out_dir)
     if overwrite:
-        for pattern in ("checkpoints/checkpoint_*.npz", "particles/particles_*.vtu", "timeseries.csv",
-                        "particles.pvd", "run.json"):
+        for pattern in ("checkpoints/checkpoint_*.npz", "particles/particles_*.vtu", "meshes/meshes_*.vtu",
+                        "timeseries.csv", "bodies.csv", "particles.pvd", "meshes.pvd", "run.json"):
             for old in out_dir.glob(pattern):
                 old.unlink()
-    for sub in ("particles", "checkpoints"):
+    for sub in ("particles", "meshes", "checkpoints"):
         ensure_writable_folder(out_dir / sub)
     return out_dir
 
@@ -126,6 +129,7 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         raise ValueError(f"until = {end_time} is invalid; allowed: > 0 s")
     resumed_from = None
     timeseries = TimeSeries(out_dir / "timeseries.csv")
+    body_series = TimeSeries(out_dir / "bodies.csv", BODY_COLUMNS)
     if restart:
         checkpoint = latest_checkpoint(out_dir / "checkpoints")
         if checkpoint is None:
@@ -139,11 +143,14 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         prepare_output(out_dir, overwrite=False)
         resumed_from = checkpoint
         timeseries.load(up_to_step=sim.step_count)
+        body_series.load(up_to_step=sim.step_count)
         collection = [(t, f) for t, f in read_collection(out_dir / "particles.pvd") if t <= sim.time + 0.5 * sim.dt]
+        mesh_collection = [(t, f) for t, f in read_collection(out_dir / "meshes.pvd") if t <= sim.time + 0.5 * sim.dt]
     else:
         sim = build_simulation(case)  # a bad case fails here, before anything is written
         prepare_output(out_dir, overwrite)
         collection = []
+        mesh_collection = []
     atomic_write_text(out_dir / "case.yaml", yaml.safe_dump(case.model_dump(mode="json"), sort_keys=False))
     meta = {"dembody_version": __version__, "case": case.name, "case_digest": digest,
             "threads": numba.get_num_threads(), "threading_layer": None, "status": "running",
@@ -162,6 +169,13 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
             write_particles_vtk(sim, out_dir / name)
             collection.append((sim.time, name))
             write_collection(out_dir / "particles.pvd", collection)
+            if sim.bodies:
+                mesh_name = f"meshes/meshes_{sim.step_count:09d}.vtu"
+                write_meshes_vtk(sim, out_dir / mesh_name)
+                mesh_collection.append((sim.time, mesh_name))
+                write_collection(out_dir / "meshes.pvd", mesh_collection)
+        if sim.bodies:
+            body_series.append(body_rows(sim))
 
     if not restart:
         write_outputs()

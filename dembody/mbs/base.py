@@ -87,6 +87,10 @@ class MachineOde:
     def __exit__(self, *exc) -> None:
         self.terminate()
 
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """dy/dt [state units / s] at time t [s] with the current loads (for integrator studies)."""
+        return self._rhs(t, y)
+
     # ------------------------------------------------------------------------ for subclasses
     def _initial_state(self) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError

@@ -198,8 +198,9 @@ class _Embedded:
         self.evaluations += len(ks) - 1
         return ks
 
-    def advance(self, rhs: Rhs, t: float, y: np.ndarray, dt: float) -> np.ndarray:
-        """Integrate from t [s] to t + dt [s] with adaptive steps; returns y(t + dt)."""
+    def advance(self, rhs: Rhs, t: float, y: np.ndarray, dt: float, observer=None) -> np.ndarray:
+        """Integrate from t [s] to t + dt [s] with adaptive steps; returns y(t + dt). `observer(t, y)`,
+        if given, is called after every accepted step (the solver's own points, no interpolation)."""
         y = np.array(y, dtype=np.float64)
         t_end = t + dt
         k0 = rhs(t, y)
@@ -225,6 +226,8 @@ class _Embedded:
             if en <= 1.0:
                 t = t_end if last else t + h_try
                 y = y_new
+                if observer is not None:
+                    observer(t, y)
                 k0 = ks[-1] if self._fsal else rhs(t, y)
                 if not self._fsal:
                     self.evaluations += 1

@@ -23,7 +23,10 @@ import numpy as np
 
 
 def _vec(values, n: int, name: str) -> np.ndarray:
-    arr = np.array(values, dtype=np.float64).reshape(-1)
+    # a float64 array is used as given (no copy), so states and loads can be views of flat buffers
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.ndim != 1:
+        arr = arr.reshape(-1)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have {n} components, got {arr.shape[0]}")
     return arr
@@ -37,7 +40,8 @@ class BodyState:
     angular_velocity [rad/s] (3,).
 
     Machine models may reuse the arrays of the objects they return (no allocation per step):
-    call `copy()` to keep a state beyond the next `step`.
+    call `copy()` to keep a state beyond the next `step`. float64 arrays passed in are used as
+    given (not copied).
     """
 
     position: np.ndarray = field(default_factory=lambda: np.zeros(3))

@@ -1,0 +1,51 @@
+"""Command-line group `dembody fmu ...`: build the example FMUs, show an FMU's variables."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+app = typer.Typer(help="FMUs: build the example FMUs from their C sources, inspect an FMU.", no_args_is_help=True)
+
+
+def _fail(msg: str) -> None:
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(code=2)
+
+
+@app.command()
+def build(
+    out: Path = typer.Option(Path("fmus"), "--out", "-o", help="output folder for the .fmu files"),
+    model: Optional[list[str]] = typer.Option(None, "--model", "-m", help="build only these (pendulum, motor_rotor)"),
+    cc: Optional[str] = typer.Option(None, "--cc", help="C compiler command (default: $CC or gcc)"),
+) -> None:
+    """Compile the example FMUs (FMI 2.0, model exchange + co-simulation) with gcc against FMPy's FMI
+    headers: dembody_pendulum.fmu and dembody_motor_rotor.fmu."""
+    from dembody.fmi.build import FmuBuildError, build_fmus
+
+    try:
+        built = build_fmus(out, models=model or None, cc=cc)
+    except FmuBuildError as err:
+        _fail(str(err))
+        return
+    for name, path in built.items():
+        typer.echo(f"{name}: {path}")
+
+
+@app.command()
+def info(fmu: Path = typer.Argument(..., help="an .fmu file")) -> None:
+    """Interfaces and variables (name, causality, type, start, unit) of an FMU."""
+    from dembody.fmi.machine import FmuError, _interfaces, open_model_description
+
+    try:
+        md = open_model_description(fmu)
+    except FmuError as err:
+        _fail(str(err))
+        return
+    typer.echo(f"{md.modelName} (FMI {md.fmiVersion}, {', '.join(_interfaces(md))}): {md.description or ''}")
+    for v in md.modelVariables:
+        start = "" if v.start is None else f" start={v.start}"
+        unit = f" [{v.unit}]" if getattr(v, "unit", None) else ""
+        typer.echo(f"  {v.name:<20} {v.causality:<10} {v.type:<8}{start}{unit}  {v.description or ''}")

@@ -1,0 +1,204 @@
+"""Case-file schema of a machine model and the builder that turns it into a `MachineModel`.
+
+A case's `machine:` section (to be embedded by the case schema of `dembody.io.case`) is one of
+
+    type: pendulum      -> MachinePendulum        (PendulumSpec)
+    type: motor_rotor   -> MachineMotorRotor      (MotorRotorSpec)
+    type: fmu           -> dembody.fmi.MachineFmu (FmuMachineSpec; path relative to the case file)
+
+`parse_machine(data)` validates a dict and raises `MachineSpecError` naming field, value and what is
+allowed; `build_machine(spec, base_dir)` returns the model. Examples in docs/machine_models.md.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+
+from dembody.fmi.variable_map import FmuVariableMap
+from dembody.mbs.integrators import ADAPTIVE_METHODS, FIXED_METHODS, METHODS, make_integrator
+
+Vector = tuple[float, float, float]
+
+
+class MachineSpecError(ValueError):
+    """A machine section that cannot be used; the message names the field and why."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class IntegratorSpec(_Strict):
+    """Integrator: method (euler, heun, rk4, implicit_euler, rk23, rk45, bdf); `step` [s] (largest
+    sub-step) for fixed-step methods; rtol, atol, max_step [s] for adaptive ones."""
+
+    method: Literal["euler", "heun", "rk4", "implicit_euler", "rk23", "rk45", "bdf"] = "rk4"
+    step: float | None = Field(None, gt=0, description="s")
+    rtol: float | None = Field(None, gt=0)
+    atol: float | None = Field(None, gt=0)
+    max_step: float | None = Field(None, gt=0, description="s")
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.method in FIXED_METHODS and (self.rtol is not None or self.atol is not None or self.max_step is not None):
+            raise ValueError(f"method {self.method!r} is fixed-step: give 'step' [s], not rtol/atol/max_step "
+                             f"(adaptive methods: {', '.join(ADAPTIVE_METHODS)})")
+        if self.method in ADAPTIVE_METHODS and self.step is not None:
+            raise ValueError(f"method {self.method!r} is adaptive: give rtol/atol/max_step, not 'step' "
+                             f"(fixed-step methods: {', '.join(FIXED_METHODS)})")
+        return self
+
+    def build(self):
+        """The integrator object."""
+        return make_integrator(self.method, step=self.step, rtol=self.rtol, atol=self.atol, max_step=self.max_step)
+
+
+class PendulumSpec(_Strict):
+    """`MachinePendulum` (units: m, kg, m/s^2, N m s/rad, rad, rad/s, kg m^2)."""
+
+    type: Literal["pendulum"]
+    body: str = "bob"
+    length: float = Field(1.0, gt=0)
+    mass: float = Field(1.0, gt=0)
+    gravity: float = Field(9.81, ge=0)
+    damping: float = Field(0.0, ge=0)
+    phi0: float = math.pi / 2
+    omega0: float = 0.0
+    pivot: Vector = (0.0, 0.0, 0.0)
+    axis: Vector = (0.0, 0.0, 1.0)
+    down: Vector = (0.0, -1.0, 0.0)
+    bob_inertia: float = Field(0.0, ge=0)
+    integrator: IntegratorSpec = Field(default_factory=lambda: IntegratorSpec(method="rk4", step=1e-3))
+
+
+class MotorSpec(_Strict):
+    """`MotorKloss` data (defaults: Table 4-6, Fig. 4-25)."""
+
+    rated_power: float = Field(380.0, gt=0, description="W")
+    rated_speed_rpm: float = Field(1428.6, gt=0, description="1/min")
+    pole_pairs: int = Field(2, ge=1)
+    breakdown_factor: float = Field(2.2, gt=0)
+    breakdown_slip: float = Field(0.2, gt=0, lt=1)
+    inertia: float = Field(0.00075, gt=0, description="kg m^2")
+
+
+class RampSpec(_Strict):
+    """`FrequencyRamp`: f_start -> f_end [Hz] over ramp_time [s] from t_start [s]."""
+
+    f_end: float = Field(50.0, ge=0)
+    ramp_time: float = Field(1.0, ge=0)
+    f_start: float = Field(0.0, ge=0)
+    t_start: float = 0.0
+
+
+class MotorRotorSpec(_Strict):
+    """`MachineMotorRotor` (ratio = w_motor / w_rotor; inertia kg m^2; friction N m s/rad and N m)."""
+
+    type: Literal["motor_rotor"]
+    body: str = "rotor"
+    motor: MotorSpec = Field(default_factory=MotorSpec)
+    ramp: RampSpec = Field(default_factory=RampSpec)
+    ratio: float = Field(4.8, gt=0)
+    rotor_inertia: float = Field(0.1, gt=0)
+    viscous_friction: float = Field(0.02, ge=0)
+    coulomb_friction: float = Field(0.2, ge=0)
+    friction_speed: float = Field(0.05, gt=0)
+    theta0: float = 0.0
+    omega0: float = 0.0
+    center: Vector = (0.0, 0.0, 0.0)
+    axis: Vector = (0.0, 0.0, 1.0)
+    integrator: IntegratorSpec = Field(default_factory=lambda: IntegratorSpec(method="rk4", step=1e-4))
+
+
+class FmuMachineSpec(_Strict):
+    """An FMU machine: the .fmu path (relative to the case file), interface, parameters, the
+    variable map, and for model exchange the integrator."""
+
+    type: Literal["fmu"]
+    fmu: str = Field(..., min_length=1)
+    interface: Literal["co-simulation", "model-exchange"] = "co-simulation"
+    parameters: dict[str, float | int | bool | str] = Field(default_factory=dict)
+    variables: FmuVariableMap
+    integrator: IntegratorSpec | None = None
+    tolerance: float | None = Field(None, gt=0)
+    logging_on: bool = False
+    instance_name: str | None = None
+
+    @model_validator(mode="after")
+    def _integrator_only_for_me(self):
+        if self.integrator is not None and self.interface == "co-simulation":
+            raise ValueError("integrator: a co-simulation FMU integrates itself; give an integrator only with "
+                             "interface: model-exchange")
+        return self
+
+
+MachineSpec = Annotated[Union[PendulumSpec, MotorRotorSpec, FmuMachineSpec], Field(discriminator="type")]
+_ADAPTER = TypeAdapter(MachineSpec)
+
+
+def format_validation_error(err: ValidationError, prefix: str = "machine") -> str:
+    """One line per problem: field path, value, message (unknown fields list the allowed ones)."""
+    lines = []
+    for e in err.errors():
+        parts = list(e["loc"])
+        if parts and not e["type"].startswith("union_tag") and parts[0] in ("pendulum", "motor_rotor", "fmu"):
+            parts = parts[1:]  # the discriminator tag pydantic puts first
+        loc = ".".join(str(p) for p in (prefix, *parts) if p != "")
+        shown = repr(e.get("input"))
+        shown = shown if len(shown) <= 80 else shown[:77] + "..."
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown field"
+        elif e["type"] == "union_tag_invalid":
+            msg = "unknown machine type; allowed: pendulum, motor_rotor, fmu"
+        elif e["type"] == "union_tag_not_found":
+            msg = "missing 'type'; allowed: pendulum, motor_rotor, fmu"
+        lines.append(f"field '{loc}' = {shown}: {msg}")
+    return "\n".join(lines)
+
+
+def parse_machine(data: dict, prefix: str = "machine") -> PendulumSpec | MotorRotorSpec | FmuMachineSpec:
+    """Validate a machine section; raises `MachineSpecError` naming field, value and what is allowed."""
+    if not isinstance(data, dict):
+        raise MachineSpecError(f"{prefix}: must be a mapping with a 'type' (pendulum, motor_rotor, fmu), "
+                               f"got {type(data).__name__}")
+    try:
+        return _ADAPTER.validate_python(data)
+    except ValidationError as err:
+        raise MachineSpecError(format_validation_error(err, prefix)) from None
+
+
+def build_machine(spec, base_dir: Path | str = "."):
+    """The machine model of a validated spec; FMU paths are relative to `base_dir`."""
+    from dembody.mbs.motor import FrequencyRamp, MotorKloss
+    from dembody.mbs.motor_rotor import MachineMotorRotor
+    from dembody.mbs.pendulum import MachinePendulum
+
+    if isinstance(spec, dict):
+        spec = parse_machine(spec)
+    if isinstance(spec, PendulumSpec):
+        d = spec.model_dump(exclude={"type", "integrator"})
+        return MachinePendulum(integrator=spec.integrator.build(), **d)
+    if isinstance(spec, MotorRotorSpec):
+        d = spec.model_dump(exclude={"type", "integrator", "motor", "ramp"})
+        return MachineMotorRotor(motor=MotorKloss(**spec.motor.model_dump()), ramp=FrequencyRamp(**spec.ramp.model_dump()),
+                                 integrator=spec.integrator.build(), **d)
+    if isinstance(spec, FmuMachineSpec):
+        from dembody.fmi.machine import MachineFmu
+
+        path = Path(spec.fmu)
+        if not path.is_absolute():
+            path = Path(base_dir) / path
+        integ = spec.integrator.build() if spec.integrator is not None else None
+        return MachineFmu(path, spec.variables, interface=spec.interface, parameters=dict(spec.parameters),
+                          integrator=integ, instance_name=spec.instance_name, tolerance=spec.tolerance,
+                          logging_on=spec.logging_on)
+    raise MachineSpecError(f"not a machine spec: {type(spec).__name__}")
+
+
+__all__ = ["FmuMachineSpec", "IntegratorSpec", "MachineSpec", "MachineSpecError", "MotorRotorSpec", "MotorSpec",
+           "PendulumSpec", "RampSpec", "build_machine", "format_validation_error", "parse_machine", "METHODS"]
