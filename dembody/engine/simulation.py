@@ -319,8 +319,8 @@ class Simulation:
         """Delete particles outside the domain or in deletion regions, sort the rest by cell, rebuild
         the Verlet list and carry the contact history over."""
         p = self.particles
-        if self.skin is None:
-            self.skin = self._default_skin()
+        if self.skin is None and p.count:
+            self.skin = self._default_skin()  # fixed by the first particles present
         n = p.count
         x = p.position
         keep = np.ones(n, dtype=bool)
@@ -337,7 +337,8 @@ class Simulation:
                 region.deleted_count += int(hit.sum())
                 keep &= ~hit
         r_max = float(p.radius.max(initial=0.0))
-        origin, cell_size, dims = neighbours.grid_for(x[keep] if n else x, 2.0 * r_max + self.skin)
+        skin = self.skin or 0.0
+        origin, cell_size, dims = neighbours.grid_for(x[keep] if n else x, max(2.0 * r_max + skin, 1e-9))
         cells = neighbours.cell_indices(x, origin, cell_size, dims)
         order, cell_start = neighbours.counting_sort(cells, keep, int(np.prod(dims)))
 
@@ -355,7 +356,7 @@ class Simulation:
         self._mesh_slots.permute(order)
         p.permute(order, n_keep)
         self._offsets, self._partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order],
-                                                               cell_start, dims, self.skin)
+                                                               cell_start, dims, skin)
         self._pair_hist = np.zeros((len(self._partners), laws.HISTORY_SLOTS))
         old_row_of = np.where(order < n_listed, order, -1)  # inserted particles have no old row
         neighbours.transfer_history(old_row_of, self._offsets, self._partners, p.ids, old_offsets,
@@ -381,7 +382,7 @@ class Simulation:
     def _needs_rebuild(self) -> bool:
         if not self._lists_valid or self._rebuild_due:
             return True
-        if self.particles.count and self._displacement2.max() > (0.5 * self.skin) ** 2:
+        if self.particles.count and self._displacement2.max() > (0.5 * (self.skin or 0.0)) ** 2:
             return True
         for region in self.deletion_regions:
             if region.region.contains(self.particles.position).any():
@@ -508,7 +509,7 @@ class Simulation:
         d = self.particles.to_dict()
         d.update({
             "time": np.array(self.time), "step_count": np.array(self.step_count), "rebuilds": np.array(self.rebuilds),
-            "skin": np.array(self.skin), "lost_mass": np.array(self.lost_mass), "lost_count": np.array(self.lost_count),
+            "skin": np.array(np.nan if self.skin is None else self.skin), "lost_mass": np.array(self.lost_mass), "lost_count": np.array(self.lost_count),
             "lists/offsets": self._offsets, "lists/partners": self._partners, "lists/pair_hist": self._pair_hist,
             "lists/x_ref": self._x_ref, "lists/displacement2": self._displacement2,
             "walls/history": self._wall_hist[:n],
@@ -536,7 +537,7 @@ class Simulation:
         self.time = float(d["time"])
         self.step_count = int(d["step_count"])
         self.rebuilds = int(d["rebuilds"])
-        self.skin = float(d["skin"])
+        self.skin = None if np.isnan(d["skin"]) else float(d["skin"])
         self.lost_mass = float(d["lost_mass"])
         self.lost_count = int(d["lost_count"])
         self._wall_hist = np.zeros((self.particles.capacity, self.walls.count, laws.HISTORY_SLOTS))
