@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import shlex
 import subprocess
-import sys
 from pathlib import Path
 from typing import Optional
 
@@ -52,8 +51,13 @@ def pendulum(
     except ValueError as err:
         _fail(str(err))
         return
-    result.provenance = {"command": "dembody verify " + " ".join(shlex.quote(a) for a in sys.argv[2:])
-                         if len(sys.argv) > 2 else "dembody verify pendulum", "commit": _commit()}
+    command = (f"dembody verify pendulum --t-end {t_end:g} --euler-step {euler_step:g} --adaptive {adaptive} "
+               f"--rtol {rtol:g} --atol {atol:g}")
+    if out is not None:
+        command += f" --out {shlex.quote(str(out))}"
+    from dembody import __version__
+
+    result.provenance = {"command": command, "commit": _commit(), "dembody_version": __version__}
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "pendulum.json").write_text(result.to_json() + "\n", encoding="utf-8")

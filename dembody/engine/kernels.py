@@ -12,41 +12,43 @@ import numpy as np
 from numba import njit, prange
 
 from dembody.engine.walls import wall_contact_geometry
-from dembody.physics.contact import contact_response
+from dembody.physics.contact import ROLLING_EPSD, contact_response
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "nsz"})
 def pair_forces(x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio,
-                pair_force, pair_torque_i, pair_torque_j, owner_contacts, owner_max_overlap):
-    """Loads of every listed pair (owner i, partner j), stored per pair: force on i [N], torque on i
-    and on j [N m]. Pairs not in contact get zero loads and their history is cleared."""
+                pair_loads, pair_active, owner_contacts, owner_max_overlap):
+    """Loads of every listed pair (owner i, partner j) in contact, stored per pair in `pair_loads`
+    [P, 9]: force on i [N], torque on i and torque on j [N m]; `pair_active` flags the pairs in
+    contact. A pair that leaves contact has its history cleared."""
     n = offsets.shape[0] - 1
     for i in prange(n):
         contacts = 0
         max_ratio = 0.0
         ri = radius[i]
+        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
         for p in range(offsets[i], offsets[i + 1]):
             j = partners[p]
             rj = radius[j]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
+            dx = xi0 - x[j, 0]
+            dy = xi1 - x[j, 1]
+            dz = xi2 - x[j, 2]
             dist2 = dx * dx + dy * dy + dz * dz
             rsum = ri + rj
             if dist2 >= rsum * rsum or dist2 == 0.0:
-                for s in range(hist.shape[1]):
-                    hist[p, s] = 0.0
-                for a in range(3):
-                    pair_force[p, a] = 0.0
-                    pair_torque_i[p, a] = 0.0
-                    pair_torque_j[p, a] = 0.0
+                if pair_active[p]:
+                    pair_active[p] = 0
+                    for s in range(hist.shape[1]):
+                        hist[p, s] = 0.0
                 continue
+            pair_active[p] = 1
             dist = math.sqrt(dist2)
             overlap = rsum - dist  # Eq. 109
-            nx = dx / dist
-            ny = dy / dist
-            nz = dz / dist
+            inv = 1.0 / dist
+            nx = dx * inv
+            ny = dy * inv
+            nz = dz * inv
             # Lever arms from the centres to the middle of the overlap.
             li = ri - 0.5 * overlap
             lj = rj - 0.5 * overlap
@@ -59,28 +61,30 @@ def pair_forces(x, v, w, radius, mass, inertia, material, offsets, partners, his
             vjz = v[j, 2] + lj * (w[j, 0] * ny - w[j, 1] * nx)
             r_eff = ri * rj / rsum
             m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-            inv_ri = 1.0 / (inertia[i] + mass[i] * ri * ri)
-            inv_rj = 1.0 / (inertia[j] + mass[j] * rj * rj)
-            rolling_inertia = 1.0 / (inv_ri + inv_rj)
+            rolling_inertia = 0.0
+            if rolling_model == ROLLING_EPSD:
+                inv_ri = 1.0 / (inertia[i] + mass[i] * ri * ri)
+                inv_rj = 1.0 / (inertia[j] + mass[j] * rj * rj)
+                rolling_inertia = 1.0 / (inv_ri + inv_rj)
             fx, fy, fz, mx, my, mz = contact_response(
                 nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
                 vix - vjx, viy - vjy, viz - vjz,
                 w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                table[material[i], material[j]], hist, p, dt,
+                table, material[i], material[j], hist, p, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
-            pair_force[p, 0] = fx
-            pair_force[p, 1] = fy
-            pair_force[p, 2] = fz
             # Torque on i: (-li n) x F + M; on j: (lj n) x (-F) - M.
             cx = ny * fz - nz * fy
             cy = nz * fx - nx * fz
             cz = nx * fy - ny * fx
-            pair_torque_i[p, 0] = -li * cx + mx
-            pair_torque_i[p, 1] = -li * cy + my
-            pair_torque_i[p, 2] = -li * cz + mz
-            pair_torque_j[p, 0] = -lj * cx - mx
-            pair_torque_j[p, 1] = -lj * cy - my
-            pair_torque_j[p, 2] = -lj * cz - mz
+            pair_loads[p, 0] = fx
+            pair_loads[p, 1] = fy
+            pair_loads[p, 2] = fz
+            pair_loads[p, 3] = -li * cx + mx
+            pair_loads[p, 4] = -li * cy + my
+            pair_loads[p, 5] = -li * cz + mz
+            pair_loads[p, 6] = -lj * cx - mx
+            pair_loads[p, 7] = -lj * cy - my
+            pair_loads[p, 8] = -lj * cz - mz
             contacts += 1
             ratio = overlap / min(ri, rj)
             if ratio > max_ratio:
@@ -89,15 +93,16 @@ def pair_forces(x, v, w, radius, mass, inertia, material, offsets, partners, his
         owner_max_overlap[i] = max_ratio
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def gather_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, rev_offsets, rev_pairs,
-                  pair_force, pair_torque_i, pair_torque_j, wall_kind, wall_geometry, wall_motion,
+                  pair_loads, pair_active, wall_kind, wall_geometry, wall_motion,
                   wall_material, wall_hist, table, dt, normal_model, rolling_model, limit_normal_force,
                   epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap):
     """Total force [N] and torque [N m] on every particle: gravity, its pairs (owned and not owned,
     summed in a fixed order) and its wall contacts."""
     n = offsets.shape[0] - 1
     n_walls = wall_kind.shape[0]
+    wall_hist = wall_hist.reshape(-1, wall_hist.shape[2])  # row i * n_walls + k: particle i, wall k
     for i in prange(n):
         fx = mass[i] * gravity[0]
         fy = mass[i] * gravity[1]
@@ -106,29 +111,31 @@ def gather_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, re
         ty = 0.0
         tz = 0.0
         for p in range(offsets[i], offsets[i + 1]):
-            fx += pair_force[p, 0]
-            fy += pair_force[p, 1]
-            fz += pair_force[p, 2]
-            tx += pair_torque_i[p, 0]
-            ty += pair_torque_i[p, 1]
-            tz += pair_torque_i[p, 2]
+            if pair_active[p]:
+                fx += pair_loads[p, 0]
+                fy += pair_loads[p, 1]
+                fz += pair_loads[p, 2]
+                tx += pair_loads[p, 3]
+                ty += pair_loads[p, 4]
+                tz += pair_loads[p, 5]
         for q in range(rev_offsets[i], rev_offsets[i + 1]):
             p = rev_pairs[q]
-            fx -= pair_force[p, 0]
-            fy -= pair_force[p, 1]
-            fz -= pair_force[p, 2]
-            tx += pair_torque_j[p, 0]
-            ty += pair_torque_j[p, 1]
-            tz += pair_torque_j[p, 2]
+            if pair_active[p]:
+                fx -= pair_loads[p, 0]
+                fy -= pair_loads[p, 1]
+                fz -= pair_loads[p, 2]
+                tx += pair_loads[p, 6]
+                ty += pair_loads[p, 7]
+                tz += pair_loads[p, 8]
         contacts = 0
         max_ratio = 0.0
         ri = radius[i]
         for k in range(n_walls):
-            overlap, nx, ny, nz = wall_contact_geometry(wall_kind[k], wall_geometry[k], x[i, 0], x[i, 1],
+            overlap, nx, ny, nz = wall_contact_geometry(wall_kind[k], wall_geometry, k, x[i, 0], x[i, 1],
                                                         x[i, 2], ri)
             if overlap <= 0.0:
-                for s in range(wall_hist.shape[2]):
-                    wall_hist[i, k, s] = 0.0
+                for s in range(wall_hist.shape[1]):
+                    wall_hist[i * n_walls + k, s] = 0.0
                 continue
             li = ri - 0.5 * overlap
             # Contact point and wall surface velocity there (translation + spin about the wall axis).
@@ -149,7 +156,7 @@ def gather_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, re
                 nx, ny, nz, overlap, ri, mass[i], inertia[i] + mass[i] * ri * ri,
                 vix - vwx, viy - vwy, viz - vwz,
                 w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
-                table[material[i], wall_material[k]], wall_hist[i], k, dt,
+                table, material[i], wall_material[k], wall_hist, i * n_walls + k, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
             fx += c_x
             fy += c_y
@@ -171,7 +178,7 @@ def gather_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, re
         wall_max_overlap[i] = max_ratio
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def kick_drift(x, v, w, force, torque, mass, inertia, dt, x_ref, displacement2):
     """First half of velocity Verlet (Eq. 95-105): half kick with the old loads, then drift.
     Writes each particle's squared displacement [m^2] since the last neighbour build."""
@@ -190,7 +197,7 @@ def kick_drift(x, v, w, force, torque, mass, inertia, dt, x_ref, displacement2):
         displacement2[i] = d2
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def kick(v, w, force, torque, mass, inertia, dt):
     """Second half kick of velocity Verlet with the new loads."""
     n = v.shape[0]

@@ -64,32 +64,32 @@ class MeshContactState:
 
 
 @njit(cache=True, inline="always")
-def closest_point_on_triangle(px, py, pz, t):
-    """Closest point of triangle t [3, 3] to p and its feature: (cx, cy, cz, kind, local index),
+def closest_point_on_triangle(px, py, pz, tri, k):
+    """Closest point of triangle tri[k] [3, 3] to p and its feature: (cx, cy, cz, kind, local index),
     kind FACE / EDGE (0: v0-v1, 1: v1-v2, 2: v2-v0) / VERTEX (0, 1, 2). Barycentric regions as in
     Ericson, Real-Time Collision Detection, 5.1.5."""
-    ax, ay, az = t[0, 0], t[0, 1], t[0, 2]
-    abx, aby, abz = t[1, 0] - ax, t[1, 1] - ay, t[1, 2] - az
-    acx, acy, acz = t[2, 0] - ax, t[2, 1] - ay, t[2, 2] - az
+    ax, ay, az = tri[k, 0, 0], tri[k, 0, 1], tri[k, 0, 2]
+    abx, aby, abz = tri[k, 1, 0] - ax, tri[k, 1, 1] - ay, tri[k, 1, 2] - az
+    acx, acy, acz = tri[k, 2, 0] - ax, tri[k, 2, 1] - ay, tri[k, 2, 2] - az
     apx, apy, apz = px - ax, py - ay, pz - az
     d1 = abx * apx + aby * apy + abz * apz
     d2 = acx * apx + acy * apy + acz * apz
     if d1 <= 0.0 and d2 <= 0.0:
         return ax, ay, az, VERTEX, 0
-    bpx, bpy, bpz = px - t[1, 0], py - t[1, 1], pz - t[1, 2]
+    bpx, bpy, bpz = px - tri[k, 1, 0], py - tri[k, 1, 1], pz - tri[k, 1, 2]
     d3 = abx * bpx + aby * bpy + abz * bpz
     d4 = acx * bpx + acy * bpy + acz * bpz
     if d3 >= 0.0 and d4 <= d3:
-        return t[1, 0], t[1, 1], t[1, 2], VERTEX, 1
+        return tri[k, 1, 0], tri[k, 1, 1], tri[k, 1, 2], VERTEX, 1
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
         v = d1 / (d1 - d3)
         return ax + v * abx, ay + v * aby, az + v * abz, EDGE, 0
-    cpx, cpy, cpz = px - t[2, 0], py - t[2, 1], pz - t[2, 2]
+    cpx, cpy, cpz = px - tri[k, 2, 0], py - tri[k, 2, 1], pz - tri[k, 2, 2]
     d5 = abx * cpx + aby * cpy + abz * cpz
     d6 = acx * cpx + acy * cpy + acz * cpz
     if d6 >= 0.0 and d5 <= d6:
-        return t[2, 0], t[2, 1], t[2, 2], VERTEX, 2
+        return tri[k, 2, 0], tri[k, 2, 1], tri[k, 2, 2], VERTEX, 2
     vb = d5 * d2 - d1 * d6
     if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
         w = d2 / (d2 - d6)
@@ -97,8 +97,8 @@ def closest_point_on_triangle(px, py, pz, t):
     va = d3 * d6 - d5 * d4
     if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
         w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        bx, by, bz = t[1, 0], t[1, 1], t[1, 2]
-        return bx + w * (t[2, 0] - bx), by + w * (t[2, 1] - by), bz + w * (t[2, 2] - bz), EDGE, 1
+        bx, by, bz = tri[k, 1, 0], tri[k, 1, 1], tri[k, 1, 2]
+        return bx + w * (tri[k, 2, 0] - bx), by + w * (tri[k, 2, 1] - by), bz + w * (tri[k, 2, 2] - bz), EDGE, 1
     denom = 1.0 / (va + vb + vc)
     v = vb * denom
     w = vc * denom
@@ -156,7 +156,7 @@ def mesh_scratch() -> tuple[np.ndarray, np.ndarray]:
             np.zeros((threads, 6, MAX_CANDIDATES)))
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edges, tri_vertices, edge_vertices,
                 body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
                 cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, table, dt,
@@ -227,7 +227,7 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
                             continue
                         seen[n_seen] = k
                         n_seen += 1
-                        qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri[k])
+                        qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri, k)
                         dx, dy, dz = px - qx, py - qy, pz - qz
                         d2 = dx * dx + dy * dy + dz * dz
                         if d2 >= ri * ri:
@@ -354,7 +354,7 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
             c_x, c_y, c_z, mx, my, mz = contact_response(
                 nx, ny, nz, overlap, ri, mass[i], inertia[i] + mass[i] * ri * ri,
                 vix - vwx, viy - vwy, viz - vwz, w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
-                table[material[i], body_material[b]], hist_row, 0, dt,
+                table, material[i], body_material[b], hist_row, 0, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
             fx_sum += c_x
             fy_sum += c_y

@@ -363,9 +363,8 @@ class Simulation:
                                     old_partner_ids, old_hist, self._pair_hist)
         self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n_keep)
         n_pairs = len(self._partners)
-        self._pair_force = np.zeros((n_pairs, 3))
-        self._pair_torque_i = np.zeros((n_pairs, 3))
-        self._pair_torque_j = np.zeros((n_pairs, 3))
+        self._pair_loads = np.zeros((n_pairs, 9))
+        self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._x_ref = p.position.copy()
         self._displacement2 = np.zeros(n_keep)
         self._owner_contacts = np.zeros(n_keep, np.int64)
@@ -397,13 +396,11 @@ class Simulation:
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self._offsets, self._partners, self._pair_hist, self.table, self.dt,
                             self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
-                            self._pair_force, self._pair_torque_i, self._pair_torque_j,
-                            self._owner_contacts, self._owner_max_overlap)
+                            self._pair_loads, self._pair_active, self._owner_contacts, self._owner_max_overlap)
         w = self.walls
         kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                               self.gravity, self._offsets, self._rev_offsets, self._rev_pairs,
-                              self._pair_force, self._pair_torque_i, self._pair_torque_j,
-                              w.kind, w.geometry, w.motion, w.material, self._wall_hist, self.table, self.dt,
+                              self._pair_loads, self._pair_active, w.kind, w.geometry, w.motion, w.material, self._wall_hist, self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
                               p.force, p.torque, self._wall_contacts, self._wall_max_overlap)
         if len(self._tri_local):
@@ -497,6 +494,10 @@ class Simulation:
                            deleted_mass=sum(r.deleted_mass for r in self.deletion_regions),
                            inserted_mass=sum(i.inserted_mass for i in self.insertions))
 
+    def pair_contact_forces(self) -> np.ndarray:
+        """Force [N] on the owner of each particle pair in contact at the last load evaluation [K, 3]."""
+        return self._pair_loads[self._pair_active.astype(bool), :3].copy()
+
     def total_wall_contacts(self) -> int:
         """Number of particle-wall contacts (analytic walls and meshes) at the last load evaluation."""
         return int(self._wall_contacts.sum() + self._mesh_contacts.sum())
@@ -552,9 +553,8 @@ class Simulation:
             r.deleted_count = int(c)
         self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n)
         n_pairs = len(self._partners)
-        self._pair_force = np.zeros((n_pairs, 3))
-        self._pair_torque_i = np.zeros((n_pairs, 3))
-        self._pair_torque_j = np.zeros((n_pairs, 3))
+        self._pair_loads = np.zeros((n_pairs, 9))
+        self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._owner_contacts = d["diag/owner_contacts"].copy()
         self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
         self._wall_contacts = d["diag/wall_contacts"].copy()

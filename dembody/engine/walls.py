@@ -216,34 +216,34 @@ def build_wall_arrays(walls: list[Wall], material_index) -> WallArrays:
     return arrays
 
 
-@njit(cache=True, inline="always")
-def wall_contact_geometry(kind, g, x0, x1, x2, radius):
-    """Closest point of wall row g to a sphere at x of `radius` [m].
+@njit(cache=True, inline="always", error_model="numpy")
+def wall_contact_geometry(kind, geometry, k, x0, x1, x2, radius):
+    """Closest point of wall row k of `geometry` to a sphere at x of `radius` [m].
 
     Returns (overlap [m], nx, ny, nz) with n the unit normal from the wall towards the sphere;
     overlap <= 0 means no contact.
     """
     if kind == WALL_PLANE:
-        nx, ny, nz = g[G_NORMAL], g[G_NORMAL + 1], g[G_NORMAL + 2]
-        d = (x0 - g[0]) * nx + (x1 - g[1]) * ny + (x2 - g[2]) * nz
+        nx, ny, nz = geometry[k, G_NORMAL], geometry[k, G_NORMAL + 1], geometry[k, G_NORMAL + 2]
+        d = (x0 - geometry[k, 0]) * nx + (x1 - geometry[k, 1]) * ny + (x2 - geometry[k, 2]) * nz
         if d < -radius:  # passed through: no longer this wall's
             return -1.0, nx, ny, nz
         return radius - d, nx, ny, nz
     if kind == WALL_RECTANGLE:
-        nx, ny, nz = g[G_NORMAL], g[G_NORMAL + 1], g[G_NORMAL + 2]
-        ux, uy, uz = g[G_U], g[G_U + 1], g[G_U + 2]
+        nx, ny, nz = geometry[k, G_NORMAL], geometry[k, G_NORMAL + 1], geometry[k, G_NORMAL + 2]
+        ux, uy, uz = geometry[k, G_U], geometry[k, G_U + 1], geometry[k, G_U + 2]
         vx = ny * uz - nz * uy
         vy = nz * ux - nx * uz
         vz = nx * uy - ny * ux
-        qx, qy, qz = x0 - g[0], x1 - g[1], x2 - g[2]
+        qx, qy, qz = x0 - geometry[k, 0], x1 - geometry[k, 1], x2 - geometry[k, 2]
         su = qx * ux + qy * uy + qz * uz
         sv = qx * vx + qy * vy + qz * vz
         sn = qx * nx + qy * ny + qz * nz
-        su = min(max(su, -g[G_HALF_U]), g[G_HALF_U])
-        sv = min(max(sv, -g[G_HALF_V]), g[G_HALF_V])
-        dx = x0 - (g[0] + su * ux + sv * vx)
-        dy = x1 - (g[1] + su * uy + sv * vy)
-        dz = x2 - (g[2] + su * uz + sv * vz)
+        su = min(max(su, -geometry[k, G_HALF_U]), geometry[k, G_HALF_U])
+        sv = min(max(sv, -geometry[k, G_HALF_V]), geometry[k, G_HALF_V])
+        dx = x0 - (geometry[k, 0] + su * ux + sv * vx)
+        dy = x1 - (geometry[k, 1] + su * uy + sv * vy)
+        dz = x2 - (geometry[k, 2] + su * uz + sv * vz)
         d = math.sqrt(dx * dx + dy * dy + dz * dz)
         if d >= radius:
             return radius - d, nx, ny, nz
@@ -252,21 +252,21 @@ def wall_contact_geometry(kind, g, x0, x1, x2, radius):
         s = 1.0 if sn >= 0.0 else -1.0
         return radius, s * nx, s * ny, s * nz
     # Cylinders.
-    ax, ay, az = g[G_NORMAL], g[G_NORMAL + 1], g[G_NORMAL + 2]
-    qx, qy, qz = x0 - g[0], x1 - g[1], x2 - g[2]
+    ax, ay, az = geometry[k, G_NORMAL], geometry[k, G_NORMAL + 1], geometry[k, G_NORMAL + 2]
+    qx, qy, qz = x0 - geometry[k, 0], x1 - geometry[k, 1], x2 - geometry[k, 2]
     s = qx * ax + qy * ay + qz * az
-    if s < g[G_AXIAL_MIN] or s > g[G_AXIAL_MAX]:
+    if s < geometry[k, G_AXIAL_MIN] or s > geometry[k, G_AXIAL_MAX]:
         return -1.0, ax, ay, az
     rx, ry, rz = qx - s * ax, qy - s * ay, qz - s * az
     rho = math.sqrt(rx * rx + ry * ry + rz * rz)
     if rho <= 1e-12 * radius:
         return -1.0, ax, ay, az
     if kind == WALL_CYLINDER_IN:
-        d = g[G_RADIUS] - rho
+        d = geometry[k, G_RADIUS] - rho
         if d < -radius:
             return -1.0, ax, ay, az
         return radius - d, -rx / rho, -ry / rho, -rz / rho
-    d = rho - g[G_RADIUS]
+    d = rho - geometry[k, G_RADIUS]
     if d < -radius:
         return -1.0, ax, ay, az
     return radius - d, rx / rho, ry / rho, rz / rho

@@ -182,6 +182,7 @@ class MachineFmu:
             raise FmuError(f"interface {interface!r} is not known; allowed: {', '.join(INTERFACES)}")
         self.path = Path(fmu)
         self.interface = interface
+        self._cs = interface == "co-simulation"
         self.md = open_model_description(self.path)
         self.label = f"FMU {self.md.modelName!r} ({self.path.name})"
         have = _interfaces(self.md)
@@ -202,6 +203,7 @@ class MachineFmu:
         self.logging_on = bool(logging_on)
         self.messages: collections.deque[str] = collections.deque(maxlen=20)
         self._fmu = None
+        self._fast = None
         self._unzip: str | None = None
         self._key = next(_keys)
         _instances[self._key] = weakref.ref(self)
@@ -260,7 +262,10 @@ class MachineFmu:
         # inputs
         self._in_vr = (c_uint * max(len(r.inputs), 1))(*[i[0] for i in r.inputs])
         self._in_buf, self._in_np = _buffer(len(r.inputs))
-        self._in_src = [(body, kind == "force", comp, scale, offset) for (_vr, body, kind, comp, scale, offset) in r.inputs]
+        plan: dict[str, list] = {}
+        for k, (_vr, body, kind, comp, scale, offset) in enumerate(r.inputs):
+            plan.setdefault(body, []).append((k, kind == "force", comp, float(scale), float(offset)))
+        self._in_plan = list(plan.items())
         self._in_np[:] = [offset for (*_a, offset) in r.inputs]
         self._n_in = len(r.inputs)
         # outputs: body-state components, angles, signals in one getReal
@@ -285,6 +290,8 @@ class MachineFmu:
                 self._angles.append((k, self._bidx[body] * STATE_SIZE + 3, axis, scale, offset))
                 k += 1
         self._signal_names = [n for n, _vr in r.signals]
+        self._out_state = self._out_np[:self._n_state_out]
+        self._flat[:] = self._base  # identity quaternions and constants; mapped slots are overwritten
         self._dirty = True
 
     def _error(self, call: str, status: int | None = None, detail: str = "") -> FmuError:
@@ -398,33 +405,33 @@ class MachineFmu:
         self._dirty = True
 
     def apply_loads(self, loads: dict[str, BodyLoad]) -> None:
-        """Loads (world frame, about each body's reference point) for the next step."""
-        if len(loads) and any(b not in self._bidx for b in loads):
+        """Loads (world frame, about each body's reference point) for the next step; bodies not
+        named get zero load."""
+        if not loads.keys() <= self._bidx.keys():
             check_load_names(self.label, loads, self._bodies)
-        vals = self._in_np
-        for k, (body, is_force, comp, scale, offset) in enumerate(self._in_src):
+        buf = self._in_buf
+        for body, entries in self._in_plan:
             load = loads.get(body)
             if load is None:
-                vals[k] = offset
+                for k, _f, _c, _s, offset in entries:
+                    buf[k] = offset
             else:
-                vals[k] = (load.force[comp] if is_force else load.torque[comp]) * scale + offset
+                f, tq = load.force.tolist(), load.torque.tolist()
+                for k, is_force, comp, scale, offset in entries:
+                    buf[k] = (f if is_force else tq)[comp] * scale + offset
 
     def step(self, t: float, dt: float) -> None:
         """Advance from t [s] to t + dt [s]: co-simulation fmi2DoStep(t, dt); model exchange: the
         integrator over [t, t + dt] with the inputs held. Pass t = t0 + n dt, not a running sum."""
-        if self._fmu is None:
-            raise FmuError(f"{self.label}: step called before initialize() or after terminate()")
-        if self._failed:
-            raise FmuError(f"{self.label}: the FMU failed earlier and cannot continue; initialize() again")
-        if not dt > 0:
-            raise ValueError(f"{self.label}: step dt must be > 0 s, got {dt!r}")
-        fast = self._fast
+        if self._fast is None or self._failed or not dt > 0:
+            self._refuse_step(dt)
+        fast, comp = self._fast, self._comp
         if self._n_in:
-            st = fast.set_real(self._comp, self._in_vr, self._n_in, self._in_buf)
+            st = fast.set_real(comp, self._in_vr, self._n_in, self._in_buf)
             if st:
                 self._check(st, "fmi2SetReal (inputs)")
-        if self.interface == "co-simulation":
-            st = fast.do_step(self._comp, t, dt, 1)
+        if self._cs:
+            st = fast.do_step(comp, t, dt, 1)
             if st:
                 if st == 1:
                     log.warning("%s: fmi2DoStep(%.9g, %.9g) returned fmi2Warning", self.label, t, dt)
@@ -435,10 +442,17 @@ class MachineFmu:
             self._step_me(t, dt)
         self.t = t + dt
         if self._n_out:
-            st = fast.get_real(self._comp, self._out_vr, self._n_out, self._out_buf)
+            st = fast.get_real(comp, self._out_vr, self._n_out, self._out_buf)
             if st:
                 self._check(st, "fmi2GetReal (outputs)")
         self._dirty = True
+
+    def _refuse_step(self, dt) -> None:
+        if self._fast is None:
+            raise FmuError(f"{self.label}: step called before initialize() or after terminate()")
+        if self._failed:
+            raise FmuError(f"{self.label}: the FMU failed earlier and cannot continue; initialize() again")
+        raise ValueError(f"{self.label}: step dt must be > 0 s, got {dt!r}")
 
     def _rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         fast, comp = self._fast, self._comp
@@ -491,14 +505,12 @@ class MachineFmu:
         """Body states from the FMU outputs at the current time (arrays reused; copy to keep)."""
         if self._dirty:
             flat = self._flat
-            flat[:] = self._base
             if self._n_state_out:
-                vals = self._out_np[:self._n_state_out]
+                vals = self._out_state
                 flat[self._dst] = vals if self._plain else vals * self._scale + self._offset
-            out = self._out_np
+            out = self._out_buf
             for k, slot, axis, scale, offset in self._angles:
-                a = offset + (scale * out[k] if k is not None else 0.0)
-                h = 0.5 * a
+                h = 0.5 * (offset + (scale * out[k] if k is not None else 0.0))
                 flat[slot] = math.cos(h)
                 flat[slot + 1 + axis] = math.sin(h)
             self._dirty = False

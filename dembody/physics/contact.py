@@ -111,19 +111,21 @@ def _keep_in_tangent_plane(hist, h, k0, nx, ny, nz):
     hist[h, k0], hist[h, k0 + 1], hist[h, k0 + 2] = ax, ay, az
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
-                     vx, vy, vz, wx, wy, wz, pair, hist, h, dt,
+                     vx, vy, vz, wx, wy, wz, table, mi, mj, hist, h, dt,
                      normal_model, rolling_model, limit_normal_force, epsd_damping_ratio):
     """Force [N] and rolling torque [N m] on particle i of one contact with overlap > 0 [m].
 
     n: unit normal from the partner towards i; r_eff R* [m], m_eff m* [kg]; rolling_inertia [kg m^2]
     (EPSD viscous part only); v: velocity of i relative to the partner at the contact point [m/s];
-    w: angular velocity of i relative to the partner [rad/s]; pair: row of the pair table;
+    w: angular velocity of i relative to the partner [rad/s]; table[mi, mj]: the pair's row of the
+    pair table (indexed here rather than sliced by the caller: a slice per contact costs reference
+    counting that threads contend for);
     hist[h]: this contact's history, updated in place; dt [s].
     Returns (fx, fy, fz, mx, my, mz).
     """
-    beta = pair[COL_BETA]
+    beta = table[mi, mj, COL_BETA]
     vn = vx * nx + vy * ny + vz * nz
     vtx = vx - vn * nx
     vty = vy - vn * ny
@@ -131,21 +133,21 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
 
     if normal_model == NORMAL_HERTZ:
         root = math.sqrt(r_eff * overlap)
-        k_n = 4.0 / 3.0 * pair[COL_YOUNG] * root
-        s_n = 2.0 * pair[COL_YOUNG] * root
-        k_t = 8.0 * pair[COL_SHEAR] * root
+        k_n = 4.0 / 3.0 * table[mi, mj, COL_YOUNG] * root
+        s_n = 2.0 * table[mi, mj, COL_YOUNG] * root
+        k_t = 8.0 * table[mi, mj, COL_SHEAR] * root
         gamma_n = -2.0 * SQRT_5_6 * beta * math.sqrt(s_n * m_eff)  # Eq. 119
         gamma_t = -2.0 * SQRT_5_6 * beta * math.sqrt(k_t * m_eff)  # Eq. 120
     else:
-        k_n = pair[COL_KN_HOOKE]
-        k_t = pair[COL_KT_HOOKE]
+        k_n = table[mi, mj, COL_KN_HOOKE]
+        k_t = table[mi, mj, COL_KT_HOOKE]
         gamma_n = -2.0 * beta * math.sqrt(k_n * m_eff)
         gamma_t = -2.0 * beta * math.sqrt(k_t * m_eff)
 
     f_normal = k_n * overlap - gamma_n * vn
     if limit_normal_force and f_normal < 0.0:
         f_normal = 0.0
-    f_normal_total = f_normal - sjkr_force(pair[COL_COHESION], r_eff, overlap)
+    f_normal_total = f_normal - sjkr_force(table[mi, mj, COL_COHESION], r_eff, overlap)
     # Coulomb and rolling limits use the compressive part of the contact force.
     f_press = f_normal if f_normal > 0.0 else 0.0
 
@@ -158,7 +160,7 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
     fty = -k_t * sy - gamma_t * vty
     ftz = -k_t * sz - gamma_t * vtz
     ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-    ft_max = pair[COL_FRICTION] * f_press
+    ft_max = table[mi, mj, COL_FRICTION] * f_press
     if ft > ft_max:
         scale = ft_max / ft if ft > 0.0 else 0.0
         ftx *= scale
@@ -182,7 +184,7 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
         wtx = wx - wn * nx
         wty = wy - wn * ny
         wtz = wz - wn * nz
-        m_max = pair[COL_ROLLING] * r_eff * f_press
+        m_max = table[mi, mj, COL_ROLLING] * r_eff * f_press
         if rolling_model == ROLLING_CDT:
             wt = math.sqrt(wtx * wtx + wty * wty + wtz * wtz)
             if wt > 0.0:

@@ -40,22 +40,22 @@ def test_rectangle_face_edge_and_corner_distances():
     w = build_wall_arrays([WallRectangle((0, 0, 0), (0, 0, 1), (1, 0, 0), 2.0, 1.0, "m")], lambda name: 0)
     g = w.geometry[0]
     # Face: straight above.
-    ov, nx, ny, nz = wall_contact_geometry(WALL_RECTANGLE, g, 0.3, 0.2, 0.05, 0.1)
+    ov, nx, ny, nz = wall_contact_geometry(WALL_RECTANGLE, w.geometry, 0, 0.3, 0.2, 0.05, 0.1)
     assert ov == pytest.approx(0.05) and (nx, ny, nz) == pytest.approx((0, 0, 1))
     # Edge at x = 1: normal points away from the edge.
-    ov, nx, ny, nz = wall_contact_geometry(WALL_RECTANGLE, g, 1.06, 0.0, 0.08, 0.2)
+    ov, nx, ny, nz = wall_contact_geometry(WALL_RECTANGLE, w.geometry, 0, 1.06, 0.0, 0.08, 0.2)
     assert ov == pytest.approx(0.2 - 0.1) and (nx, ny, nz) == pytest.approx((0.6, 0, 0.8))
     # Corner (1, 0.5, 0) from below.
-    ov, nx, ny, nz = wall_contact_geometry(WALL_RECTANGLE, g, 1.0 + 0.03, 0.5 + 0.04, -0.0, 0.1)
+    ov, nx, ny, nz = wall_contact_geometry(WALL_RECTANGLE, w.geometry, 0, 1.0 + 0.03, 0.5 + 0.04, -0.0, 0.1)
     assert ov == pytest.approx(0.05) and (nx, ny, nz) == pytest.approx((0.6, 0.8, 0))
 
 
 def test_cylinder_inner_and_outer_distances():
     inner = build_wall_arrays([WallCylinder((0, 0, 0), (0, 0, 1), 1.0, "m", side="inner")], lambda name: 0)
     outer = build_wall_arrays([WallCylinder((0, 0, 0), (0, 0, 1), 1.0, "m", side="outer")], lambda name: 0)
-    ov, nx, ny, nz = wall_contact_geometry(WALL_CYLINDER_IN, inner.geometry[0], 0.0, 0.95, 3.0, 0.1)
+    ov, nx, ny, nz = wall_contact_geometry(WALL_CYLINDER_IN, inner.geometry, 0, 0.0, 0.95, 3.0, 0.1)
     assert ov == pytest.approx(0.05) and (nx, ny, nz) == pytest.approx((0, -1, 0))
-    ov, nx, ny, nz = wall_contact_geometry(WALL_CYLINDER_OUT, outer.geometry[0], 1.05 / math.sqrt(2),
+    ov, nx, ny, nz = wall_contact_geometry(WALL_CYLINDER_OUT, outer.geometry, 0, 1.05 / math.sqrt(2),
                                            1.05 / math.sqrt(2), 0.0, 0.1)
     assert ov == pytest.approx(0.05) and (nx, ny, nz) == pytest.approx((1 / math.sqrt(2), 1 / math.sqrt(2), 0))
 

@@ -21,9 +21,9 @@ def sliding_pair():
 
 
 def pair_tangential_force(sim):
-    p = np.flatnonzero(np.any(sim._pair_force != 0.0, axis=1))
-    assert len(p) == 1, "the two spheres must touch"
-    f = sim._pair_force[p[0]]
+    forces = sim.pair_contact_forces()
+    assert len(forces) == 1, "the two spheres must touch"
+    f = forces[0]
     return np.array([0.0, f[1], f[2]])  # the normal is x
 
 
