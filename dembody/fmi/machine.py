@@ -207,6 +207,7 @@ class MachineFmu:
         self._unzip: str | None = None
         self._key = next(_keys)
         _instances[self._key] = weakref.ref(self)
+        weakref.finalize(self, _instances.pop, self._key, None)
         self._finalizer = weakref.finalize(self, _cleanup_dir, None)
         self._setup_buffers()
         self.t = math.nan
