@@ -10,10 +10,14 @@ from typing import Optional
 import typer
 
 from dembody.elevator.cli import app as elevator_app
+from dembody.fmi.cli import app as fmu_app
+from dembody.verify_cli import app as verify_app
 
 app = typer.Typer(help="dembody: coupled DEM and multibody simulation of bulk-handling machines.",
                   no_args_is_help=True, add_completion=False)
 app.add_typer(elevator_app, name="elevator")
+app.add_typer(verify_app, name="verify")
+app.add_typer(fmu_app, name="fmu")
 
 
 def _fail(message: str) -> None:

@@ -16,16 +16,23 @@ from dembody.physics.contact import ROLLING_EPSD, contact_response
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "nsz"})
-def pair_forces(x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt,
+def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, partners, hist, table, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio,
-                pair_loads, pair_active, owner_contacts, owner_max_overlap):
+                pair_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
     """Loads of every listed pair (owner i, partner j) in contact, stored per pair in `pair_loads`
     [P, 9]: force on i [N], torque on i and torque on j [N m]; `pair_active` flags the pairs in
-    contact. A pair that leaves contact has its history cleared."""
+    contact. A pair that leaves contact has its history cleared. `force` and `torque` of each owner
+    start as gravity plus its owned pairs (`gather_forces` adds the rest)."""
     n = offsets.shape[0] - 1
     for i in prange(n):
         contacts = 0
         max_ratio = 0.0
+        sfx = mass[i] * gravity[0]
+        sfy = mass[i] * gravity[1]
+        sfz = mass[i] * gravity[2]
+        stx = 0.0
+        sty = 0.0
+        stz = 0.0
         ri = radius[i]
         xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
         for p in range(offsets[i], offsets[i + 1]):
@@ -76,12 +83,21 @@ def pair_forces(x, v, w, radius, mass, inertia, material, offsets, partners, his
             cx = ny * fz - nz * fy
             cy = nz * fx - nx * fz
             cz = nx * fy - ny * fx
+            ti_x = -li * cx + mx
+            ti_y = -li * cy + my
+            ti_z = -li * cz + mz
+            sfx += fx
+            sfy += fy
+            sfz += fz
+            stx += ti_x
+            sty += ti_y
+            stz += ti_z
             pair_loads[p, 0] = fx
             pair_loads[p, 1] = fy
             pair_loads[p, 2] = fz
-            pair_loads[p, 3] = -li * cx + mx
-            pair_loads[p, 4] = -li * cy + my
-            pair_loads[p, 5] = -li * cz + mz
+            pair_loads[p, 3] = ti_x
+            pair_loads[p, 4] = ti_y
+            pair_loads[p, 5] = ti_z
             pair_loads[p, 6] = -lj * cx - mx
             pair_loads[p, 7] = -lj * cy - my
             pair_loads[p, 8] = -lj * cz - mz
@@ -91,33 +107,31 @@ def pair_forces(x, v, w, radius, mass, inertia, material, offsets, partners, his
                 max_ratio = ratio
         owner_contacts[i] = contacts
         owner_max_overlap[i] = max_ratio
+        force[i, 0] = sfx
+        force[i, 1] = sfy
+        force[i, 2] = sfz
+        torque[i, 0] = stx
+        torque[i, 1] = sty
+        torque[i, 2] = stz
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def gather_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, rev_offsets, rev_pairs,
+def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pairs,
                   pair_loads, pair_active, wall_kind, wall_geometry, wall_motion,
-                  wall_material, wall_hist, table, dt, normal_model, rolling_model, limit_normal_force,
+                  wall_material, wall_hist, wall_active, table, dt, normal_model, rolling_model, limit_normal_force,
                   epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap):
-    """Total force [N] and torque [N m] on every particle: gravity, its pairs (owned and not owned,
-    summed in a fixed order) and its wall contacts."""
-    n = offsets.shape[0] - 1
+    """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
+    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order."""
+    n = rev_offsets.shape[0] - 1
     n_walls = wall_kind.shape[0]
     wall_hist = wall_hist.reshape(-1, wall_hist.shape[2])  # row i * n_walls + k: particle i, wall k
     for i in prange(n):
-        fx = mass[i] * gravity[0]
-        fy = mass[i] * gravity[1]
-        fz = mass[i] * gravity[2]
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
-        for p in range(offsets[i], offsets[i + 1]):
-            if pair_active[p]:
-                fx += pair_loads[p, 0]
-                fy += pair_loads[p, 1]
-                fz += pair_loads[p, 2]
-                tx += pair_loads[p, 3]
-                ty += pair_loads[p, 4]
-                tz += pair_loads[p, 5]
+        fx = force[i, 0]
+        fy = force[i, 1]
+        fz = force[i, 2]
+        tx = torque[i, 0]
+        ty = torque[i, 1]
+        tz = torque[i, 2]
         for q in range(rev_offsets[i], rev_offsets[i + 1]):
             p = rev_pairs[q]
             if pair_active[p]:
@@ -134,9 +148,12 @@ def gather_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, re
             overlap, nx, ny, nz = wall_contact_geometry(wall_kind[k], wall_geometry, k, x[i, 0], x[i, 1],
                                                         x[i, 2], ri)
             if overlap <= 0.0:
-                for s in range(wall_hist.shape[1]):
-                    wall_hist[i * n_walls + k, s] = 0.0
+                if wall_active[i, k]:
+                    wall_active[i, k] = 0
+                    for s in range(wall_hist.shape[1]):
+                        wall_hist[i * n_walls + k, s] = 0.0
                 continue
+            wall_active[i, k] = 1
             li = ri - 0.5 * overlap
             # Contact point and wall surface velocity there (translation + spin about the wall axis).
             px = x[i, 0] - li * nx

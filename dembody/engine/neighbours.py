@@ -12,14 +12,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-MAX_CELLS_PER_PARTICLE = 8  # the grid grows coarser rather than exceed this many cells per particle
+MAX_CELLS_PER_PARTICLE = 16  # the grid grows coarser rather than exceed this many cells per particle
 
 
 def grid_for(positions: np.ndarray, cell_size: float) -> tuple[np.ndarray, float, np.ndarray]:
     """(origin [m], cell size [m], dims) of a grid over the bounding box of `positions`.
 
     Cells are at least `cell_size`; coordinates outside are clamped to the edge cells, which keeps
-    every pair within one cell of each other."""
+    every pair within CELL_REACH cells of each other when cell_size is the cutoff / CELL_REACH."""
     n = len(positions)
     if n == 0:
         return np.zeros(3), cell_size, np.ones(3, dtype=np.int64)
@@ -71,62 +71,74 @@ def counting_sort(cells, keep, n_cells):
     return order, start
 
 
+CELL_REACH = 2  # cells are half the cutoff wide; a particle scans two cells each way (5^3 cells)
+
+
 @njit(cache=True, parallel=True)
-def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, offsets, partners, count_only):
+def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
+    """Partners of each particle (larger id, closer than r_i + r_j + skin) into buffer[i, :]; counts[i]
+    is the true number even when it exceeds the buffer (the caller then retries larger)."""
     n = x.shape[0]
+    width = buffer.shape[1]
     for i in prange(n):
         c = cells[i]
         cx = c % dims[0]
         cy = (c // dims[0]) % dims[1]
         cz = c // (dims[0] * dims[1])
-        k = 0 if count_only else offsets[i]
-        for dz in range(-1, 2):
-            jz = cz + dz
-            if jz < 0 or jz >= dims[2]:
-                continue
-            for dy in range(-1, 2):
-                jy = cy + dy
-                if jy < 0 or jy >= dims[1]:
-                    continue
-                for dx in range(-1, 2):
-                    jx = cx + dx
-                    if jx < 0 or jx >= dims[0]:
+        k = 0
+        idi = ids[i]
+        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+        ri = radius[i] + skin
+        for jz in range(max(cz - CELL_REACH, 0), min(cz + CELL_REACH + 1, dims[2])):
+            for jy in range(max(cy - CELL_REACH, 0), min(cy + CELL_REACH + 1, dims[1])):
+                row = (jz * dims[1] + jy) * dims[0]
+                first = cell_start[row + max(cx - CELL_REACH, 0)]
+                last = cell_start[row + min(cx + CELL_REACH + 1, dims[0])]
+                # Cells along x are contiguous in the sorted order: one run of particles.
+                for j in range(first, last):
+                    if ids[j] <= idi:
                         continue
-                    cj = (jz * dims[1] + jy) * dims[0] + jx
-                    for j in range(cell_start[cj], cell_start[cj + 1]):
-                        if ids[j] <= ids[i]:
-                            continue
-                        ddx = x[j, 0] - x[i, 0]
-                        ddy = x[j, 1] - x[i, 1]
-                        ddz = x[j, 2] - x[i, 2]
-                        cut = radius[i] + radius[j] + skin
-                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
-                            if not count_only:
-                                partners[k] = j
-                            k += 1
-        if count_only:
-            offsets[i + 1] = k
+                    ddx = x[j, 0] - xi0
+                    ddy = x[j, 1] - xi1
+                    ddz = x[j, 2] - xi2
+                    cut = ri + radius[j]
+                    if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
+                        if k < width:
+                            buffer[i, k] = j
+                        k += 1
+        counts[i] = k
 
 
-@njit(cache=True)
-def _sort_rows(offsets, partners):
-    # Deterministic order of the partners in each row (the scan order already is; this is cheap insurance).
-    for i in range(offsets.shape[0] - 1):
+@njit(cache=True, parallel=True)
+def _compact(buffer, counts, offsets, partners):
+    n = counts.shape[0]
+    for i in prange(n):
         row = partners[offsets[i]:offsets[i + 1]]
-        row.sort()
+        for k in range(counts[i]):
+            row[k] = buffer[i, k]
+        row.sort()  # a deterministic order within the row
+
+
+_buffer_width = [32]
 
 
 def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.ndarray,
                 cell_start: np.ndarray, dims: np.ndarray, skin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Verlet list of particles already in cell order: pairs closer than r_i + r_j + skin [m]."""
+    """Verlet list of particles already in cell order (cells half the cutoff wide): pairs closer
+    than r_i + r_j + skin [m]."""
     n = len(radius)
+    counts = np.zeros(n, np.int64)
+    while True:
+        buffer = np.empty((n, _buffer_width[0]), np.int64)
+        _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts)
+        needed = int(counts.max(initial=0))
+        if needed <= _buffer_width[0]:
+            break
+        _buffer_width[0] = needed + 8
     offsets = np.zeros(n + 1, np.int64)
-    dummy = np.zeros(0, np.int64)
-    _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, offsets, dummy, True)
-    np.cumsum(offsets, out=offsets)
+    np.cumsum(counts, out=offsets[1:])
     partners = np.empty(offsets[-1], np.int64)
-    _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, offsets, partners, False)
-    _sort_rows(offsets, partners)
+    _compact(buffer, counts, offsets, partners)
     return offsets, partners
 
 

@@ -121,6 +121,7 @@ class Simulation:
         self.lost_mass = 0.0
         self.lost_count = 0
         self._wall_hist = np.zeros((self.particles.capacity, self.walls.count, laws.HISTORY_SLOTS))
+        self._wall_active = np.ones((self.particles.capacity, self.walls.count), np.uint8)
         self._lists_valid = False
         self._rebuild_due = False
         self._forces_valid = False
@@ -145,6 +146,7 @@ class Simulation:
         self._grow_wall_history()
         # Rows may hold data of deleted particles: the new ones start without contacts.
         self._wall_hist[first:self.particles.count] = 0.0
+        self._wall_active[first:self.particles.count] = 0
         for name, arr in self._mesh_slots.arrays().items():
             arr[first:self.particles.count] = -1 if name == "body" else 0.0
         self._rebuild_due = len(rows) > 0 or self._rebuild_due
@@ -164,6 +166,20 @@ class Simulation:
         self.insert_spheres(positions, d, material, v)
         return len(d)
 
+    def add_walls(self, walls: list[Wall]) -> None:
+        """Add analytic walls during a run (contacts with the existing walls keep their history)."""
+        self.walls_spec.extend(walls)
+        old_count = self.walls.count
+        self.walls = build_wall_arrays(self.walls_spec, self.materials.index)
+        self.walls.update(self.time)
+        cap = self._wall_hist.shape[0]
+        hist = np.zeros((cap, self.walls.count, laws.HISTORY_SLOTS))
+        hist[:, :old_count] = self._wall_hist
+        active = np.ones((cap, self.walls.count), np.uint8)
+        active[:, :old_count] = self._wall_active
+        self._wall_hist, self._wall_active = hist, active
+        self._forces_valid = False
+
     def _grow_wall_history(self) -> None:
         cap = self.particles.capacity
         self._mesh_slots.grow(cap)
@@ -171,6 +187,9 @@ class Simulation:
             grown = np.zeros((cap, self.walls.count, laws.HISTORY_SLOTS))
             grown[: self._wall_hist.shape[0]] = self._wall_hist
             self._wall_hist = grown
+            active = np.ones((cap, self.walls.count), np.uint8)
+            active[: self._wall_active.shape[0]] = self._wall_active
+            self._wall_active = active
 
     # ------------------------------------------------------------------ bodies and meshes
     def _set_bodies(self, bodies: list[RigidBody]) -> None:
@@ -338,7 +357,8 @@ class Simulation:
                 keep &= ~hit
         r_max = float(p.radius.max(initial=0.0))
         skin = self.skin or 0.0
-        origin, cell_size, dims = neighbours.grid_for(x[keep] if n else x, max(2.0 * r_max + skin, 1e-9))
+        cutoff = max(2.0 * r_max + skin, 1e-9)
+        origin, cell_size, dims = neighbours.grid_for(x[keep] if n else x, cutoff / neighbours.CELL_REACH)
         cells = neighbours.cell_indices(x, origin, cell_size, dims)
         order, cell_start = neighbours.counting_sort(cells, keep, int(np.prod(dims)))
 
@@ -353,7 +373,9 @@ class Simulation:
             old_hist = np.zeros((0, laws.HISTORY_SLOTS))
         n_keep = len(order)
         self._wall_hist[:n_keep] = self._wall_hist[order]
-        self._mesh_slots.permute(order)
+        self._wall_active[:n_keep] = self._wall_active[order]
+        if self.bodies:
+            self._mesh_slots.permute(order)
         p.permute(order, n_keep)
         self._offsets, self._partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order],
                                                                cell_start, dims, skin)
@@ -394,13 +416,15 @@ class Simulation:
         p = self.particles
         c = self.contact
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
-                            self._offsets, self._partners, self._pair_hist, self.table, self.dt,
+                            self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
                             self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
-                            self._pair_loads, self._pair_active, self._owner_contacts, self._owner_max_overlap)
+                            self._pair_loads, self._pair_active, self._owner_contacts, self._owner_max_overlap,
+                            p.force, p.torque)
         w = self.walls
         kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
-                              self.gravity, self._offsets, self._rev_offsets, self._rev_pairs,
-                              self._pair_loads, self._pair_active, w.kind, w.geometry, w.motion, w.material, self._wall_hist, self.table, self.dt,
+                              self._rev_offsets, self._rev_pairs, self._pair_loads, self._pair_active,
+                              w.kind, w.geometry, w.motion, w.material, self._wall_hist, self._wall_active,
+                              self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
                               p.force, p.torque, self._wall_contacts, self._wall_max_overlap)
         if len(self._tri_local):
@@ -543,6 +567,7 @@ class Simulation:
         self.lost_count = int(d["lost_count"])
         self._wall_hist = np.zeros((self.particles.capacity, self.walls.count, laws.HISTORY_SLOTS))
         self._wall_hist[:n] = d["walls/history"]
+        self._wall_active = np.ones((self.particles.capacity, self.walls.count), np.uint8)
         self._offsets = d["lists/offsets"].copy()
         self._partners = d["lists/partners"].copy()
         self._pair_hist = d["lists/pair_hist"].copy()

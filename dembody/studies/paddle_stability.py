@@ -50,16 +50,7 @@ def run_paddle(reading: str = "young", paddle_speed: float = 1.0, count: int = 3
                            size_u=0.4 * side, size_v=0.6 * bed_top, material="steel",
                            motion=WallMotion(velocity=(paddle_speed, 0, 0), start=start,
                                              end=start + 0.7 * side / paddle_speed), name="paddle")
-    # Rebuild the simulation's walls with the paddle added (history of the old walls is kept).
-    from dembody.engine.walls import build_wall_arrays
-    from dembody.physics.contact import HISTORY_SLOTS
-
-    sim.walls_spec.append(paddle)
-    sim.walls = build_wall_arrays(sim.walls_spec, sim.materials.index)
-    sim.walls.update(sim.time)
-    old = sim._wall_hist
-    sim._wall_hist = np.zeros((old.shape[0], sim.walls.count, HISTORY_SLOTS))
-    sim._wall_hist[:, : old.shape[1]] = old
+    sim.add_walls([paddle])
     max_overlap = 0.0
     max_speed = 0.0
     lost0 = sim.lost_count

@@ -19,7 +19,7 @@ def test_verlet_list_equals_brute_force(rng):
     r = rng.uniform(0.001, 0.003, n)
     ids = rng.permutation(n).astype(np.int64)
     skin = 0.0008
-    origin, cell, dims = neighbours.grid_for(x, 2 * r.max() + skin)
+    origin, cell, dims = neighbours.grid_for(x, (2 * r.max() + skin) / neighbours.CELL_REACH)
     cells = neighbours.cell_indices(x, origin, cell, dims)
     order, start = neighbours.counting_sort(cells, np.ones(n, bool), int(np.prod(dims)))
     xs, rs, idss = x[order], r[order], ids[order]
