@@ -222,6 +222,9 @@ class Simulation:
             self._tri_vertices = np.zeros((0, 3), np.int64)
             self._edge_vertices = np.zeros((0, 2), np.int64)
         self._tri_world = self._tri_local.copy()
+        counts = np.bincount(self._tri_body, minlength=len(bodies)) if len(bodies) else np.zeros(0, np.int64)
+        ends = np.cumsum(counts)
+        self._body_rows = [slice(int(e - c), int(e)) for c, e in zip(counts, ends)]
         self._mesh_scratch = mesh_contact.mesh_scratch()
         self._body_arrays = np.zeros((4, len(bodies), 3))  # position, velocity, omega, reference point
         self._body_force = np.zeros((len(bodies), 3))
@@ -247,11 +250,10 @@ class Simulation:
             self._body_arrays[3, k] = b.reference_point_world()
         if not moved and self._tri_grid is not None:
             return
-        if len(self._tri_local):
-            for k, b in enumerate(self.bodies):
-                rows = self._tri_body == k
-                if rows.any():
-                    self._tri_world[rows] = self._tri_local[rows] @ b.rotation.T + b.position
+        for k, b in enumerate(self.bodies):
+            rows = self._body_rows[k]  # a body's triangles are contiguous
+            if rows.stop > rows.start and (self._posed is None or not np.array_equal(poses[k], self._posed[k])):
+                self._tri_world[rows] = self._tri_local[rows] @ b.rotation.T + b.position
         self._posed = poses
         self._tri_grid = None  # rebuilt lazily with the current largest radius
 
