@@ -201,10 +201,67 @@ def usable_threads(requested: list[int]) -> tuple[list[int], list[int]]:
     return [k for k in requested if 1 <= k <= limit], [k for k in requested if not 1 <= k <= limit]
 
 
-def time_dembody(sim, state: dict, threads: int, steps: int, warmup: int, repeat: int = 1) -> dict:
+class CallTimer:
+    """Wall time spent inside chosen callables while installed, by label: `wrap(owner, name, label)`
+    replaces the attribute `name` of `owner` (a module, an object, a class) by a timing wrapper; used
+    as a context manager it puts the originals back on exit. Several attributes may share a label
+    (their times add up). The wrappers cost about a microsecond per call; time only callables whose
+    calls take much longer (kernels, per-step bookkeeping)."""
+
+    def __init__(self) -> None:
+        self._installed: list[tuple[object, str, object, bool]] = []
+        self.seconds: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+
+    def wrap(self, owner, name: str, label: str) -> None:
+        original = getattr(owner, name)
+        own = name in getattr(owner, "__dict__", {})
+        seconds, calls = self.seconds, self.calls
+        seconds.setdefault(label, 0.0)
+        calls.setdefault(label, 0)
+        clock = time.perf_counter
+
+        def timed(*args, **kwargs):
+            t0 = clock()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                seconds[label] += clock() - t0
+                calls[label] += 1
+
+        timed.__wrapped__ = original
+        setattr(owner, name, timed)
+        self._installed.append((owner, name, original, own))
+
+    def reset(self) -> None:
+        for label in self.seconds:
+            self.seconds[label] = 0.0
+            self.calls[label] = 0
+
+    def snapshot(self) -> dict:
+        return {"seconds": dict(self.seconds), "calls": dict(self.calls)}
+
+    def remove(self) -> None:
+        while self._installed:
+            owner, name, original, own = self._installed.pop()
+            if own:
+                setattr(owner, name, original)
+            else:
+                delattr(owner, name)  # the attribute came from the class: drop the instance's wrapper
+
+    def __enter__(self) -> "CallTimer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.remove()
+
+
+def time_dembody(sim, state: dict, threads: int, steps: int, warmup: int, repeat: int = 1,
+                 timer: CallTimer | None = None) -> dict:
     """Restore `state`, run `warmup` steps, then time `steps` steps at `threads` numba threads; the
     best of `repeat` tries (each from the restored state). Returns the timing and the neighbour-list
-    rebuilds inside the timed steps."""
+    rebuilds inside the timed steps; with an installed `timer`, also the time inside its wrapped
+    callables during the timed steps of the best try (`breakdown`: seconds and calls by label)."""
     numba.set_num_threads(threads)
     others_busy = others_busy_cores()
     best = None
@@ -213,6 +270,8 @@ def time_dembody(sim, state: dict, threads: int, steps: int, warmup: int, repeat
         if warmup:
             sim.step(warmup)
         rebuilds0 = sim.rebuilds
+        if timer is not None:
+            timer.reset()
         gc.collect()
         gc.disable()
         try:
@@ -222,12 +281,15 @@ def time_dembody(sim, state: dict, threads: int, steps: int, warmup: int, repeat
         finally:
             gc.enable()
         if best is None or seconds < best[0]:
-            best = (seconds, sim.rebuilds - rebuilds0)
-    seconds, rebuilds = best
+            best = (seconds, sim.rebuilds - rebuilds0, timer.snapshot() if timer is not None else None)
+    seconds, rebuilds, breakdown = best
     n = sim.particles.count
-    return {"engine": "dembody", "particles": n, "threads": threads, "steps": steps,
-            "seconds": seconds, "particle_steps_per_s": n * steps / seconds, "rebuilds": rebuilds,
-            "warmup_steps": warmup, "repeat": repeat, "others_busy_cores": others_busy}
+    result = {"engine": "dembody", "particles": n, "threads": threads, "steps": steps,
+              "seconds": seconds, "particle_steps_per_s": n * steps / seconds, "rebuilds": rebuilds,
+              "warmup_steps": warmup, "repeat": repeat, "others_busy_cores": others_busy}
+    if breakdown is not None:
+        result["breakdown"] = breakdown
+    return result
 
 
 # ---------------------------------------------------------------------------------------------- compile time
@@ -278,6 +340,8 @@ def compile_time(timeout: float = 1800.0) -> dict:
 
 LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 MEMORY_RE = re.compile(r"Memory usage per processor = ([0-9.eE+-]+) Mbytes")
+BREAKDOWN_RE = re.compile(r"^(Pair|Neigh|Comm|Outpt|Modify|Other)\s+time \(%\) = ([0-9.eE+-]+) \(([0-9.eE+-]+)\)",
+                          re.MULTILINE)
 
 
 def liggghts_binary(explicit: str | None = None) -> str | None:
@@ -359,6 +423,79 @@ def _liggghts_walls(sim, models: str) -> list[str]:
     return lines
 
 
+def _liggghts_motion(body, t: float) -> str | None:
+    """`fix move/mesh` arguments continuing the body's prescribed motion from time t (the mesh is
+    written at its pose at t; LIGGGHTS moves it from the time the fix is defined). None: static."""
+    from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid
+
+    m = body.motion
+    if m is None:
+        return None
+    if isinstance(m, MotionLinear):
+        v = np.asarray(m.velocity, float)
+        if not np.any(v):
+            return None
+        if m.start > t:
+            raise NotImplementedError(f"LIGGGHTS deck: body {body.name!r} starts moving later (t = {m.start:g} s)")
+        return "linear " + " ".join(f"{c:.10g}" for c in v)
+    if isinstance(m, MotionRotation):
+        if m.angular_speed == 0.0:
+            return None
+        if m.start > t:
+            raise NotImplementedError(f"LIGGGHTS deck: body {body.name!r} starts turning later (t = {m.start:g} s)")
+        axis = np.asarray(m.axis, float) / np.linalg.norm(m.axis) * np.sign(m.angular_speed) + 0.0  # no -0
+        period = 2.0 * np.pi / abs(m.angular_speed)
+        return ("rotate origin " + " ".join(f"{c:.10g}" for c in m.point) + " axis "
+                + " ".join(f"{c:.10g}" for c in axis) + f" period {period:.10g}")
+    if isinstance(m, MotionSinusoid):
+        a = np.asarray(m.amplitude, float)
+        if not np.any(a) or m.frequency == 0.0:
+            return None
+        # LIGGGHTS wiggle: X0 + A sin(omega (t - t_fix)); ours from t on: a (sin(omega t + phase) - ...),
+        # the same only where the sine's argument is a multiple of pi at t.
+        arg = (2.0 * np.pi * m.frequency * t + m.phase) % (2.0 * np.pi)
+        if min(arg, 2.0 * np.pi - arg) < 1e-9:
+            sign = 1.0
+        elif abs(arg - np.pi) < 1e-9:
+            sign = -1.0
+        else:
+            raise NotImplementedError(f"LIGGGHTS deck: body {body.name!r} oscillates with a phase LIGGGHTS' "
+                                      "wiggle cannot start from")
+        return ("wiggle amplitude " + " ".join(f"{c:.10g}" for c in sign * a)
+                + f" period {1.0 / m.frequency:.10g}")
+    raise NotImplementedError(f"LIGGGHTS deck: motion {type(m).__name__} of body {body.name!r} is not translated")
+
+
+def _liggghts_meshes(sim, models: str, mesh_dir: Path | None) -> list[str]:
+    """The bodies' meshes as ASCII STL files (world frame, current pose) in `mesh_dir`, one
+    `fix mesh/surface/stress` each (type = body material + 1), one `fix wall/gran ... mesh` for all
+    of them, and a `fix move/mesh` per mesh of a moving body."""
+    if not sim.bodies:
+        return []
+    if getattr(sim, "body_state_hook", None) is not None:
+        raise NotImplementedError("LIGGGHTS deck: bodies driven by a body_state_hook are not translated")
+    if mesh_dir is None:
+        raise ValueError("LIGGGHTS deck: a simulation with bodies needs a folder for the STL files")
+    lo, hi = sim.domain
+    ids, mesh_lines, move_lines = [], [], []
+    for body in sim.bodies:
+        motion = _liggghts_motion(body, sim.time)
+        material = int(sim.materials.index(body.material)) + 1
+        for mesh in body.meshes:
+            world = mesh.transformed(body.rotation, body.position)
+            if np.any(world.vertices <= lo) or np.any(world.vertices >= hi):
+                raise ValueError(f"LIGGGHTS deck: mesh {mesh.name!r} of body {body.name!r} reaches the domain "
+                                 "boundary; LIGGGHTS wants meshes strictly inside the box (enlarge the domain)")
+            ident = f"mesh{len(ids) + 1}"
+            world.save_stl(mesh_dir / f"{ident}.stl", binary=False)  # LIGGGHTS 3.x reads ASCII STL
+            ids.append(ident)
+            mesh_lines.append(f"fix {ident} all mesh/surface/stress file {ident}.stl type {material}")
+            if motion:
+                move_lines.append(f"fix move_{ident} all move/mesh mesh {ident} {motion}")
+    return (mesh_lines + [f"fix mesh_walls all wall/gran {models} mesh n_meshes {len(ids)} meshes {' '.join(ids)}"]
+            + move_lines)
+
+
 def write_liggghts_data(sim, path: Path) -> None:
     """LIGGGHTS data file (atom_style granular): id type diameter density x y z, then velocities and
     angular velocities. Atom type = material index + 1."""
@@ -380,9 +517,10 @@ def write_liggghts_data(sim, path: Path) -> None:
         np.savetxt(f, vel, fmt=["%d"] + ["%.17g"] * 6)
 
 
-def liggghts_deck(sim, data_file: str, warmup: int, steps: int) -> str:
-    """Input deck for the simulation's current state: same materials, contact model, walls, gravity,
-    time step and neighbour skin; `run warmup` (history builds up from zero) then `run steps` (timed)."""
+def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path | None = None) -> str:
+    """Input deck for the simulation's current state: same materials, contact model, walls, the
+    bodies' meshes (written as STL files into `mesh_dir`) and their motions, gravity, time step and
+    neighbour skin; `run warmup` (history builds up from zero) then `run steps` (timed)."""
     models = _liggghts_models(sim)
     mats = sim.materials.materials
     g = np.asarray(sim.gravity, float)
@@ -416,6 +554,7 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int) -> str:
         d = g / g_mag
         lines.append(f"fix grav all gravity {g_mag:.10g} vector {d[0]:.10g} {d[1]:.10g} {d[2]:.10g}")
     lines += _liggghts_walls(sim, models)
+    lines += _liggghts_meshes(sim, models, mesh_dir)
     lines += [
         "fix integr all nve/sphere",
         "thermo_style custom step atoms ke",
@@ -437,7 +576,7 @@ def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir
     work.mkdir(parents=True, exist_ok=True)
     try:
         write_liggghts_data(sim, work / "bed.data")
-        (work / "in.bench").write_text(liggghts_deck(sim, "bed.data", warmup, steps))
+        (work / "in.bench").write_text(liggghts_deck(sim, "bed.data", warmup, steps, mesh_dir=work))
         if mpirun:
             cmd = [mpirun, "--oversubscribe", "-np", str(ranks)]
             if hasattr(os, "geteuid") and os.geteuid() == 0:
@@ -462,11 +601,15 @@ def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir
         seconds, procs, nsteps, atoms = loops[-1]
         seconds, procs, nsteps, atoms = float(seconds), int(procs), int(nsteps), int(atoms)
         mem = MEMORY_RE.findall(text)
+        last_loop = list(LOOP_RE.finditer(text))[-1].end()
+        breakdown = {name.lower(): float(sec) for name, sec, _ in BREAKDOWN_RE.findall(text[last_loop:])}
         result = {"engine": "liggghts", "particles": atoms, "ranks": procs, "steps": nsteps,
                   "seconds": seconds, "particle_steps_per_s": atoms * nsteps / seconds,
                   "warmup_steps": warmup, "process_wall_s": wall,
                   "memory_mbytes_per_rank": float(mem[-1]) if mem else None,
                   "atoms_at_start": sim.particles.count, "others_busy_cores": others_busy}
+        if breakdown:
+            result["breakdown"] = breakdown  # seconds by LIGGGHTS' own loop categories (pair, modify, ...)
         if "not located in any whitelist" in text:
             result["unoptimized_contact_model"] = True  # LIGGGHTS runs a generic, slower template
         if atoms != sim.particles.count:
@@ -496,6 +639,10 @@ def result_table(rows: list[dict]) -> list[str]:
             notes.append(f"other processes busy on {r['others_busy_cores']:.1f} cores: unreliable")
         if "rebuilds" in r:
             notes.append(f"{r['rebuilds']} list rebuilds")
+        if r.get("mesh_share") is not None:
+            notes.append(f"mesh work {100 * r['mesh_share']:.0f} % of the step")
+        if r.get("fix_share") is not None:
+            notes.append(f"fixes (walls, meshes, integration) {100 * r['fix_share']:.0f} % of the loop")
         if r.get("memory_mbytes_per_rank"):
             notes.append(f"{r['memory_mbytes_per_rank']:.1f} MB/rank")
         if r.get("unoptimized_contact_model"):

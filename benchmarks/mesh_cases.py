@@ -1,0 +1,548 @@
+"""Benchmark: particles on triangle meshes (issue 2).
+
+Two cases, both on the settled beds of `settled_bed.py` (PVC spheres 2.5-6 mm, Hertz-Mindlin with
+tangential history + EPSD2 rolling resistance, dt 5e-5 s; the same cached beds):
+
+  mesh_floor     the bed (100,000 spheres) rests on a floor of 49,928 triangles (158 x 158 squares, a
+                 static steel mesh) instead of the analytic floor; the four sides stay analytic planes.
+  moving_bodies  100 small steel paddles (box meshes of 12 triangles, one body each) on a 10 x 10
+                 array cut into the top of the bed (100,000 spheres): the even ones turn about their
+                 vertical axis at 120 rpm, the odd ones oscillate across their blade at 4 Hz.
+
+For each case and thread count it prints particle-steps per second and the share of the step spent in
+mesh work: the particle-triangle contact kernel (`mesh_contact.mesh_forces`), the triangle grid
+rebuilt whenever a body moved, the world triangles and body arrays updated from the poses, the
+prescribed body motions and the body loads. If LIGGGHTS is installed (Debian package `liggghts`) the
+same state runs there (`fix mesh/surface/stress`, `fix wall/gran ... mesh`, `fix move/mesh`) on 1 and
+2 MPI ranks and the ratio dembody / LIGGGHTS is printed (> 1: dembody is faster).
+
+    .venv/bin/python benchmarks/mesh_cases.py                  # 100,000 spheres; 1000 steps
+    .venv/bin/python benchmarks/mesh_cases.py --quick          # 3,000 spheres, 200 steps, ~1 min
+    .venv/bin/python benchmarks/mesh_cases.py --cases moving_bodies --threads 2 --json out.json
+
+The mesh states (the settled bed moved onto the mesh floor or cut around the paddles, then relaxed)
+are cached in benchmarks/.cache/<case>_<N>_<T or B>.npz with their parameters in the .json beside.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+import settled_bed as bed  # noqa: E402  (its cached beds, settling rules and argument helpers)
+from dembody.bodies import MotionRotation, MotionSinusoid, RigidBody  # noqa: E402
+from dembody.engine import mesh_contact  # noqa: E402
+from dembody.engine.simulation import ContactSettings, Simulation  # noqa: E402
+from dembody.engine.walls import WallBox, WallPlane  # noqa: E402
+from dembody.geometry.mesh import box, plate  # noqa: E402
+from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
+from dembody.materials import MaterialTable, preset  # noqa: E402
+from dembody.studies.settled_bed import settle  # noqa: E402
+
+BENCHMARK = "mesh_cases"
+CASES = ("mesh_floor", "moving_bodies")
+CACHE_DIR = HERE / ".cache"
+
+REFERENCE_PARTICLES = 100_000  # the issue's case: 100,000 spheres, 50,000 triangles, 100 bodies
+REFERENCE_DIVISIONS = 158      # floor squares per side at the reference size: 2 x 158^2 = 49,928 triangles
+REFERENCE_ARRAY = 10           # paddles per side at the reference size: 100 bodies
+MARGIN = 0.01                  # m: the domain reaches this far beyond the container (LIGGGHTS wants meshes
+                               # strictly inside its box)
+
+# Paddles, in units of the array pitch P = bed side / paddles per side: a blade 0.6 P long (x) and
+# 0.15 P thick (y), reaching IMMERSION below the bed surface (at most half the bed) and FREEBOARD above.
+BLADE_LENGTH = 0.60
+BLADE_THICKNESS = 0.15
+IMMERSION = 0.020              # m
+FREEBOARD = 0.010              # m
+SPIN = 4.0 * math.pi           # rad/s (120 rpm), even paddles, alternating sense
+WIGGLE_AMPLITUDE = 0.10        # x P, odd paddles, across the blade (y)
+WIGGLE_FREQUENCY = 4.0         # Hz
+
+# After the settled bed is moved into a case (re-inserted: contact history starts at zero) it relaxes
+# RELAX_TIME, then CHUNK_TIME more at a time (at most EXTRA_TIME) until the rms speed < QUIET_SPEED.
+RELAX_TIME = 0.05              # s
+CHUNK_TIME = 0.05              # s
+EXTRA_TIME = 0.15              # s
+QUIET_SPEED = 0.01             # m/s
+CASE_RULE = 1                  # bump when a case's construction changes (invalidates the cache)
+
+TIMED = {  # the mesh work timed inside each step: label -> (short name, what is wrapped)
+    "contacts": ("contact kernel", "mesh_contact.mesh_forces"),
+    "grid": ("triangle grid", "Simulation._ensure_triangle_grid"),
+    "poses": ("mesh poses", "Simulation._update_meshes"),
+    "motions": ("body motions", "RigidBody.apply_motion"),
+    "loads": ("body loads", "mesh_contact.body_loads"),
+}
+
+
+# ---------------------------------------------------------------------------------------------- cases
+
+
+def materials() -> MaterialTable:
+    """The settled bed's materials: PVC (0) and steel (1)."""
+    table = MaterialTable()
+    table.add(preset("pvc"), "pvc")
+    table.add(preset("steel"), "steel")
+    return table
+
+
+def default_divisions(count: int) -> int:
+    """Floor squares per side: the reference triangle size (49,928 triangles under 100,000 spheres)."""
+    return max(1, round(REFERENCE_DIVISIONS * (count / REFERENCE_PARTICLES) ** (1.0 / 3.0)))
+
+
+def default_bodies(count: int) -> int:
+    """Paddles: the reference array pitch (100 paddles over 100,000 spheres), a square array."""
+    return max(1, round(REFERENCE_ARRAY * (count / REFERENCE_PARTICLES) ** (1.0 / 3.0))) ** 2
+
+
+def _domain(side: float, top: float):
+    return ((-MARGIN, -MARGIN, -MARGIN), (side + MARGIN, side + MARGIN, top + MARGIN))
+
+
+def build_mesh_floor(geometry: dict) -> Simulation:
+    """Square box of side `side`: a steel floor mesh of 2 x divisions^2 triangles at z = 0 and four
+    analytic steel side planes; no particles yet."""
+    side, top, n = geometry["side"], geometry["top"], geometry["divisions"]
+    floor = plate(side, side, (n, n), name="floor").transformed(translation=(side / 2, side / 2, 0.0))
+    walls = [WallPlane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", name="side_xmin"),
+             WallPlane((side, 0.0, 0.0), (-1.0, 0.0, 0.0), "steel", name="side_xmax"),
+             WallPlane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", name="side_ymin"),
+             WallPlane((0.0, side, 0.0), (0.0, -1.0, 0.0), "steel", name="side_ymax")]
+    return Simulation(materials(), ContactSettings(rolling="epsd2"), dt=bed.BED["dt"], gravity=(0.0, 0.0, -9.81),
+                      domain=_domain(side, top), walls=walls,
+                      bodies=[RigidBody("floor", meshes=[floor], material="steel")])
+
+
+def paddle_layout(geometry: dict) -> list[dict]:
+    """Centre, size and motion of each paddle: row-major on an m x m array (m = ceil(sqrt(B)))."""
+    side, h, count = geometry["side"], geometry["bed_height"], geometry["bodies"]
+    m = math.ceil(math.sqrt(count))
+    pitch = side / m
+    depth = min(IMMERSION, 0.5 * h)
+    height = depth + FREEBOARD
+    out = []
+    for k in range(count):
+        i, j = k % m, k // m
+        centre = ((i + 0.5) * pitch, (j + 0.5) * pitch, h - depth + 0.5 * height)
+        out.append({"name": f"paddle{k:03d}", "centre": centre,
+                    "size": (BLADE_LENGTH * pitch, BLADE_THICKNESS * pitch, height),
+                    "kind": "spin" if k % 2 == 0 else "wiggle",
+                    "sense": 1.0 if (k // 2) % 2 == 0 else -1.0})
+    return out
+
+
+def build_moving_bodies(geometry: dict, moving: bool = True) -> Simulation:
+    """The settled bed's steel box (analytic, open top) with the paddles; `moving=False`: at rest (for
+    relaxing the bed around them). Motions start at t = 0 from the paddles' initial poses."""
+    side, top = geometry["side"], geometry["top"]
+    bodies = []
+    for p in paddle_layout(geometry):
+        motion = None
+        if moving and p["kind"] == "spin":
+            motion = MotionRotation(axis=(0.0, 0.0, 1.0), point=p["centre"], angular_speed=p["sense"] * SPIN)
+        elif moving:
+            pitch = p["size"][0] / BLADE_LENGTH
+            motion = MotionSinusoid(amplitude=(0.0, p["sense"] * WIGGLE_AMPLITUDE * pitch, 0.0),
+                                    frequency=WIGGLE_FREQUENCY)
+        bodies.append(RigidBody(p["name"], meshes=[box(p["size"], name=p["name"])], material="steel",
+                                position=p["centre"], motion=motion))
+    return Simulation(materials(), ContactSettings(rolling="epsd2"), dt=bed.BED["dt"], gravity=(0.0, 0.0, -9.81),
+                      domain=_domain(side, top),
+                      walls=[WallBox((0.0, 0.0, 0.0), (side, side, top), "steel", open_top=True, name="box")],
+                      bodies=bodies)
+
+
+def outside_paddles(x: np.ndarray, r: np.ndarray, geometry: dict) -> np.ndarray:
+    """Mask of spheres that do not overlap any paddle (paddles axis-aligned at rest)."""
+    keep = np.ones(len(r), bool)
+    for p in paddle_layout(geometry):
+        gap = np.maximum(np.abs(x - np.asarray(p["centre"])) - 0.5 * np.asarray(p["size"]), 0.0)
+        keep &= np.sum(gap * gap, axis=1) >= r * r
+    return keep
+
+
+def case_geometry(case: str, settled_sim, count: int, divisions: int, bodies: int, bed_height: float) -> dict:
+    side = float(settled_sim.domain[1][0])
+    top = float(settled_sim.domain[1][2])
+    if case == "mesh_floor":
+        return {"side": side, "top": top, "divisions": divisions, "triangles": 2 * divisions ** 2}
+    geometry = {"side": side, "bed_height": bed_height, "bodies": bodies}
+    top = max(top, max(p["centre"][2] + 0.5 * p["size"][2] for p in paddle_layout({**geometry, "top": top})))
+    return {**geometry, "top": top}
+
+
+def build_case(case: str, geometry: dict, moving: bool = True) -> Simulation:
+    return build_mesh_floor(geometry) if case == "mesh_floor" else build_moving_bodies(geometry, moving)
+
+
+def relax(sim, log) -> dict:
+    """Relax a re-inserted bed; returns what happened."""
+    t0 = time.perf_counter()
+    start = sim.time
+    settle(sim, RELAX_TIME)
+    extra = 0.0
+    while bed.rms_speed(sim) > QUIET_SPEED and extra < EXTRA_TIME - 1e-12:
+        settle(sim, CHUNK_TIME)
+        extra += CHUNK_TIME
+    d = sim.diagnostics()
+    info = {"simulated_s": sim.time - start, "wall_s": time.perf_counter() - t0, "rms_speed": bed.rms_speed(sim),
+            "quiet": bed.rms_speed(sim) <= QUIET_SPEED, "max_overlap_ratio": d.max_overlap_ratio,
+            "mesh_contacts": int(np.asarray(sim._mesh_contacts).sum())}
+    log(f"  relaxed in {info['wall_s']:.1f} s wall ({info['simulated_s']:.3f} s simulated, rms speed "
+        f"{info['rms_speed'] * 1e3:.2f} mm/s{'' if info['quiet'] else ', NOT quiet'}, "
+        f"{info['mesh_contacts']:,} mesh contacts)")
+    return info
+
+
+def case_parameters(case: str, count: int, size: int) -> dict:
+    """What determines a cached case state (the bed's own parameters included)."""
+    constants = {"margin": MARGIN, "relax_time": RELAX_TIME, "chunk_time": CHUNK_TIME, "extra_time": EXTRA_TIME,
+                 "quiet_speed": QUIET_SPEED, "case_rule": CASE_RULE}
+    if case == "mesh_floor":
+        constants["divisions"] = size
+    else:
+        constants.update(bodies=size, blade_length=BLADE_LENGTH, blade_thickness=BLADE_THICKNESS,
+                         immersion=IMMERSION, freeboard=FREEBOARD)
+    return {"case": case, "bed": bed.bed_parameters(count), **constants}
+
+
+def case_state(case: str, count: int, size: int, args, threads: int, log):
+    """(simulation, state dict, record) of a case; from the cache when it matches, else made from the
+    settled bed of `settled_bed.py` (itself cached) and cached."""
+    tag = f"{case}_{count}_{2 * size ** 2 if case == 'mesh_floor' else size}"
+    npz, meta_path = args.cache_dir / f"{tag}.npz", args.cache_dir / f"{tag}.json"
+    params = case_parameters(case, count, size)
+    if not args.resettle and npz.exists() and meta_path.exists():
+        try:
+            meta = json.loads(meta_path.read_text())
+            if meta.get("parameters") == params:
+                state = read_checkpoint(npz)
+                sim = build_case(case, meta["geometry"])
+                sim.load_state_dict(state)
+                log(f"  case state from {npz.relative_to(HERE.parent) if npz.is_relative_to(HERE.parent) else npz}")
+                return sim, state, {**meta, "from_cache": True}
+            log(f"  cached {npz.name} has other parameters: building it again")
+        except (OSError, ValueError, KeyError) as err:
+            log(f"  cached {npz.name} unreadable ({err}): building it again")
+    settled, _, settling = bed.settled_bed(count, args.cache_dir, args.resettle, threads, log)
+    p = settled.particles
+    if np.any(p.material != p.material[0]):
+        raise RuntimeError("the settled bed holds more than one material")
+    height = settling.get("bed_height") or float(np.percentile(p.position[:, 2] + p.radius, 99.0))
+    geometry = case_geometry(case, settled, count, size, size, height)
+    x, r = p.position.copy(), p.radius.copy()
+    del settled
+    keep = np.ones(len(r), bool) if case == "mesh_floor" else outside_paddles(x, r, geometry)
+    numba.set_num_threads(threads)
+    sim = build_case(case, geometry, moving=False)
+    sim.insert_spheres(x[keep], 2.0 * r[keep], "pvc", np.zeros((int(keep.sum()), 3)))
+    what = (f"onto a floor of {geometry['triangles']:,} triangles" if case == "mesh_floor"
+            else f"around {size} paddles ({int((~keep).sum()):,} spheres in their way removed)")
+    log(f"  {int(keep.sum()):,} spheres of the settled bed moved {what}; relaxing ...")
+    info = relax(sim, log)
+    sim.time, sim.step_count = 0.0, 0  # the clock of the timed runs: motions start at t = 0
+    args.cache_dir.mkdir(parents=True, exist_ok=True)
+    write_checkpoint(sim, npz)
+    meta = {"parameters": params, "geometry": geometry, "settling": settling, "relax": info,
+            "removed": int((~keep).sum())}
+    meta_path.write_text(json.dumps(meta, indent=2) + "\n")
+    state = read_checkpoint(npz)  # exactly what a later run loads
+    sim = build_case(case, geometry)
+    sim.load_state_dict(state)
+    return sim, state, {**meta, "from_cache": False}
+
+
+# ---------------------------------------------------------------------------------------------- measuring
+
+
+def mesh_timer(sim) -> harness.CallTimer:
+    """Timing wrappers around the mesh work of `sim` (TIMED; remove with .remove() or a with block)."""
+    t = harness.CallTimer()
+    for label, (_, target) in TIMED.items():
+        owner, name = target.split(".")
+        if owner == "mesh_contact":
+            t.wrap(mesh_contact, name, label)
+        elif owner == "Simulation":
+            t.wrap(sim, name, label)
+        else:
+            for b in sim.bodies:
+                t.wrap(b, name, label)
+    return t
+
+
+def broad_phase(sim) -> dict | None:
+    """What the mesh kernel's broad phase looks at in the current state: per particle, the triangle
+    entries in the grid cells its box overlaps, with the kernel's clamping of cells to the grid (a
+    particle outside the triangles' bounds scans the nearest boundary cells) and without it (only
+    particles whose box reaches the grid). From the simulation's internal grid; None if absent."""
+    grid = getattr(sim, "_tri_grid", None)
+    if grid is None:
+        return None
+    origin, cell, dims, start, _ = grid
+    p = sim.particles
+    x, r = p.position[: p.count], p.radius[: p.count]
+    per_cell = np.diff(start)
+
+    def scanned(clamp: bool) -> np.ndarray:
+        lo, hi, reach = [], [], np.ones(len(r), bool)
+        for a in range(3):
+            l_raw = np.trunc((x[:, a] - r - origin[a]) / cell).astype(np.int64)  # int() as in the kernel
+            h_raw = np.trunc((x[:, a] + r - origin[a]) / cell).astype(np.int64)
+            reach &= (x[:, a] + r >= origin[a]) & (x[:, a] - r <= origin[a] + dims[a] * cell)
+            lo.append(np.clip(l_raw, 0, dims[a] - 1))
+            hi.append(np.clip(h_raw, 0, dims[a] - 1))
+        total = np.zeros(len(r), np.int64)
+        span = max(int(np.max(hi[a] - lo[a], initial=0)) for a in range(3)) + 1
+        for dz in range(span):
+            for dy in range(span):
+                for dx in range(span):
+                    cz, cy, cx = lo[2] + dz, lo[1] + dy, lo[0] + dx
+                    ok = (cz <= hi[2]) & (cy <= hi[1]) & (cx <= hi[0])
+                    c = (np.minimum(cz, dims[2] - 1) * dims[1] + np.minimum(cy, dims[1] - 1)) * dims[0] \
+                        + np.minimum(cx, dims[0] - 1)
+                    total += np.where(ok, per_cell[c], 0)
+        return total if clamp else np.where(reach, total, 0)
+
+    clamped, reaching = scanned(True), scanned(False)
+    contacts = np.asarray(getattr(sim, "_mesh_contacts", np.zeros(0)))
+    return {"grid_cells": [int(d) for d in dims], "cell_size": float(cell),
+            "particles_scanning": int(np.count_nonzero(clamped)),
+            "entries_per_scanning_particle": float(clamped.sum() / max(np.count_nonzero(clamped), 1)),
+            "max_entries": int(clamped.max(initial=0)),
+            "particles_reaching_grid": int(np.count_nonzero(reaching)),
+            "entries_if_not_clamped": int(reaching.sum()), "entries": int(clamped.sum()),
+            "particles_in_contact": int(np.count_nonzero(contacts)),
+            "max_candidates": mesh_contact.MAX_CANDIDATES}
+
+
+def mesh_shares(r: dict) -> dict:
+    seconds = r["breakdown"]["seconds"]
+    shares = {k: v / r["seconds"] for k, v in seconds.items()}
+    shares["total"] = sum(seconds.values()) / r["seconds"]
+    return shares
+
+
+def describe_case(case: str, sim, meta: dict) -> list[str]:
+    g = meta["geometry"]
+    n = sim.particles.count
+    if case == "mesh_floor":
+        return [f"{n:,} spheres in a {g['side'] * 1e3:.0f} mm square box on a floor mesh of {g['triangles']:,} "
+                f"triangles ({g['divisions']} x {g['divisions']} squares of {g['side'] / g['divisions'] * 1e3:.2f} mm); "
+                "sides: analytic planes"]
+    layout = paddle_layout(g)
+    size = layout[0]["size"]
+    m = math.ceil(math.sqrt(len(layout)))
+    return [f"{n:,} spheres in a {g['side'] * 1e3:.0f} mm square box (bed {g['bed_height'] * 1e3:.0f} mm deep) "
+            f"with {len(layout)} paddles on a {m} x {m} array ({len(layout) * 12:,} triangles)",
+            f"  paddles {size[0] * 1e3:.1f} x {size[1] * 1e3:.1f} x {size[2] * 1e3:.1f} mm, "
+            f"{min(IMMERSION, 0.5 * g['bed_height']) * 1e3:.0f} mm deep in the bed; even ones turn at "
+            f"{SPIN * 30 / math.pi:.0f} rpm, odd ones oscillate {WIGGLE_AMPLITUDE * size[0] / BLADE_LENGTH * 1e3:.1f} mm "
+            f"at {WIGGLE_FREQUENCY:g} Hz"]
+
+
+# ---------------------------------------------------------------------------------------------- main
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)} (default both)")
+    ap.add_argument("--particles", type=bed.parse_list, default=None,
+                    help="bed sizes, comma-separated (default 100000; --quick: 3000)")
+    ap.add_argument("--triangles", type=int, default=None,
+                    help="floor triangles of mesh_floor (default: the triangle size of 50,000 under 100,000 "
+                         "spheres, i.e. 49,928 there; rounded to 2 n^2)")
+    ap.add_argument("--bodies", type=int, default=None,
+                    help="paddles of moving_bodies (default: the pitch of 100 over 100,000 spheres, a square number)")
+    ap.add_argument("--steps", type=int, default=None, help="timed steps per setting (default 1000; --quick: 200)")
+    ap.add_argument("--warmup", type=int, default=None,
+                    help="untimed dembody steps before each timing (default 100; --quick: 20)")
+    ap.add_argument("--threads", type=bed.parse_list, default=[1, 2], help="dembody thread counts (default 1,2)")
+    ap.add_argument("--ranks", type=bed.parse_list, default=[1, 2], help="LIGGGHTS MPI ranks (default 1,2)")
+    ap.add_argument("--repeat", type=int, default=1, help="tries per dembody setting, best kept (default 1)")
+    ap.add_argument("--quick", action="store_true", help="smoke test: 3000 spheres, few steps")
+    ap.add_argument("--json", nargs="?", const="-", default=None, metavar="PATH",
+                    help="write the results as JSON to PATH, or to stdout without PATH (the text then goes to stderr)")
+    ap.add_argument("--no-liggghts", action="store_true", help="skip LIGGGHTS even if installed")
+    ap.add_argument("--liggghts", default=None, metavar="BIN", help="LIGGGHTS executable (default: liggghts on PATH)")
+    ap.add_argument("--liggghts-warmup", type=int, default=None,
+                    help="untimed LIGGGHTS steps before the timed run (its contact history starts at zero; "
+                         "default 200; --quick: 100)")
+    ap.add_argument("--liggghts-dir", type=Path, default=None,
+                    help="keep the LIGGGHTS decks, STL and data files and logs here (one folder per run)")
+    ap.add_argument("--cache-dir", type=Path, default=CACHE_DIR, help=f"settled beds and case states (default {CACHE_DIR})")
+    ap.add_argument("--resettle", action="store_true", help="settle the beds and build the case states again")
+    args = ap.parse_args(argv)
+    args.cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+    unknown = [c for c in args.cases if c not in CASES]
+    if unknown or not args.cases:
+        ap.error(f"--cases {','.join(unknown) or '(none)'}: allowed {', '.join(CASES)}")
+    if args.particles is None:
+        args.particles = [3000] if args.quick else [REFERENCE_PARTICLES]
+    if args.steps is None:
+        args.steps = 200 if args.quick else 1000
+    if args.warmup is None:
+        args.warmup = 20 if args.quick else 100
+    if args.liggghts_warmup is None:
+        args.liggghts_warmup = 100 if args.quick else 200
+    if args.steps < 1 or args.warmup < 0 or args.liggghts_warmup < 0 or args.repeat < 1:
+        ap.error("--steps and --repeat must be >= 1, the warm-ups >= 0")
+    if (args.triangles is not None and args.triangles < 2) or (args.bodies is not None and args.bodies < 1):
+        ap.error("--triangles must be >= 2, --bodies >= 1")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    text_out = sys.stderr if args.json == "-" else sys.stdout
+
+    def log(line: str = "") -> None:
+        print(line, file=text_out, flush=True)
+
+    machine = harness.machine_info()
+    binary = None if args.no_liggghts else harness.liggghts_binary(args.liggghts)
+    if binary:
+        machine.update(harness.liggghts_versions(binary))
+    threads, refused = harness.usable_threads(args.threads)
+    report = {"benchmark": BENCHMARK, "machine": machine,
+              "settings": {"cases": args.cases, "particles": args.particles, "triangles": args.triangles,
+                           "bodies": args.bodies, "steps": args.steps, "warmup": args.warmup,
+                           "liggghts_warmup": args.liggghts_warmup, "threads": threads, "ranks": args.ranks,
+                           "repeat": args.repeat, "quick": args.quick, "bed": bed.BED},
+              "cases": [], "results": [], "ratios": []}
+
+    log("dembody benchmark: settled PVC beds (2.5-6 mm) on triangle meshes: a fine static floor, moving paddles")
+    log(f"  Hertz-Mindlin + tangential history + EPSD2 rolling resistance, dt {bed.BED['dt']:g} s")
+    for line in harness.format_machine(machine):
+        log(line)
+    if refused:
+        log(f"note: thread counts {refused} skipped: numba allows at most {numba.config.NUMBA_NUM_THREADS} "
+            "(NUMBA_NUM_THREADS)")
+    if args.no_liggghts:
+        log("LIGGGHTS: skipped (--no-liggghts)")
+    elif not binary:
+        log("LIGGGHTS: not installed (Debian package liggghts); no comparison")
+    log()
+
+    # Load (or compile) the kernels in this process before any timing, mesh kernels included.
+    warm = build_mesh_floor({"side": 0.05, "top": 0.05, "divisions": 4})
+    warm.insert_spheres([[0.025, 0.025, 0.0029]], [0.006], "pvc")
+    warm.step(2)
+    del warm
+
+    settle_threads = max(threads) if threads else 1
+    for case in args.cases:
+        for count in args.particles:
+            if case == "mesh_floor":
+                size = (max(1, round(math.sqrt(args.triangles / 2))) if args.triangles is not None
+                        else default_divisions(count))
+            else:
+                size = args.bodies if args.bodies is not None else default_bodies(count)
+            log(f"{case}: bed of {count:,} spheres")
+            try:
+                sim, state, meta = case_state(case, count, size, args, settle_threads, log)
+            except Exception as err:  # noqa: BLE001  (report and go on with the next case)
+                log(f"  could not build the case: {type(err).__name__}: {err}")
+                report["cases"].append({"case": case, "particles": count, "error": str(err)})
+                log()
+                continue
+            n = sim.particles.count
+            for line in describe_case(case, sim, meta):
+                log(f"  {line}")
+            record = {"case": case, "particles": n, "geometry": meta["geometry"], "relax": meta.get("relax"),
+                      "settling": meta.get("settling"), "removed": meta.get("removed", 0),
+                      "from_cache": meta["from_cache"]}
+            rows = []
+            timer = mesh_timer(sim)
+            try:
+                for k in threads:
+                    try:
+                        r = {"case": case, **harness.time_dembody(sim, state, k, args.steps, args.warmup,
+                                                                  args.repeat, timer=timer)}
+                    except RuntimeError as err:  # e.g. more candidate triangles than the kernel holds
+                        log(f"  dembody   {k} thread(s): failed: {err}")
+                        report["results"].append({"case": case, "engine": "dembody", "particles": n,
+                                                  "threads": k, "error": str(err)})
+                        continue
+                    r["mesh_shares"] = mesh_shares(r)
+                    r["mesh_share"] = r["mesh_shares"]["total"]
+                    rows.append(r)
+                    report["results"].append(r)
+                    log(harness.result_table([r])[1] if len(rows) > 1 else "\n".join(harness.result_table([r])))
+                    s = r["mesh_shares"]
+                    log("            mesh work: " + ", ".join(f"{name} {100 * s[label]:.1f} %"
+                                                        for label, (name, _) in TIMED.items())
+                        + f" of the step ({r['seconds'] / r['steps'] * 1e3:.2f} ms)")
+            finally:
+                timer.remove()
+            record["broad_phase"] = broad_phase(sim)
+            if binary:
+                sim.load_state_dict(state)
+                for ranks in args.ranks:
+                    keep = None
+                    if args.liggghts_dir is not None:
+                        keep = args.liggghts_dir / f"{case}_{count}_np{ranks}"
+                    try:
+                        r = {"case": case, **harness.run_liggghts(sim, ranks, args.steps, args.liggghts_warmup,
+                                                                  binary, keep_dir=keep)}
+                    except Exception as err:  # noqa: BLE001
+                        log(f"  liggghts  {ranks} rank(s): failed: {err}")
+                        report["results"].append({"case": case, "engine": "liggghts", "particles": n,
+                                                  "ranks": ranks, "error": str(err)})
+                        continue
+                    if r.get("breakdown"):
+                        # LIGGGHTS 3.8 books its fixes (walls, meshes and their motion, integration,
+                        # gravity) under "Other" (older versions: "Modify"): an upper bound of its mesh work.
+                        b = r["breakdown"]
+                        r["fix_share"] = (b.get("modify", 0.0) + b.get("other", 0.0)) / r["seconds"]
+                    rows.append(r)
+                    report["results"].append(r)
+                    log(harness.result_table([r])[1] if len(rows) > 1 else "\n".join(harness.result_table([r])))
+            bp = record["broad_phase"]
+            if bp:
+                log(f"  mesh broad phase: {bp['particles_scanning']:,} of {n:,} particles scan triangles "
+                    f"({bp['entries_per_scanning_particle']:.0f} grid entries each on average, at most "
+                    f"{bp['max_entries']}; the kernel holds {bp['max_candidates']} candidates); "
+                    f"{bp['particles_reaching_grid']:,} reach the triangles' grid, "
+                    f"{bp['particles_in_contact']:,} touch a mesh")
+                if bp["entries"] > 1.5 * bp["entries_if_not_clamped"]:
+                    log(f"    {bp['entries'] - bp['entries_if_not_clamped']:,} of the {bp['entries']:,} entries "
+                        "scanned come from particles outside the grid, clamped to its boundary cells")
+            ours = {r["threads"]: r for r in rows if r["engine"] == "dembody"}
+            theirs = {r["ranks"]: r for r in rows if r["engine"] == "liggghts"}
+            for k in sorted(set(ours) & set(theirs)):
+                ratio = ours[k]["particle_steps_per_s"] / theirs[k]["particle_steps_per_s"]
+                report["ratios"].append({"case": case, "particles": n, "threads": k, "ranks": k,
+                                         "dembody_over_liggghts": ratio})
+                log(f"  ratio dembody {k} thread{'s' if k != 1 else ''} / LIGGGHTS {k} rank{'s' if k != 1 else ''}: "
+                    f"{ratio:.2f} (particle-steps/s; > 1 means dembody is faster)")
+            report["cases"].append(record)
+            del sim, state
+            gc.collect()
+            log()
+
+    if args.json == "-":
+        json.dump(report, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    elif args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        log(f"results written to {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
