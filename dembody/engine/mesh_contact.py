@@ -23,7 +23,7 @@ from numba import njit, prange
 from dembody.physics.contact import HISTORY_SLOTS, contact_response
 
 MESH_SLOTS = 6            # mesh contacts one particle can hold at once
-MAX_CANDIDATES = 256      # triangles one particle may test in a step
+MAX_CANDIDATES = 512      # distinct triangles one particle may test in a step
 SAME_SURFACE_ANGLE = math.radians(20.0)
 SLOT_MATCH_COS = math.cos(math.radians(45.0))
 MAX_GRID_CELLS = 4_000_000
@@ -149,11 +149,12 @@ def bin_triangles(tri, origin, cell_size, dims):
     return counts, items
 
 
-def mesh_scratch() -> tuple[np.ndarray, np.ndarray]:
-    """Per-thread work arrays of `mesh_forces` (integer and float), sized for all possible threads."""
+def mesh_scratch(n_triangles: int) -> tuple[np.ndarray, ...]:
+    """Per-thread work arrays of `mesh_forces` (integer, float, triangle visit stamps and their
+    counters), sized for all possible threads."""
     threads = numba.config.NUMBA_NUM_THREADS
-    return (np.zeros((threads, 6, MAX_CANDIDATES), np.int64),
-            np.zeros((threads, 6, MAX_CANDIDATES)))
+    return (np.zeros((threads, 6, MAX_CANDIDATES), np.int64), np.zeros((threads, 6, MAX_CANDIDATES)),
+            np.zeros((threads, max(n_triangles, 1)), np.int64), np.zeros(threads, np.int64))
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -161,7 +162,7 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
                 body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
                 cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, table, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio, force, torque,
-                mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float):
+                mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float, stamp, stamp_counter):
     """Add the loads of all particle-triangle contacts to `force` [N] and `torque` [N m]; store each
     kept contact's force on the particle and contact point in its slot (for the body loads)."""
     n = x.shape[0]
@@ -169,6 +170,20 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
     for i in prange(n):
         ri = radius[i]
         px, py, pz = x[i, 0], x[i, 1], x[i, 2]
+        # A sphere whose box lies outside the grid cannot touch a triangle (clamping it into the edge
+        # cells would make every particle above a floor scan the floor).
+        outside = False
+        for a in range(3):
+            lo_a = (x[i, a] - ri - origin[a]) / cell_size
+            hi_a = (x[i, a] + ri - origin[a]) / cell_size
+            if hi_a < 0.0 or lo_a >= dims[a]:
+                outside = True
+        if outside:
+            for s in range(MESH_SLOTS):
+                slot_body[i, s] = -1
+            mesh_contacts[i] = 0
+            mesh_max_overlap[i] = 0.0
+            continue
         lo0 = min(max(int((px - ri - origin[0]) / cell_size), 0), dims[0] - 1)
         hi0 = min(max(int((px + ri - origin[0]) / cell_size), 0), dims[0] - 1)
         lo1 = min(max(int((py - ri - origin[1]) / cell_size), 0), dims[1] - 1)
@@ -188,7 +203,8 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
             mesh_max_overlap[i] = 0.0
             continue
         tid = numba.get_thread_id()
-        seen = scratch_int[tid, 0]
+        stamp_counter[tid] += 1
+        visit = stamp_counter[tid]
         c_tri = scratch_int[tid, 1]
         c_kind = scratch_int[tid, 2]
         c_feature = scratch_int[tid, 3]
@@ -215,17 +231,12 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
                     c = (cz * dims[1] + cy) * dims[0] + cx
                     for q in range(cell_start[c], cell_start[c + 1]):
                         k = cell_triangles[q]
-                        dup = False
-                        for s in range(n_seen):
-                            if seen[s] == k:
-                                dup = True
-                                break
-                        if dup:
+                        if stamp[tid, k] == visit:  # already tested from another cell
                             continue
+                        stamp[tid, k] = visit
                         if n_seen >= MAX_CANDIDATES:
                             overflow[0] = 1
                             continue
-                        seen[n_seen] = k
                         n_seen += 1
                         qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri, k)
                         dx, dy, dz = px - qx, py - qy, pz - qz

@@ -225,7 +225,7 @@ class Simulation:
         counts = np.bincount(self._tri_body, minlength=len(bodies)) if len(bodies) else np.zeros(0, np.int64)
         ends = np.cumsum(counts)
         self._body_rows = [slice(int(e - c), int(e)) for c, e in zip(counts, ends)]
-        self._mesh_scratch = mesh_contact.mesh_scratch()
+        self._mesh_scratch = mesh_contact.mesh_scratch(len(self._tri_local))
         self._body_arrays = np.zeros((4, len(bodies), 3))  # position, velocity, omega, reference point
         self._body_force = np.zeros((len(bodies), 3))
         self._body_torque = np.zeros((len(bodies), 3))
