@@ -183,6 +183,14 @@ class RigidBody:
         """Velocity [m/s] of the reference point."""
         return self.point_velocity(self.reference_point_world())
 
+    def advance(self, dt: float) -> None:
+        """Move the body over dt [s] with its current twist held constant."""
+        w = np.linalg.norm(self.angular_velocity)
+        if w > 0:
+            r = axis_angle_matrix(self.angular_velocity / w, w * dt)
+            self.quaternion = matrix_to_quaternion(r @ self.rotation)
+        self.position = self.position + self.velocity * dt
+
     def apply_motion(self, t: float) -> None:
         """Move the body by its prescribed motion to time t [s] (no-op without a motion)."""
         if self.motion is None:

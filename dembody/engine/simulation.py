@@ -15,6 +15,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from dembody.bodies import RigidBody
@@ -27,6 +28,9 @@ from dembody.particles.state import ParticleState
 from dembody.physics import contact as laws
 from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, hertz_contact_time,
                                       hooke_contact_time, rayleigh_time)
+
+
+SERIAL_BELOW = 2000  # particles: below this a step runs on one thread
 
 
 @dataclass
@@ -134,6 +138,10 @@ class Simulation:
         self._mesh_max_overlap = np.zeros(0)
         # Called as hook(sim, t) after the drift to set body states for the new time t (machine models).
         self.body_state_hook = None
+        # Particles carried by bodies: ids, body index, offset in the body frame [m].
+        self._attached_ids = np.zeros(0, np.int64)
+        self._attached_body = np.zeros(0, np.int64)
+        self._attached_offset = np.zeros((0, 3))
         self._set_bodies(list(bodies or []))
 
     # ------------------------------------------------------------------ set-up
@@ -264,6 +272,58 @@ class Simulation:
         origin, cell, dims = mesh_contact.grid_for_triangles(self._tri_world, max(2.0 * r_max, 1e-6))
         start, items = mesh_contact.bin_triangles(self._tri_world, origin, cell, dims)
         self._tri_grid = (origin, cell, dims, start, items)
+
+    def attach_particles(self, ids, body_name: str) -> None:
+        """Carry the particles with persistent `ids` rigidly with body `body_name`: each step their
+        position, velocity and angular velocity follow the body, and their contact loads (without
+        gravity, which belongs to the machine) are added to the body's loads."""
+        k = [b.name for b in self.bodies].index(self.body(body_name).name)
+        body = self.bodies[k]
+        ids = np.atleast_1d(np.asarray(ids, np.int64))
+        rows = self._rows_of(ids)
+        offsets = (self.particles.position[rows] - body.position) @ body.rotation
+        self._attached_ids = np.r_[self._attached_ids, ids]
+        self._attached_body = np.r_[self._attached_body, np.full(len(ids), k)]
+        self._attached_offset = np.r_[self._attached_offset, offsets]
+        self._move_attached()
+
+    def _rows_of(self, ids: np.ndarray) -> np.ndarray:
+        where = {int(v): r for r, v in enumerate(self.particles.ids)}
+        missing = [int(i) for i in ids if int(i) not in where]
+        if missing:
+            raise KeyError(f"particles with ids {missing} are not in the simulation")
+        return np.array([where[int(i)] for i in ids], np.int64)
+
+    def _attached_rows(self) -> np.ndarray:
+        # Rows change only when particles are re-sorted, inserted or deleted (a rebuild).
+        key = (self.rebuilds, self.particles.count, len(self._attached_ids))
+        if getattr(self, "_attached_rows_key", None) != key:
+            self._attached_rows_cache = self._rows_of(self._attached_ids)
+            self._attached_rows_key = key
+        return self._attached_rows_cache
+
+    def _move_attached(self) -> None:
+        if not len(self._attached_ids):
+            return
+        p = self.particles
+        rows = self._attached_rows()
+        for r, k, off in zip(rows, self._attached_body, self._attached_offset):
+            b = self.bodies[k]
+            x = b.position + b.rotation @ off
+            p.position[r] = x
+            p.velocity[r] = b.point_velocity(x)
+            p.angular_velocity[r] = b.angular_velocity
+
+    def _attached_loads(self) -> None:
+        if not len(self._attached_ids):
+            return
+        p = self.particles
+        rows = self._attached_rows()
+        for r, k in zip(rows, self._attached_body):
+            b = self.bodies[k]
+            f = p.force[r] - p.mass[r] * self.gravity
+            b.force = b.force + f
+            b.torque = b.torque + np.cross(p.position[r] - b.reference_point_world(), f) + p.torque[r]
 
     def take_mean_body_loads(self) -> np.ndarray:
         """Mean force [N] and torque [N m] of each body [B, 6] over the steps since the last call."""
@@ -452,6 +512,10 @@ class Simulation:
             for k, b in enumerate(self.bodies):
                 b.force = self._body_force[k].copy()
                 b.torque = self._body_torque[k].copy()
+            self._attached_loads()
+            for k, b in enumerate(self.bodies):
+                self._body_force[k] = b.force
+                self._body_torque[k] = b.torque
             self._body_load_sum[:, :3] += self._body_force
             self._body_load_sum[:, 3:] += self._body_torque
             self._body_load_steps += 1
@@ -466,7 +530,19 @@ class Simulation:
             self.compute_forces()
 
     def step(self, steps: int = 1) -> None:
-        """Advance `steps` time steps of dt."""
+        """Advance `steps` time steps of dt (small systems run on one thread: waking a second one
+        costs more than it saves; results do not depend on the thread count)."""
+        threads = numba.get_num_threads()
+        if threads > 1 and self.particles.count < SERIAL_BELOW:
+            numba.set_num_threads(1)
+            try:
+                self._step(steps)
+            finally:
+                numba.set_num_threads(threads)
+        else:
+            self._step(steps)
+
+    def _step(self, steps: int) -> None:
         self.prepare()
         p = self.particles
         for _ in range(steps):
@@ -481,6 +557,7 @@ class Simulation:
                 if self.body_state_hook is not None:
                     self.body_state_hook(self, self.time)
                 self._update_meshes()
+                self._move_attached()
             for ins in self.insertions:
                 if ins.due(self.time):
                     self._insert_batch(ins)
@@ -489,6 +566,8 @@ class Simulation:
                 p = self.particles
             self.compute_forces()
             kernels.kick(p.velocity, p.angular_velocity, p.force, p.torque, p.mass, p.inertia, self.dt)
+            if len(self._attached_ids):
+                self._move_attached()  # carried particles keep the body's velocity
 
     def _insert_batch(self, ins: RateInsertion) -> None:
         density = self.materials.materials[self.materials.index(ins.material)].density
@@ -554,6 +633,9 @@ class Simulation:
             d[f"bodies/{k}/state"] = np.r_[b.position, b.quaternion, b.velocity, b.angular_velocity]
             d[f"bodies/{k}/loads"] = np.r_[b.force, b.torque]
         d["bodies/load_sum"] = self._body_load_sum.copy()
+        d["attached/ids"] = self._attached_ids
+        d["attached/body"] = self._attached_body
+        d["attached/offset"] = self._attached_offset
         d["bodies/load_steps"] = np.array(self._body_load_steps)
         return d
 
@@ -595,8 +677,12 @@ class Simulation:
             st = d[f"bodies/{k}/state"]
             b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
             b.force, b.torque = d[f"bodies/{k}/loads"][:3].copy(), d[f"bodies/{k}/loads"][3:].copy()
-        self._body_load_sum = d["bodies/load_sum"].copy()
-        self._body_load_steps = int(d["bodies/load_steps"])
+        # Keys added later default to their empty values, so older checkpoints still load.
+        self._body_load_sum = d.get("bodies/load_sum", np.zeros((len(self.bodies), 6))).copy()
+        self._body_load_steps = int(d.get("bodies/load_steps", 0))
+        self._attached_ids = d.get("attached/ids", np.zeros(0, np.int64)).copy()
+        self._attached_body = d.get("attached/body", np.zeros(0, np.int64)).copy()
+        self._attached_offset = d.get("attached/offset", np.zeros((0, 3))).copy()
         for ins, row in zip(self.insertions, d["insertions/state"]):
             ins.inserted_mass, ins.inserted_count, ins.batches = float(row[0]), int(row[1]), int(row[2])
         self._posed = None
