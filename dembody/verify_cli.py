@@ -69,3 +69,72 @@ def pendulum(
     typer.echo(result.to_json() if as_json else result.to_text())
     if not result.passed:
         raise typer.Exit(code=1)
+
+
+@app.command("pendulum-impact")
+def pendulum_impact(
+    machine: str = typer.Option("builtin", "--machine", help="builtin, fmu-cs, fmu-me or all"),
+    youngs_modulus: float = typer.Option(1e7, "--youngs-modulus", min=1.0, help="Young's modulus of both spheres [Pa]"),
+    dt: float = typer.Option(5e-5, "--dt", min=1e-9, help="DEM step = coupling interval [s]"),
+    t_end: float = typer.Option(0.7, "--t-end", min=0.1, help="simulated time [s]"),
+    sweep: bool = typer.Option(False, "--sweep", help="struck-sphere energy over modulus x step (Fig. 4-13)"),
+    quick: bool = typer.Option(False, "--quick", help="with --sweep: a small subset"),
+    as_json: bool = typer.Option(False, "--json", help="print the result as JSON"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for the JSON and the figures"),
+) -> None:
+    """Pendulum impact of section 4.4.2: a 1 m MBS pendulum from horizontal carries a DEM steel sphere
+    (r = 0.125 m, 64.23 kg) into a resting equal sphere. The pendulum's m g L = 630.1 J must pass to
+    the struck sphere (4.43 m/s). Exit code 1 when a check fails."""
+    import json
+
+    from dembody.studies import pendulum_impact as study
+
+    machines = study.MACHINES if machine == "all" else (machine,)
+    if any(m not in study.MACHINES for m in machines):
+        _fail(f"--machine = {machine!r} is unknown; allowed: {', '.join(study.MACHINES)}, all")
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    command = "dembody verify pendulum-impact " + " ".join(
+        [f"--machine {machine}", f"--youngs-modulus {youngs_modulus:g}", f"--dt {dt:g}", f"--t-end {t_end:g}"]
+        + (["--sweep"] if sweep else []) + (["--quick"] if quick else []))
+    provenance = {"command": command, "commit": _commit()}
+    if sweep:
+        moduli = (1e5, 1e6, 5e6, 1e7, 1e9) if quick else (1e4, 1e5, 1e6, 5e6, 1e7, 1e8, 1e9, 1e10)
+        steps = (1e-4, 5e-5) if quick else (1e-4, 5e-5, 1e-5)
+        rows = study.sweep(moduli, steps, machine=machines[0],
+                           progress=lambda r: typer.echo(f"  Y = {r['youngs_modulus']:.0e} Pa, dt = {r['dt']:.0e} s: "
+                                                         f"struck energy {r['struck_energy']:.1f} J", err=True))
+        e_pot = study.MASS * study.G * study.LENGTH
+        for r in rows:
+            r["within_1_percent"] = abs(r["struck_energy"] / e_pot - 1.0) < 0.01
+        data = {"potential_energy": e_pot, "machine": machines[0], "rows": rows, "provenance": provenance}
+        if out is not None:
+            (out / "pendulum_impact_sweep.json").write_text(json.dumps(data, indent=2) + "\n")
+            study.plot_sweep(rows, e_pot, out / "pendulum_impact_sweep.png")
+        typer.echo(json.dumps(data, indent=2) if as_json else "\n".join(
+            f"Y = {r['youngs_modulus']:8.0e} Pa  dt = {r['dt']:7.0e} s  struck energy {r['struck_energy']:8.2f} J  "
+            f"{'ok' if r['within_1_percent'] else 'off by more than 1 %'}" for r in rows))
+        return
+    results = []
+    for m in machines:
+        try:
+            results.append(study.run_impact(m, youngs_modulus=youngs_modulus, dt=dt, end=t_end))
+        except (ValueError, RuntimeError) as err:
+            _fail(str(err))
+    checks = study.impact_checks(results)
+    data = {"results": [r.to_json() for r in results], "checks": checks, "provenance": provenance}
+    if out is not None:
+        (out / "pendulum_impact.json").write_text(json.dumps(data, indent=2) + "\n")
+        study.plot_impact(results, out / "pendulum_impact.png")
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+    else:
+        for r in results:
+            typer.echo(f"{r.machine:8s} E_pot {r.potential_energy:.2f} J, kinetic before {r.kinetic_energy_before:.2f} J, "
+                       f"after {r.kinetic_energy_after:.2f} J; struck sphere {r.struck_speed:.3f} m/s "
+                       f"({r.struck_energy:.2f} J); pendulum after {r.pendulum_speed_after:.4f} m/s; "
+                       f"impact at {r.impact_time:.3f} s")
+        for name, ok in checks.items():
+            typer.echo(f"  {'ok  ' if ok else 'FAIL'} {name}")
+    if not all(checks.values()):
+        raise typer.Exit(code=1)

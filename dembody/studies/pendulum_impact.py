@@ -211,9 +211,14 @@ def sweep(moduli=(1e4, 1e5, 1e6, 5e6, 1e7, 1e8, 1e9, 1e10), steps=(1e-4, 1e-5, 1
     out = []
     for y in moduli:
         for dt in steps:
-            r = run_impact(machine, youngs_modulus=y, dt=dt, end=1.0, record_every=max(1, int(1e-3 / dt)))
-            out.append({"youngs_modulus": y, "dt": dt, "struck_energy": r.struck_energy,
-                        "energy_error": r.energy_error, "pendulum_speed_after": r.pendulum_speed_after})
+            try:
+                r = run_impact(machine, youngs_modulus=y, dt=dt, end=1.2, record_every=max(1, int(1e-3 / dt)))
+                out.append({"youngs_modulus": y, "dt": dt, "struck_energy": r.struck_energy,
+                            "energy_error": r.energy_error, "pendulum_speed_after": r.pendulum_speed_after,
+                            "note": ""})
+            except RuntimeError as err:  # e.g. the contact never ends: the spheres stick or pass through
+                out.append({"youngs_modulus": y, "dt": dt, "struck_energy": float("nan"), "energy_error": float("nan"),
+                            "pendulum_speed_after": float("nan"), "note": str(err)})
             if progress:
                 progress(out[-1])
     return out
@@ -221,3 +226,44 @@ def sweep(moduli=(1e4, 1e5, 1e6, 5e6, 1e7, 1e8, 1e9, 1e10), steps=(1e-4, 1e-5, 1
 
 if __name__ == "__main__":
     print(json.dumps(run_impact().to_json(), indent=2))
+
+
+def impact_checks(results: list[ImpactResult]) -> dict[str, bool]:
+    """The checks of the issue: E_pot = 630.1 J within 0.1 %, struck sphere 4.43 m/s and its energy
+    within 0.5 % of E_pot, pendulum below 1 % of its impact speed, impact at about 0.6 s, and the
+    machines agreeing within 0.1 %."""
+    e_ref = 630.1
+    checks = {}
+    for r in results:
+        checks[f"{r.machine}: E_pot = 630.1 J within 0.1 %"] = abs(r.potential_energy / e_ref - 1) < 1e-3
+        checks[f"{r.machine}: struck sphere 4.43 m/s within 0.5 %"] = abs(r.struck_speed / 4.43 - 1) < 5e-3
+        checks[f"{r.machine}: struck energy within 0.5 % of E_pot"] = abs(r.struck_energy / r.potential_energy - 1) < 5e-3
+        checks[f"{r.machine}: pendulum after below 1 % of impact speed"] = r.pendulum_speed_after < 0.01 * r.pendulum_speed_before
+        checks[f"{r.machine}: impact at about 0.6 s (0.55-0.65 s)"] = 0.55 <= r.impact_time <= 0.65
+    if len(results) > 1:
+        ref = results[0].struck_energy
+        checks["machines agree within 0.1 %"] = all(abs(r.struck_energy / ref - 1) < 1e-3 for r in results)
+    return checks
+
+
+def plot_sweep(rows: list[dict], potential_energy: float, path: str | Path) -> Path:
+    """Struck-sphere energy over Young's modulus for each DEM step (like Fig. 4-13)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for dt in sorted({r["dt"] for r in rows}):
+        sel = sorted((r for r in rows if r["dt"] == dt), key=lambda r: r["youngs_modulus"])
+        ax.semilogx([r["youngs_modulus"] for r in sel], [r["struck_energy"] for r in sel], "o-", label=f"dt = {dt:g} s")
+    ax.axhline(potential_energy, color="k", lw=0.6, ls=":", label="m g L")
+    ax.axvline(5e6, color="gray", lw=0.6, ls="--", label="stable from 5e6 Pa (dissertation)")
+    ax.set_xlabel("Young's modulus [Pa]")
+    ax.set_ylabel("struck-sphere energy after impact [J]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
