@@ -118,12 +118,35 @@ def time_bare_ctypes(path: Path, steps: int, dt: float, repeats: int) -> list[fl
     return out
 
 
+def numba_threads() -> int:
+    import numba
+
+    return numba.get_num_threads()
+
+
+def dem_step_us(count: int, repeats: int) -> float:
+    """Best time [us] of one DEM step of the settled PVC bed of `count` spheres (settled_bed.py's
+    cached state; settled first if not cached)."""
+    import settled_bed
+
+    sim, _, _ = settled_bed.settled_bed(count, settled_bed.CACHE_DIR, False, numba_threads(), lambda *_: None)
+    sim.step(20)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim.step(50)
+        best = min(best, (time.perf_counter() - t0) / 50 * 1e6)
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=20000, help="coupling steps per run (default 20000)")
     ap.add_argument("--dt", type=float, default=5e-5, help="coupling step [s] (default 5e-5, the thesis' DEM step)")
     ap.add_argument("--repeats", type=int, default=3, help="runs per variant; the best is reported")
     ap.add_argument("--json", action="store_true", help="print JSON instead of text")
+    ap.add_argument("--bed", type=int, default=20000,
+                    help="particles of the settled bed whose DEM step is the yardstick (0: skip; cached by settled_bed.py)")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         fmu = build_fmus(tmp, ["pendulum"])["pendulum"]
@@ -141,15 +164,20 @@ def main() -> None:
         for name, fn in variants.items():
             runs = fn()
             results[name] = {"us_per_step_best": min(runs), "us_per_step_median": statistics.median(runs)}
+    dem_step = dem_step_us(a.bed, a.repeats) if a.bed else None
     info = {"steps": a.steps, "dt": a.dt, "repeats": a.repeats, "python": platform.python_version(),
-            "machine": platform.processor() or platform.machine(), "results": results}
+            "machine": platform.processor() or platform.machine(), "results": results,
+            "dem_step_us": dem_step, "bed_particles": a.bed}
     if a.json:
         print(json.dumps(info, indent=2))
         return
     print(f"coupling overhead, {a.steps} steps of dt = {a.dt:g} s, best of {a.repeats} (us per step: "
           "loads in, step, states out)")
     for name, r in results.items():
-        print(f"  {name:<42} {r['us_per_step_best']:8.2f} us   (median {r['us_per_step_median']:.2f})")
+        share = f"   = {100 * r['us_per_step_best'] / dem_step:.3f} % of the DEM step" if dem_step else ""
+        print(f"  {name:<42} {r['us_per_step_best']:8.2f} us   (median {r['us_per_step_median']:.2f}){share}")
+    if dem_step:
+        print(f"  DEM step of the settled bed of {a.bed:,} spheres ({numba_threads()} threads): {dem_step:.0f} us")
 
 
 if __name__ == "__main__":
