@@ -40,14 +40,14 @@ def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."
     """Run a DEM case: VTK series for ParaView, time-series CSV and checkpoints in --out."""
     from dembody.io.case import CaseError, load_case
     from dembody.io.files import OutputError
-    from dembody.io.runner import run_case
+    from dembody.io.runner import RunError, run_case
 
     warnings.showwarning = _warn_to_stderr
     try:
         case = load_case(case_file)
         summary = run_case(case, out, restart=restart, overwrite=overwrite, until=until, threads=threads,
                            progress=not quiet)
-    except (CaseError, OutputError, ValueError) as err:
+    except (CaseError, OutputError, ValueError, RunError) as err:
         _fail(str(err))
     resumed = f" (resumed from {summary.resumed_from.name})" if summary.resumed_from else ""
     typer.echo(f"finished {case.name}: t = {summary.time:.6g} s, {summary.steps} steps in {summary.wall_seconds:.1f} s "

@@ -8,6 +8,7 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -17,6 +18,7 @@ from dembody.geometry import mesh as meshes
 from dembody.geometry.rotation import axis_angle_matrix, matrix_to_quaternion
 from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
 from dembody.materials import FRICTION_MAX, PRESETS, Material, MaterialTable, PairOverride, preset
+from dembody.mbs.spec import MachineSpec
 from dembody.particles.distributions import SizeFixed, SizeSieve, SizeUniform
 from dembody.particles.insertion import RateInsertion, RegionBox, RegionCylinder
 
@@ -174,6 +176,15 @@ class SieveSizeSpec(Strict):
 
 
 SizeSpec = Annotated[Union[FixedSizeSpec, UniformSizeSpec, SieveSizeSpec], Field(discriminator="distribution")]
+
+
+class SphereSpec(Strict):
+    """One sphere placed explicitly: position [m], diameter [m], velocity [m/s]."""
+
+    material: str
+    position: Vector
+    diameter: float = Field(gt=0)
+    velocity: Vector = (0.0, 0.0, 0.0)
 
 
 class InsertionSpec(Strict):
@@ -437,13 +448,22 @@ BodyMotionSpec = Annotated[Union[LinearMotionSpec, RotationMotionSpec, SinusoidM
                            Field(discriminator="type")]
 
 
+class CarriedSphereSpec(Strict):
+    """A DEM sphere carried rigidly by a body (offset in the body frame [m], diameter [m])."""
+
+    offset: Vector = (0.0, 0.0, 0.0)
+    diameter: float = Field(gt=0)
+
+
 class BodySpec(Strict):
-    """A rigid body with meshes: initial pose (rotation `angle` [deg] about `axis`, then `position` [m]),
-    a reference point in the body frame [m], an optional prescribed motion."""
+    """A rigid body with meshes and/or carried spheres: initial pose (rotation `angle` [deg] about
+    `axis`, then `position` [m]), a reference point in the body frame [m], an optional prescribed
+    motion (bodies named by the case's machine are moved by the machine instead)."""
 
     name: str
     material: str
-    meshes: list[MeshSpec] = Field(min_length=1)
+    meshes: list[MeshSpec] = []
+    spheres: list[CarriedSphereSpec] = []
     position: Vector = (0.0, 0.0, 0.0)
     axis: Vector = (0.0, 0.0, 1.0)
     angle: float = 0.0
@@ -455,6 +475,15 @@ class BodySpec(Strict):
         return RigidBody(self.name, [m.build() for m in self.meshes], self.material, position=self.position,
                          quaternion=q, reference_point=self.reference_point,
                          motion=self.motion.build() if self.motion else None)
+
+
+class CouplingSpec(Strict):
+    """Exchange with the machine every `every` DEM steps; `bodies` maps machine body names to the
+    case's body names (default: the same names)."""
+
+    every: int = Field(1, ge=1)
+    bodies: dict[str, str] | None = None
+    extrapolate_loads: bool = True
 
 
 class RateInsertionSpec(Strict):
@@ -523,15 +552,26 @@ class Case(Strict):
     materials: dict[str, MaterialSpec] = Field(min_length=1)
     interactions: list[InteractionSpec] = []
     contact: ContactSpec = ContactSpec()
+    spheres: list[SphereSpec] = []
     particles: list[InsertionSpec] = []
     insertions: list[RateInsertionSpec] = []
     walls: list[WallSpec] = []
     bodies: list[BodySpec] = []
+    machine: MachineSpec | None = None
+    coupling: CouplingSpec = CouplingSpec()
     deletion: list[DeletionSpec] = []
     time: TimeSpec
     output: OutputSpec = OutputSpec()
     neighbour: NeighbourSpec = NeighbourSpec()
     threads: int | None = Field(None, ge=1)
+
+    @model_validator(mode="after")
+    def _bodies_have_geometry(self) -> "Case":
+        for k, b in enumerate(self.bodies):
+            if not b.meshes and not b.spheres:
+                raise ValueError(f"bodies.{k} ('{b.name}'): give meshes or spheres (a body without geometry "
+                                 "touches nothing)")
+        return self
 
     @model_validator(mode="after")
     def _materials_defined(self) -> "Case":
@@ -540,6 +580,7 @@ class Case(Strict):
         used += [("walls", k, w.material) for k, w in enumerate(self.walls)]
         used += [("interactions", k, m) for k, i in enumerate(self.interactions) for m in i.materials]
         used += [("bodies", k, b.material) for k, b in enumerate(self.bodies)]
+        used += [("spheres", k, sp.material) for k, sp in enumerate(self.spheres)]
         used += [("insertions", k, i.material) for k, i in enumerate(self.insertions)]
         for section, k, name in used:
             if name not in names:
@@ -580,9 +621,12 @@ def parse_case(data: dict, source: str = "case") -> Case:
 
 
 def _resolve_mesh_paths(data, base: Path) -> None:
-    # STL paths in a case are relative to the case file.
+    # STL and FMU paths in a case are relative to the case file.
     if not isinstance(data, dict):
         return
+    machine = data.get("machine")
+    if isinstance(machine, dict) and isinstance(machine.get("fmu"), str) and not Path(machine["fmu"]).is_absolute():
+        machine["fmu"] = str((base / machine["fmu"]).resolve())
     for body in data.get("bodies") or []:
         for m in (body.get("meshes") or []) if isinstance(body, dict) else []:
             if isinstance(m, dict) and m.get("type") == "stl" and isinstance(m.get("path"), str):
@@ -610,6 +654,25 @@ def _build_body(k: int, spec: BodySpec) -> RigidBody:
         raise CaseError(f"bodies.{k} ('{spec.name}'): {err}") from None
 
 
+def build_coupled(case: Case, sim: Simulation):
+    """The `CoupledSimulation` of a case with a machine (FMU paths already absolute), or None."""
+    if case.machine is None:
+        return None
+    from dembody.coupling import CoupledSimulation
+    from dembody.mbs.spec import build_machine
+
+    try:
+        machine = build_machine(case.machine)
+    except (ValueError, OSError, RuntimeError) as err:  # FmuError is a RuntimeError
+        raise CaseError(f"machine: {err}") from None
+    try:
+        return CoupledSimulation(sim, machine, case.coupling.bodies, every=case.coupling.every,
+                                 extrapolate=case.coupling.extrapolate_loads)
+    except (ValueError, KeyError) as err:
+        machine.terminate()
+        raise CaseError(f"coupling: {err}") from None
+
+
 def build_simulation(case: Case, insert: bool = True) -> Simulation:
     """A ready-to-run `Simulation` of `case`: particles inserted and the time step checked (with
     `insert` False the particles come later, from a checkpoint)."""
@@ -634,6 +697,15 @@ def build_simulation(case: Case, insert: bool = True) -> Simulation:
                          allow_unsafe_time_step=case.time.allow_unsafe_step,
                          bodies=[_build_body(k, b) for k, b in enumerate(case.bodies)],
                          insertions=[i.build() for i in case.insertions])
+        for body_spec in case.bodies:
+            if body_spec.spheres and insert:
+                body = sim.body(body_spec.name)
+                first = sim.particles.count
+                points = [body.position + body.rotation @ np.asarray(s.offset) for s in body_spec.spheres]
+                sim.insert_spheres(points, [s.diameter for s in body_spec.spheres], body_spec.material)
+                sim.attach_particles(sim.particles.ids[first:], body_spec.name)
+        for sp in case.spheres if insert else []:
+            sim.insert_spheres([sp.position], [sp.diameter], sp.material, velocity=[sp.velocity])
         for k, ins in enumerate(case.particles if insert else []):
             try:
                 sim.insert_packed(ins.region.build(), ins.size.build(), ins.material, seed=ins.seed, count=ins.count,

@@ -26,7 +26,7 @@ import yaml
 
 from dembody import __version__
 from dembody.engine.simulation import Simulation
-from dembody.io.case import Case, build_simulation
+from dembody.io.case import Case, build_coupled, build_simulation
 from dembody.io.plots import plot_timeseries
 from dembody.io.files import OutputError, atomic_write_text, check_writable_folder, ensure_writable_folder
 from dembody.io.output import (BODY_COLUMNS, TimeSeries, body_rows, latest_checkpoint, read_checkpoint,
@@ -38,6 +38,10 @@ def case_digest(case: Case) -> str:
     """Digest of everything in the case except its end time (a run may be extended)."""
     data = case.model_dump(mode="json", exclude={"time": {"end"}})
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+class RunError(RuntimeError):
+    """A run that stopped on the way (the machine failed, ...); outputs so far are kept."""
 
 
 @dataclass
@@ -128,8 +132,12 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
     if not end_time > 0:
         raise ValueError(f"until = {end_time} is invalid; allowed: > 0 s")
     resumed_from = None
+    coupled = None
     timeseries = TimeSeries(out_dir / "timeseries.csv")
     body_series = TimeSeries(out_dir / "bodies.csv", BODY_COLUMNS)
+    if restart and case.machine is not None:
+        raise OutputError("--restart: runs coupled with a machine cannot be resumed yet (the machine's "
+                          "state is not in the checkpoint); run the case again")
     if restart:
         checkpoint = latest_checkpoint(out_dir / "checkpoints")
         if checkpoint is None:
@@ -148,6 +156,9 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         mesh_collection = [(t, f) for t, f in read_collection(out_dir / "meshes.pvd") if t <= sim.time + 0.5 * sim.dt]
     else:
         sim = build_simulation(case)  # a bad case fails here, before anything is written
+        coupled = build_coupled(case, sim)
+        if coupled is not None:
+            coupled.initialize()
         prepare_output(out_dir, overwrite)
         collection = []
         mesh_collection = []
@@ -189,7 +200,14 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
             if ckpt_every:
                 next_stop = min(next_stop, (sim.step_count // ckpt_every + 1) * ckpt_every)
             chunk_end = min(next_stop, sim.step_count + max(1, out_every // 10))  # progress at least 10x per output
-            sim.step(chunk_end - sim.step_count)
+            try:
+                (coupled or sim).step(chunk_end - sim.step_count)
+            except Exception as err:
+                # Outputs so far are complete files; record why the run stopped and report it.
+                meta.update({"status": f"failed at t = {sim.time:.6g} s: {err}", "steps": sim.step_count})
+                atomic_write_text(out_dir / "run.json", json.dumps(meta, indent=2))
+                raise RunError(f"run stopped at t = {sim.time:.6g} s (outputs up to then are kept in "
+                               f"{str(out_dir)!r}): {err}") from err
             if sim.step_count % out_every == 0 or sim.step_count == end_step:
                 write_outputs()
             if ckpt_every and sim.step_count % ckpt_every == 0:
@@ -197,6 +215,8 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
             bar.update(sim, sim.step_count - start_steps)
     finally:
         bar.close()
+        if coupled is not None:
+            coupled.close()
     write_checkpoint(sim, out_dir / "checkpoints" / f"checkpoint_{sim.step_count:09d}.npz")
     wall = time.perf_counter() - wall0
     steps = sim.step_count - start_steps
