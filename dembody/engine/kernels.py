@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from dembody.engine.walls import wall_contact_geometry
-from dembody.physics.contact import ROLLING_EPSD, contact_response
+from dembody.physics.contact import ROLLING_EPSD, contact_response, surface_contact
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "nsz"})
@@ -154,33 +154,19 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
                         wall_hist[i * n_walls + k, s] = 0.0
                 continue
             wall_active[i, k] = 1
-            li = ri - 0.5 * overlap
-            # Contact point and wall surface velocity there (translation + spin about the wall axis).
-            px = x[i, 0] - li * nx
-            py = x[i, 1] - li * ny
-            pz = x[i, 2] - li * nz
-            ox = px - wall_geometry[k, 0]
-            oy = py - wall_geometry[k, 1]
-            oz = pz - wall_geometry[k, 2]
-            wwx, wwy, wwz = wall_motion[k, 3], wall_motion[k, 4], wall_motion[k, 5]
-            vwx = wall_motion[k, 0] + wwy * oz - wwz * oy
-            vwy = wall_motion[k, 1] + wwz * ox - wwx * oz
-            vwz = wall_motion[k, 2] + wwx * oy - wwy * ox
-            vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
-            viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
-            viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
-            c_x, c_y, c_z, mx, my, mz = contact_response(
-                nx, ny, nz, overlap, ri, mass[i], inertia[i] + mass[i] * ri * ri,
-                vix - vwx, viy - vwy, viz - vwz,
-                w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
+            c_x, c_y, c_z, c_tx, c_ty, c_tz, _, _, _ = surface_contact(
+                x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
+                wall_geometry[k, 0], wall_geometry[k, 1], wall_geometry[k, 2],
+                (wall_motion[k, 0], wall_motion[k, 1], wall_motion[k, 2]),
+                (wall_motion[k, 3], wall_motion[k, 4], wall_motion[k, 5]),
                 table, material[i], wall_material[k], wall_hist, i * n_walls + k, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
             fx += c_x
             fy += c_y
             fz += c_z
-            tx += -li * (ny * c_z - nz * c_y) + mx
-            ty += -li * (nz * c_x - nx * c_z) + my
-            tz += -li * (nx * c_y - ny * c_x) + mz
+            tx += c_tx
+            ty += c_ty
+            tz += c_tz
             contacts += 1
             ratio = overlap / ri
             if ratio > max_ratio:

@@ -20,7 +20,7 @@ import numpy as np
 import numba
 from numba import njit, prange
 
-from dembody.physics.contact import HISTORY_SLOTS, contact_response
+from dembody.physics.contact import HISTORY_SLOTS, surface_contact
 
 MESH_SLOTS = 6            # mesh contacts one particle can hold at once
 MAX_CANDIDATES = 512      # distinct triangles one particle may test in a step
@@ -348,31 +348,19 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
             if best >= 0:
                 used |= 1 << best
             overlap = c_overlap[a]
-            li = ri - 0.5 * overlap
-            cpx = px - li * nx
-            cpy = py - li * ny
-            cpz = pz - li * nz
-            ox = cpx - body_position[b, 0]
-            oy = cpy - body_position[b, 1]
-            oz = cpz - body_position[b, 2]
-            wwx, wwy, wwz = body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]
-            vwx = body_velocity[b, 0] + wwy * oz - wwz * oy
-            vwy = body_velocity[b, 1] + wwz * ox - wwx * oz
-            vwz = body_velocity[b, 2] + wwx * oy - wwy * ox
-            vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
-            viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
-            viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
-            c_x, c_y, c_z, mx, my, mz = contact_response(
-                nx, ny, nz, overlap, ri, mass[i], inertia[i] + mass[i] * ri * ri,
-                vix - vwx, viy - vwy, viz - vwz, w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
+            c_x, c_y, c_z, c_tx, c_ty, c_tz, cpx, cpy, cpz = surface_contact(
+                x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
+                body_position[b, 0], body_position[b, 1], body_position[b, 2],
+                (body_velocity[b, 0], body_velocity[b, 1], body_velocity[b, 2]),
+                (body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]),
                 table, material[i], body_material[b], hist_row, 0, dt,
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
             fx_sum += c_x
             fy_sum += c_y
             fz_sum += c_z
-            tx_sum += -li * (ny * c_z - nz * c_y) + mx
-            ty_sum += -li * (nz * c_x - nx * c_z) + my
-            tz_sum += -li * (nx * c_y - ny * c_x) + mz
+            tx_sum += c_tx
+            ty_sum += c_ty
+            tz_sum += c_tz
             slot_body[i, n_slot] = b
             slot_normal[i, n_slot, 0] = nx
             slot_normal[i, n_slot, 1] = ny

@@ -17,6 +17,18 @@ from dembody.io.files import atomic_write_bytes, atomic_write_text, temporary_si
 TIMESERIES_COLUMNS = [f.name for f in fields(Diagnostics)]
 
 
+def _write_vtu(mesh: meshio.Mesh, path: str | Path) -> None:
+    """Write a VTK unstructured grid through a temporary file and a rename."""
+    path = Path(path)
+    tmp = temporary_sibling(path, ".vtu")
+    try:
+        meshio.write(tmp, mesh, file_format="vtu")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
 def write_particles_vtk(sim: Simulation, path: str | Path) -> None:
     """Particles as a VTK unstructured grid of vertices (.vtu) with radius, velocity, ids and loads
     as point data; in ParaView show them with the Point Gaussian representation scaled by radius."""
@@ -33,14 +45,7 @@ def write_particles_vtk(sim: Simulation, path: str | Path) -> None:
             "speed": np.linalg.norm(p.velocity[order], axis=1) if n else np.zeros(0),
         },
     )
-    path = Path(path)
-    tmp = temporary_sibling(path, ".vtu")
-    try:
-        meshio.write(tmp, mesh, file_format="vtu")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    _write_vtu(mesh, path)
 
 
 def write_collection(path: str | Path, entries: list[tuple[float, str]]) -> None:
@@ -70,14 +75,7 @@ def write_meshes_vtk(sim: Simulation, path: str | Path) -> None:
     n = len(tri)
     mesh = meshio.Mesh(points=tri.reshape(-1, 3), cells=[("triangle", np.arange(3 * n, dtype=np.int64).reshape(-1, 3))],
                        cell_data={"body": [sim._tri_body.astype(np.int32)]})
-    path = Path(path)
-    tmp = temporary_sibling(path, ".vtu")
-    try:
-        meshio.write(tmp, mesh, file_format="vtu")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    _write_vtu(mesh, path)
 
 
 BODY_COLUMNS = ["time", "step", "body", "fx", "fy", "fz", "tx", "ty", "tz", "mean_fx", "mean_fy", "mean_fz",

@@ -218,3 +218,38 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
     fy = f_normal_total * ny + fty
     fz = f_normal_total * nz + ftz
     return fx, fy, fz, mx, my, mz
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def surface_contact(x, v, w, i, radius, mass, inertia, nx, ny, nz, overlap, cx, cy, cz, sv, sw,
+                    table, mi, mj, hist, h, dt, normal_model, rolling_model, limit_normal_force,
+                    epsd_damping_ratio):
+    """One contact of particle i with a moving surface (analytic wall or mesh triangle).
+
+    n: unit normal from the surface towards the particle; overlap [m]; (cx, cy, cz) a point the
+    surface moves with and sv [m/s], sw [rad/s] its velocity and angular velocity (3-tuples), so that
+    the surface velocity at the contact point p is sv + sw x (p - c). The wall counts as infinitely
+    large and heavy (R* = R, m* = m). Returns the force [N] and torque [N m] on the particle and the
+    contact point [m]: (fx, fy, fz, tx, ty, tz, px, py, pz)."""
+    li = radius - 0.5 * overlap
+    px = x[i, 0] - li * nx
+    py = x[i, 1] - li * ny
+    pz = x[i, 2] - li * nz
+    ox = px - cx
+    oy = py - cy
+    oz = pz - cz
+    wwx, wwy, wwz = sw
+    vwx = sv[0] + wwy * oz - wwz * oy
+    vwy = sv[1] + wwz * ox - wwx * oz
+    vwz = sv[2] + wwx * oy - wwy * ox
+    vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
+    viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
+    viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
+    fx, fy, fz, mx, my, mz = contact_response(
+        nx, ny, nz, overlap, radius, mass, inertia + mass * radius * radius,
+        vix - vwx, viy - vwy, viz - vwz, w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
+        table, mi, mj, hist, h, dt, normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+    tx = -li * (ny * fz - nz * fy) + mx
+    ty = -li * (nz * fx - nx * fz) + my
+    tz = -li * (nx * fy - ny * fx) + mz
+    return fx, fy, fz, tx, ty, tz, px, py, pz
