@@ -53,3 +53,13 @@ def test_too_soft_spheres_lose_the_energy_transfer():
     except RuntimeError:
         return  # the contact never ended: also no clean transfer
     assert abs(r.struck_energy / r.potential_energy - 1) > 0.01
+
+
+def test_quick_sweep_stable_above_1e6_pa_for_any_step():
+    """Quick subset of the Fig. 4-13 sweep: at 1e6 and 1e9 Pa, with dt 1e-4 s, the struck sphere gets
+    m g L within 1 % (full sweep: docs/results/pendulum_impact/pendulum_impact_sweep.json)."""
+    from dembody.studies.pendulum_impact import sweep
+
+    rows = sweep(moduli=(1e6, 1e9), steps=(1e-4,))
+    for r in rows:
+        assert r["struck_energy"] == pytest.approx(MASS * 9.81, rel=0.01), r
