@@ -20,8 +20,8 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
                 normal_model, rolling_model, limit_normal_force, epsd_damping_ratio,
                 pair_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
     """Loads of every listed pair (owner i, partner j) in contact, stored per pair in `pair_loads`
-    [P, 9]: force on i [N], torque on i and torque on j [N m]; `pair_active` flags the pairs in
-    contact. A pair that leaves contact has its history cleared. `force` and `torque` of each owner
+    [P, 6]: force on i [N] and torque on j [N m] (the owner's own share goes straight into its
+    `force` and `torque`); `pair_active` flags the pairs in contact. A pair that leaves contact has its history cleared. `force` and `torque` of each owner
     start as gravity plus its owned pairs (`gather_forces` adds the rest)."""
     n = offsets.shape[0] - 1
     for i in prange(n):
@@ -95,12 +95,9 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
             pair_loads[p, 0] = fx
             pair_loads[p, 1] = fy
             pair_loads[p, 2] = fz
-            pair_loads[p, 3] = ti_x
-            pair_loads[p, 4] = ti_y
-            pair_loads[p, 5] = ti_z
-            pair_loads[p, 6] = -lj * cx - mx
-            pair_loads[p, 7] = -lj * cy - my
-            pair_loads[p, 8] = -lj * cz - mz
+            pair_loads[p, 3] = -lj * cx - mx
+            pair_loads[p, 4] = -lj * cy - my
+            pair_loads[p, 5] = -lj * cz - mz
             contacts += 1
             ratio = overlap / min(ri, rj)
             if ratio > max_ratio:
@@ -138,9 +135,9 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
                 fx -= pair_loads[p, 0]
                 fy -= pair_loads[p, 1]
                 fz -= pair_loads[p, 2]
-                tx += pair_loads[p, 6]
-                ty += pair_loads[p, 7]
-                tz += pair_loads[p, 8]
+                tx += pair_loads[p, 3]
+                ty += pair_loads[p, 4]
+                tz += pair_loads[p, 5]
         contacts = 0
         max_ratio = 0.0
         ri = radius[i]

@@ -447,7 +447,7 @@ class Simulation:
                                     old_partner_ids, old_hist, self._pair_hist)
         self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n_keep)
         n_pairs = len(self._partners)
-        self._pair_loads = np.zeros((n_pairs, 9))
+        self._pair_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._x_ref = p.position.copy()
         self._displacement2 = np.zeros(n_keep)
@@ -662,7 +662,7 @@ class Simulation:
             r.deleted_count = int(c)
         self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n)
         n_pairs = len(self._partners)
-        self._pair_loads = np.zeros((n_pairs, 9))
+        self._pair_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._owner_contacts = d["diag/owner_contacts"].copy()
         self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
