@@ -12,6 +12,7 @@ from Python or from a case file (`dembody.io.case`). One step:
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 
@@ -30,7 +31,8 @@ from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_tim
                                       hooke_contact_time, rayleigh_time)
 
 
-SERIAL_BELOW = 2000  # particles: below this a step runs on one thread
+# Particles: below this a step runs on one thread (DEMBODY_SERIAL_BELOW=0 keeps all threads, for tests).
+SERIAL_BELOW = int(os.environ.get("DEMBODY_SERIAL_BELOW", "2000"))
 
 
 @dataclass

@@ -1,5 +1,6 @@
 """The command line from case file to outputs: runs, exact restarts, and clear errors on bad input."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -32,8 +33,10 @@ def write_case(tmp_path: Path, case: dict, name: str = "case.yaml") -> Path:
 
 
 def dembody(*args: str) -> subprocess.CompletedProcess:
-    """Run the CLI in a new process."""
-    return subprocess.run([sys.executable, "-m", "dembody.cli", *args], capture_output=True, text=True, timeout=600)
+    """Run the CLI in a new process, with every thread used even for this small case."""
+    env = {**os.environ, "DEMBODY_SERIAL_BELOW": "0"}
+    return subprocess.run([sys.executable, "-m", "dembody.cli", *args], capture_output=True, text=True, timeout=600,
+                          env=env)
 
 
 def final_state(out: Path) -> dict:
