@@ -1,0 +1,273 @@
+"""The belt trajectory: a closed, piecewise planar curve in the x-z plane (REFERENCE.md section 7).
+
+Frame: x horizontal, z up, y = z x x points *into* the x-z picture (x right, z up). The elevator
+axis is z; the tail (boot) drum centre is at (0, 0), the head drum centre at (0, H).
+
+Angles are rotations about +y (the protocol's quaternion axis for a planar bucket), so a tangent
+angle phi gives the unit tangent t = (cos phi, -sin phi) and the bucket-side normal
+n = (sin phi, cos phi) (t rotated by -90 deg about y). Signed curvature kappa = d phi / ds; with
+kappa > 0 the centre of curvature lies at -n, i.e. n points *away* from the drum centre, which is
+where the buckets hang. The elevator belt runs clockwise in the x-z picture (a positive rotation
+about +y): up the strand at x = -r_T, over the head drum, down the strand at x = +r_T.
+
+Arc length s starts at the entry of the tail drum arc (the tangent point (r_T, 0)) and follows the
+states of Fig. 5-5: tail arc -> up straight -> head arc -> down straight. The bottom of the tail drum
+(the origin s0 of Fig. 5-24) is at s = pi r_T / 2 (`ElevatorTrajectory.s_tail_bottom`).
+
+A segment only has to give its point, tangent angle, curvature and curvature rate over its own arc
+length u in [0, length]; a clothoid (kappa linear in u, Fresnel integrals, chapter 6) fits the same
+interface later. All evaluations are vectorised over numpy arrays of s.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _tangent(phi):
+    """Unit tangent (x, z) of tangent angle phi [rad] (rotation about +y)."""
+    return np.stack([np.cos(phi), -np.sin(phi)], axis=-1)
+
+
+def _normal(phi):
+    """Bucket-side unit normal (x, z) of tangent angle phi [rad]."""
+    return np.stack([np.sin(phi), np.cos(phi)], axis=-1)
+
+
+@dataclass(frozen=True)
+class Segment(ABC):
+    """One piece of the trajectory, parameterised by its own arc length u in [0, length] [m].
+
+    start: (x, z) [m] of the first point; angle0: tangent angle there [rad]. Subclasses give
+    `angle(u)`, `curvature(u)` [1/m], `curvature_rate(u)` [1/m^2] and `point(u)` [m].
+    """
+
+    name: str
+    start: tuple[float, float]
+    angle0: float
+    length: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.length) and self.length > 0.0):
+            raise ValueError(f"segment {self.name!r}: length = {self.length} m must be finite and > 0")
+
+    @abstractmethod
+    def angle(self, u: np.ndarray) -> np.ndarray:
+        """Tangent angle [rad] (rotation about +y) at local arc length u [m]."""
+
+    @abstractmethod
+    def curvature(self, u: np.ndarray) -> np.ndarray:
+        """Signed curvature d(angle)/du [1/m]."""
+
+    @abstractmethod
+    def curvature_rate(self, u: np.ndarray) -> np.ndarray:
+        """d(curvature)/du [1/m^2] (zero for lines and arcs; constant for a clothoid)."""
+
+    @abstractmethod
+    def point(self, u: np.ndarray) -> np.ndarray:
+        """Point (x, z) [m], shape u.shape + (2,)."""
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.point(np.asarray(self.length))
+
+    @property
+    def end_angle(self) -> float:
+        return float(self.angle(np.asarray(self.length)))
+
+
+@dataclass(frozen=True)
+class Line(Segment):
+    """Straight line from `start` along tangent angle `angle0`."""
+
+    def angle(self, u):
+        return np.full(np.shape(u), self.angle0, dtype=float)
+
+    def curvature(self, u):
+        return np.zeros(np.shape(u))
+
+    def curvature_rate(self, u):
+        return np.zeros(np.shape(u))
+
+    def point(self, u):
+        u = np.asarray(u, dtype=float)
+        return np.asarray(self.start, dtype=float) + u[..., None] * _tangent(self.angle0)
+
+
+@dataclass(frozen=True)
+class Arc(Segment):
+    """Circular arc of signed curvature `kappa` [1/m] (> 0: turns in +y, buckets outside)."""
+
+    kappa: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (math.isfinite(self.kappa) and self.kappa != 0.0):
+            raise ValueError(f"arc {self.name!r}: kappa = {self.kappa} 1/m must be finite and "
+                             f"non-zero (use a Line for kappa = 0)")
+
+    def angle(self, u):
+        return self.angle0 + self.kappa * np.asarray(u, dtype=float)
+
+    def curvature(self, u):
+        return np.full(np.shape(u), self.kappa, dtype=float)
+
+    def curvature_rate(self, u):
+        return np.zeros(np.shape(u))
+
+    def point(self, u):
+        phi = self.angle(u)
+        k, p0 = self.kappa, self.angle0
+        # integral of the tangent (cos phi, -sin phi) over u, exact
+        dx = (np.sin(phi) - math.sin(p0)) / k
+        dz = (np.cos(phi) - math.cos(p0)) / k
+        return np.asarray(self.start, dtype=float) + np.stack([dx, dz], axis=-1)
+
+    @property
+    def centre(self) -> np.ndarray:
+        """Centre of curvature (x, z) [m]: start - n(angle0) / kappa."""
+        return np.asarray(self.start, dtype=float) - _normal(self.angle0) / self.kappa
+
+
+class Trajectory:
+    """A closed chain of segments; s in [0, length) wraps (any real s is taken modulo length).
+
+    Angles are unwrapped over one lap: `angle(s)` runs from angle0 of the first segment to
+    angle0 + (total turning) at s -> length (2 pi for a convex belt loop).
+    """
+
+    def __init__(self, segments: list[Segment], tol_m: float = 1e-9, tol_rad: float = 1e-9):
+        if not segments:
+            raise ValueError("trajectory: segments must not be empty")
+        self.segments = list(segments)
+        for i, seg in enumerate(self.segments):
+            nxt = self.segments[(i + 1) % len(self.segments)]
+            gap = float(np.linalg.norm(seg.end - np.asarray(nxt.start, dtype=float)))
+            if gap > tol_m:
+                raise ValueError(f"trajectory: segment {seg.name!r} ends {gap:.3g} m away from the "
+                                 f"start of {nxt.name!r} (allowed: <= {tol_m} m); the curve must be "
+                                 f"closed and continuous")
+            turn = (nxt.angle0 - seg.end_angle) / (2.0 * math.pi)
+            if abs(turn - round(turn)) * 2.0 * math.pi > tol_rad:
+                raise ValueError(f"trajectory: tangent angle jumps from {seg.end_angle:.6g} rad "
+                                 f"(end of {seg.name!r}) to {nxt.angle0:.6g} rad (start of "
+                                 f"{nxt.name!r}); a belt has a continuous tangent")
+        self.lengths = np.array([seg.length for seg in self.segments])
+        self.starts = np.concatenate([[0.0], np.cumsum(self.lengths)])  # n+1 entries, last = length
+        self.length = float(self.starts[-1])
+        # unwrapped angle offsets so angle(s) is continuous along one lap
+        offsets = [0.0]
+        for i in range(1, len(self.segments)):
+            prev, seg = self.segments[i - 1], self.segments[i]
+            target = prev.end_angle + offsets[-1]
+            offsets.append(target - seg.angle0)
+        self._angle_offsets = np.array(offsets)
+        # curvature jump entering segment i from segment i-1 [1/m]: the impulse the bucket sees
+        self.curvature_jumps = np.array([
+            float(seg.curvature(np.asarray(0.0)))
+            - float(self.segments[i - 1].curvature(np.asarray(self.segments[i - 1].length)))
+            for i, seg in enumerate(self.segments)])
+        self.names = [seg.name for seg in self.segments]
+
+    # ------------------------------------------------------------------ location
+    def wrap(self, s) -> np.ndarray:
+        """s modulo the length, in [0, length) [m]."""
+        w = np.mod(np.asarray(s, dtype=float), self.length)
+        return np.where(w >= self.length, 0.0, w)  # mod can round up to length
+
+    def segment_at(self, s) -> np.ndarray:
+        """Index of the segment (state of Fig. 5-5) holding s; a boundary belongs to the next one."""
+        idx = np.searchsorted(self.starts, self.wrap(s), side="right") - 1
+        return np.clip(idx, 0, len(self.segments) - 1)
+
+    def locate(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """(segment index, local arc length u [m]) of s."""
+        w = self.wrap(s)
+        idx = self.segment_at(w)
+        return idx, w - self.starts[idx]
+
+    def _eval(self, s, what: str, trailing: tuple = ()) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        idx, u = self.locate(s)
+        out = np.empty(s.shape + trailing)
+        for i, seg in enumerate(self.segments):
+            mask = idx == i
+            if np.any(mask):
+                out[mask] = getattr(seg, what)(u[mask])
+        return out
+
+    # ------------------------------------------------------------------ geometry
+    def point(self, s) -> np.ndarray:
+        """Point (x, z) [m] at arc length s, shape s.shape + (2,)."""
+        return self._eval(s, "point", (2,))
+
+    def angle(self, s) -> np.ndarray:
+        """Tangent angle [rad] (rotation about +y), unwrapped over one lap."""
+        idx, _ = self.locate(s)
+        return self._eval(s, "angle") + self._angle_offsets[idx]
+
+    def tangent(self, s) -> np.ndarray:
+        """Unit tangent (x, z) in the direction of increasing s."""
+        return _tangent(self.angle(s))
+
+    def normal(self, s) -> np.ndarray:
+        """Bucket-side unit normal (x, z): away from the drum centre on the drums."""
+        return _normal(self.angle(s))
+
+    def curvature(self, s) -> np.ndarray:
+        """Signed curvature [1/m] (right-hand limit at a boundary)."""
+        return self._eval(s, "curvature")
+
+    def curvature_rate(self, s) -> np.ndarray:
+        """d(curvature)/ds [1/m^2] inside the segments (the jumps are in `curvature_jumps`)."""
+        return self._eval(s, "curvature_rate")
+
+    def segment_name(self, s) -> list[str]:
+        return [self.names[i] for i in np.atleast_1d(self.segment_at(s))]
+
+    @property
+    def max_abs_curvature(self) -> float:
+        """Largest |kappa| [1/m], sampled (exact for lines and arcs)."""
+        best = 0.0
+        for seg in self.segments:
+            u = np.linspace(0.0, seg.length, 17)
+            best = max(best, float(np.max(np.abs(seg.curvature(u)))))
+        return best
+
+
+class ElevatorTrajectory(Trajectory):
+    """Belt line of a vertical elevator with two equal drums (radius r_T at the bucket line)."""
+
+    def __init__(self, r_t: float, axis_distance: float):
+        self.r_t, self.axis_distance = float(r_t), float(axis_distance)
+        r, h = self.r_t, self.axis_distance
+        kappa = 1.0 / r
+        super().__init__([
+            Arc("tail_arc", (r, 0.0), 0.5 * math.pi, math.pi * r, kappa),
+            Line("up_straight", (-r, 0.0), 1.5 * math.pi, h),
+            Arc("head_arc", (-r, h), 1.5 * math.pi, math.pi * r, kappa),
+            Line("down_straight", (r, h), 2.5 * math.pi, h),
+        ])
+
+    @property
+    def s_tail_bottom(self) -> float:
+        """Arc length of the bottom point (0, -r_T) of the tail drum [m] (s0 of Fig. 5-24)."""
+        return 0.5 * math.pi * self.r_t
+
+
+def elevator_trajectory(r_t: float, axis_distance: float) -> ElevatorTrajectory:
+    """The belt line of a vertical elevator: length 2 H + 2 pi r_T.
+
+    r_t: drum radius plus belt thickness [m] (0.205 for the test elevator); axis_distance: head
+    to tail drum centre H [m] (5.5). Errors name the field, value and allowed range.
+    """
+    if not (math.isfinite(r_t) and r_t > 0.0):
+        raise ValueError(f"r_t = {r_t} m is not allowed (allowed: finite, > 0)")
+    if not (math.isfinite(axis_distance) and axis_distance > 2.0 * r_t):
+        raise ValueError(f"axis_distance = {axis_distance} m is not allowed (allowed: > 2 r_t = "
+                         f"{2.0 * r_t:.6g} m, so the drums do not overlap)")
+    return ElevatorTrajectory(r_t, axis_distance)
