@@ -1,0 +1,185 @@
+"""Bucket-belt model (REFERENCE.md section 7, Figs. 5-3 to 5-5, 5-20): kinematics and pitching."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dembody.elevator.bucket_belt import (DEFAULT_BUCKET_MASS_KG, BucketBeltParams, MachineBucketBelt,
+                                          revolution_kinematics)
+from dembody.mbs.protocol import BodyLoad, MachineModel, quaternion_to_matrix
+
+R, H = 0.205, 5.5
+
+
+def stadium_distance(p, r=R, h=H):
+    """Distance of points (x, z) to the belt line, independent of the trajectory code."""
+    x, z = p[..., 0], p[..., 1]
+    d = np.full(x.shape, np.inf)
+    d = np.where((z >= 0) & (z <= h), np.minimum(d, np.abs(np.abs(x) - r)), d)
+    d = np.where(z <= 0, np.minimum(d, np.abs(np.hypot(x, z) - r)), d)
+    d = np.where(z >= h, np.minimum(d, np.abs(np.hypot(x, z - h) - r)), d)
+    return d
+
+
+def soft(**kw):
+    """A soft, lightly damped bucket (k = 50 N m/rad) at 1 m/s, so the pitching is large."""
+    values = dict(stiffness_n_m_per_rad=50.0, belt_speed_m_per_s=1.0)
+    values.update(kw)
+    return BucketBeltParams(**values)
+
+
+def first_extremum(kin, t_c, span):
+    """Signed largest |theta - theta(t_c)| within span [s] after t_c."""
+    sel = (kin.time_s >= t_c) & (kin.time_s <= t_c + span)
+    dev = kin.deviation_angle_rad[sel] - kin.deviation_angle_rad[sel][0]
+    return dev[np.argmax(np.abs(dev))]
+
+
+def test_default_mass_is_the_sheet_box_estimate():
+    """Default m_B = ElevatorDescription's 1 mm steel sheet-box estimate of a 125 x 106 bucket."""
+    assert DEFAULT_BUCKET_MASS_KG == pytest.approx(0.4884, abs=1e-4)
+    assert BucketBeltParams().inertia == pytest.approx(0.4884427 * 0.053 ** 2)
+
+
+def test_protocol_belt_points_on_trajectory_at_belt_speed():
+    """MachineModel protocol; every joint stays on the belt line (< 1e-12 m), moves at v along
+    the tangent, advances s by v dt; the quaternion's body z axis is the joint -> centre of mass
+    direction, at theta = 0 the bucket-side belt normal."""
+    m = MachineBucketBelt()
+    assert isinstance(m, MachineModel)
+    names = m.body_names()
+    assert names[0] == "bucket_000" and names[-1] == "bucket_088" and len(names) == 89
+    m.initialize(0.0)
+    v, dt = 4.22, 1e-3
+    for i in range(50):
+        s_before = m.belt_position()
+        m.step(m.t, dt)
+        ds = np.mod(m.belt_position() - s_before, m.trajectory.length)
+        assert np.allclose(ds, v * dt, rtol=1e-9)
+        st = m.body_states()
+        pos = np.array([st[n].position for n in names])
+        vel = np.array([st[n].velocity for n in names])
+        assert np.max(stadium_distance(pos[:, [0, 2]])) < 1e-12
+        assert np.allclose(pos[:, 1], 0.0)
+        assert np.allclose(np.linalg.norm(vel, axis=1), v, rtol=1e-12)
+        assert np.allclose(vel[:, [0, 2]], v * m.trajectory.tangent(m.belt_position()), atol=1e-12)
+    s = m.belt_position()
+    rot_z = np.array([quaternion_to_matrix(m.body_states()[n].quaternion)[:, 2] for n in names])
+    beta = m.trajectory.angle(s) + m.theta
+    assert np.allclose(rot_z[:, [0, 2]], np.stack([np.sin(beta), np.cos(beta)], -1), atol=1e-12)
+    assert np.max(np.abs(m.theta)) < 1e-3   # nearly along the normal
+
+
+def test_com_velocity_is_derivative_of_com_position():
+    """com_velocity = d/dt (joint + r_B e(beta)) by central differences (soft bucket, on the drum)."""
+    m = MachineBucketBelt(soft(), theta0_rad=0.02)
+    m.advance(0.1)
+
+    def com(model):
+        st = model.body_states()["bucket_000"]
+        return st.position[[0, 2]] + 0.053 * quaternion_to_matrix(st.quaternion)[[0, 2], 2]
+
+    v_model = m.com_velocity()[0]
+    a = MachineBucketBelt(soft(), theta0_rad=0.02)
+    a.advance(0.1 - 1e-6)
+    b = MachineBucketBelt(soft(), theta0_rad=0.02)
+    b.advance(0.1 + 1e-6)
+    fd = (com(b) - com(a)) / 2e-6
+    assert np.allclose(v_model, fd, rtol=1e-5, atol=1e-6)
+
+
+def test_stiff_spring_follows_the_belt_within_001_deg():
+    """k = 4e5 (default, d = 200) and a very stiff k = 4e7: |theta| < 0.01 deg over a revolution;
+    the peak after a tangent point matches the closed-form overdamped response of
+    J th'' + d th' + k th = 0, th(0) = 0, th'(0) = -v / r_T (gravity off) within 0.5 %."""
+    for k in (4e5, 4e7):
+        kin = revolution_kinematics(BucketBeltParams(stiffness_n_m_per_rad=k))
+        assert np.max(np.abs(np.degrees(kin.deviation_angle_rad))) < 0.01
+    p = BucketBeltParams(gravity_m_per_s2=0.0)
+    kin = revolution_kinematics(p)
+    J, d, kk, w = p.inertia, p.damping_n_m_s_per_rad, p.stiffness_n_m_per_rad, 4.22 / R
+    root = math.sqrt(d * d - 4 * kk * J)
+    l1, l2 = (-d + root) / (2 * J), (-d - root) / (2 * J)
+    t_star = math.log(l2 / l1) / (l1 - l2)
+    peak = w / (l1 - l2) * (math.exp(l1 * t_star) - math.exp(l2 * t_star))
+    assert peak == pytest.approx(1.3474e-4, rel=1e-3)   # 0.00772 deg, hand value
+    assert np.max(kin.deviation_angle_rad) == pytest.approx(peak, rel=5e-3)
+    assert -np.min(kin.deviation_angle_rad) == pytest.approx(peak, rel=5e-3)
+
+
+def test_soft_spring_lags_entering_and_overshoots_leaving():
+    """Soft spring: right after entering a drum the bucket lags (theta < 0), right after leaving
+    it overshoots (theta > 0), at both drums; amplitude about (v / r_T) / omega_d."""
+    p = soft(damping_n_m_s_per_rad=0.2 * 2 * math.sqrt(50.0 * BucketBeltParams().inertia))
+    kin = revolution_kinematics(p)
+    period = 2 * math.pi / p.natural_frequency
+    signs = [np.sign(first_extremum(kin, t, 0.5 * period)) for t in kin.jump_time_s]
+    # jumps: entering tail drum, leaving it, entering head drum, leaving it
+    assert np.allclose(kin.jump_delta_omega_rad_per_s, [1 / R, -1 / R, 1 / R, -1 / R])
+    assert signs == [-1, 1, -1, 1]
+    amp = abs(first_extremum(kin, kin.jump_time_s[0], 0.5 * period))
+    z = p.damping_ratio
+    # first peak of the damped free response (v / r_T) / w_d e^{-z w t} sin(w_d t): at
+    # tan(w_d t) = sqrt(1 - z^2) / z of e^{-z w t} sin(w_d t) at tan(w_d t) = sqrt(1 - z^2) / z
+    t_pk = math.atan2(math.sqrt(1 - z * z), z) / (p.natural_frequency * math.sqrt(1 - z * z))
+    free = (1 / R) / (p.natural_frequency * math.sqrt(1 - z * z)) * math.exp(
+        -z * p.natural_frequency * t_pk) * math.sin(math.sqrt(1 - z * z) * p.natural_frequency * t_pk)
+    assert amp == pytest.approx(free, rel=0.02)
+
+
+def test_free_oscillation_log_decrement():
+    """After leaving the tail drum the bucket swings freely on the up straight; successive maxima
+    of theta' fall by delta = 2 pi zeta / sqrt(1 - zeta^2), zeta = d / (2 sqrt(k J)), within 5 %."""
+    J = BucketBeltParams().inertia
+    p = soft(damping_n_m_s_per_rad=0.05 * 2 * math.sqrt(50.0 * J))
+    assert p.damping_ratio == pytest.approx(0.05)
+    kin = revolution_kinematics(p)
+    t_exit = kin.jump_time_s[1]                      # tail arc -> up straight
+    sel = (kin.time_s > t_exit + 1e-9) & (kin.time_s < t_exit + 0.6)
+    om = kin.bucket_angular_velocity_rad_per_s[sel]  # = theta' on the straight
+    i = np.where((om[1:-1] > om[:-2]) & (om[1:-1] >= om[2:]))[0] + 1
+    peaks = om[i]
+    assert len(peaks) >= 8
+    n = 8
+    delta = math.log(peaks[0] / peaks[n]) / n
+    assert delta == pytest.approx(p.log_decrement, rel=0.05)
+
+
+def test_torque_about_the_joint_deflects_by_t_over_k():
+    """A constant torque T about the joint (protocol load) on the up straight, gravity off,
+    gives theta -> T / k; a force at the reference point alone gives no deflection."""
+    p = BucketBeltParams(bucket_count=1, s0_m=math.pi * R + 1.0, gravity_m_per_s2=0.0)
+    m = MachineBucketBelt(p)
+    m.initialize(0.0)
+    m.apply_loads({"bucket_000": BodyLoad(force=[50.0, 0, 0], torque=[0, 100.0, 0])})
+    for _ in range(20):
+        m.step(m.t, 1e-3)
+    assert m.theta[0] == pytest.approx(100.0 / 4e5, rel=1e-6)
+    m.apply_loads({"bucket_000": BodyLoad(force=[50.0, 0, 0])})
+    for _ in range(20):
+        m.step(m.t, 1e-3)
+    assert abs(m.theta[0]) < 1e-12
+    m.set_com_loads(force_n=[[10.0, 0.0, 0.0]])     # 10 N along x at r_B: moment r_B cos(beta) F_x
+    for _ in range(20):
+        m.step(m.t, 1e-3)
+    beta = m.trajectory.angle(m.belt_position())[0]
+    assert m.theta[0] == pytest.approx(0.053 * math.cos(beta) * 10.0 / 4e5, rel=1e-3, abs=1e-12)
+    with pytest.raises(KeyError, match="bucket_001"):
+        m.apply_loads({"bucket_001": BodyLoad()})
+
+
+def test_bad_input_names_field_value_and_range():
+    """Negative stiffness, zero speed, a pitch larger than belt length / bucket count: errors that
+    name the field, the value and the allowed range."""
+    with pytest.raises(ValueError, match=r"stiffness_n_m_per_rad = -1.0 .*allowed: finite, > 0"):
+        BucketBeltParams(stiffness_n_m_per_rad=-1.0)
+    with pytest.raises(ValueError, match=r"belt_speed_m_per_s = 0.0 .*allowed: finite, > 0, <= 50"):
+        BucketBeltParams(belt_speed_m_per_s=0.0)
+    with pytest.raises(ValueError, match=r"pitch_m = 0.2 .*0 < pitch_m <= belt length / bucket_count "
+                                         r"= 12.2881 m / 89 = 0.138068 m"):
+        MachineBucketBelt(BucketBeltParams(pitch_m=0.2))
+    with pytest.raises(ValueError, match=r"bucket_count = 0 .*integer >= 1"):
+        BucketBeltParams(bucket_count=0)
+    with pytest.raises(ValueError, match=r"damping_n_m_s_per_rad = -2.0 .*>= 0"):
+        BucketBeltParams(damping_n_m_s_per_rad=-2.0)
