@@ -260,14 +260,14 @@ class MachineBucketBelt:
         """M(theta, s) - J v^2 kappa'(s) [N m]: everything but the spring-damper (loads if loaded)."""
         p, tr = self.params, self.trajectory
         v, m, r = p.belt_speed_m_per_s, p.bucket_mass_kg, p.com_offset_m
-        kap = tr.curvature(s)
-        beta = tr.angle(s) + theta
+        _, phi, kap, rate = tr.frame(s)
+        beta = phi + theta
         rx, rz = r * np.sin(beta), r * np.cos(beta)
         moment = (m * p.gravity_m_per_s2 * rx            # gravity -z at the centre of mass
                   - m * r * v * v * kap * np.sin(theta))  # pivot's centripetal acceleration
         if loaded:                                       # external force at the centre of mass
             moment = moment + rz * self._force_com[:, 0] - rx * self._force_com[:, 1] + self._torque_y
-        return moment - p.inertia * v * v * tr.curvature_rate(s)
+        return moment - p.inertia * v * v * rate
 
     def bucket_angular_acceleration(self) -> np.ndarray:
         """beta'' [rad/s^2] now (finite, also at the tangent points)."""
@@ -392,7 +392,9 @@ def _sample_times(model: MachineBucketBelt, s_start: float, revolutions: float) 
     coarse = min(model.h_max, t_end / 4000.0)
     grids = [np.linspace(0.0, t_end, int(math.ceil(t_end / coarse)) + 1)]
     decay = min(abs(prop.lam1.real), abs(prop.lam2.real))          # slowest decay rate [1/s]
-    window = min(10.0 / decay, float(np.min(tr.lengths)) / v)
+    window = float(np.min(tr.lengths)) / v              # fine sampling until the next tangent point
+    if decay > 0.0:
+        window = min(window, 10.0 / decay)                # ... or until the transient has died out
     underdamped = abs(prop.lam1.imag) > 0.0
     for i in range(len(tr.segments)):
         if tr.curvature_jumps[i] == 0.0:

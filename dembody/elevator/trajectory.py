@@ -226,6 +226,20 @@ class Trajectory:
         """d(curvature)/ds [1/m^2] inside the segments (the jumps are in `curvature_jumps`)."""
         return self._eval(s, "curvature_rate")
 
+    def frame(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(segment index, angle [rad], curvature [1/m], curvature rate [1/m^2]) in one pass."""
+        s = np.asarray(s, dtype=float)
+        idx, u = self.locate(s)
+        ang, kap, rate = np.empty(s.shape), np.empty(s.shape), np.empty(s.shape)
+        for i, seg in enumerate(self.segments):
+            mask = idx == i
+            if np.any(mask):
+                um = u[mask]
+                ang[mask] = seg.angle(um) + self._angle_offsets[i]
+                kap[mask] = seg.curvature(um)
+                rate[mask] = seg.curvature_rate(um)
+        return idx, ang, kap, rate
+
     def segment_name(self, s) -> list[str]:
         return [self.names[i] for i in np.atleast_1d(self.segment_at(s))]
 
