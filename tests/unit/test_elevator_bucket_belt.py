@@ -189,6 +189,6 @@ def test_undamped_first_swing_is_belt_rate_over_natural_frequency():
     """d = 0, gravity off: entering the tail drum the bucket swings to -(v / r_T) / omega_n
     (free response to the jump of the belt direction's angular velocity), within 1 %."""
     p = soft(damping_n_m_s_per_rad=0.0, gravity_m_per_s2=0.0)
-    kin = revolution_kinematics(p, revolutions=0.2)
+    kin = revolution_kinematics(p, revolutions=0.3)   # passes the tail-drum entry
     amp = first_extremum(kin, kin.jump_time_s[0], 0.5 * 2 * math.pi / p.natural_frequency)
     assert amp == pytest.approx(-(1.0 / R) / p.natural_frequency, rel=0.01)
