@@ -133,6 +133,50 @@ class Arc(Segment):
         return np.asarray(self.start, dtype=float) - _normal(self.angle0) / self.kappa
 
 
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+
+
+@dataclass(frozen=True)
+class Clothoid(Segment):
+    """Clothoid (Euler spiral): curvature linear from kappa0 to kappa1 [1/m] over the length.
+
+    The point is the integral of the tangent by 32-point Gauss-Legendre quadrature (exact to
+    round-off for turning angles of a few radians; chapter 6 uses <= 90 deg). A clothoid between a
+    straight and an arc gives a finite belt-direction angular acceleration v^2 kappa' (a jerk
+    limit) instead of the Dirac pulse at a tangent point.
+    """
+
+    kappa0: float = 0.0
+    kappa1: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (math.isfinite(self.kappa0) and math.isfinite(self.kappa1)):
+            raise ValueError(f"clothoid {self.name!r}: kappa0 = {self.kappa0}, kappa1 = {self.kappa1} "
+                             f"1/m must be finite")
+
+    @property
+    def rate(self) -> float:
+        return (self.kappa1 - self.kappa0) / self.length
+
+    def angle(self, u):
+        u = np.asarray(u, dtype=float)
+        return self.angle0 + self.kappa0 * u + 0.5 * self.rate * u * u
+
+    def curvature(self, u):
+        return self.kappa0 + self.rate * np.asarray(u, dtype=float)
+
+    def curvature_rate(self, u):
+        return np.full(np.shape(u), self.rate, dtype=float)
+
+    def point(self, u):
+        u = np.asarray(u, dtype=float)
+        sig = 0.5 * u[..., None] * (_GL_X + 1.0)          # nodes on [0, u]
+        tang = _tangent(self.angle(sig))                  # (..., 32, 2)
+        integral = 0.5 * u[..., None] * np.einsum("...ij,i->...j", tang, _GL_W)
+        return np.asarray(self.start, dtype=float) + integral
+
+
 class Trajectory:
     """A closed chain of segments; s in [0, length) wraps (any real s is taken modulo length).
 
@@ -271,6 +315,44 @@ class ElevatorTrajectory(Trajectory):
     def s_tail_bottom(self) -> float:
         """Arc length of the bottom point (0, -r_T) of the tail drum [m] (s0 of Fig. 5-24)."""
         return 0.5 * math.pi * self.r_t
+
+
+def smoothed_elevator_trajectory(r_t: float, axis_distance: float,
+                                 transition_length: float) -> Trajectory:
+    """Elevator belt line with clothoid transitions (a jerk limit) at all four tangent points.
+
+    Each drum: clothoid (kappa 0 -> 1/r_t, length transition_length [m]) + arc of radius r_t about
+    the drum centre + clothoid back to 0. The clothoids turn by L / (2 r_t) each; the straights move
+    outward a little (|x| > r_t), as in variant I of chapter 6 (drum radius kept).
+    """
+    if not (math.isfinite(r_t) and r_t > 0.0):
+        raise ValueError(f"r_t = {r_t} m is not allowed (allowed: finite, > 0)")
+    limit = math.pi * r_t  # both clothoids together may turn at most pi
+    if not (math.isfinite(transition_length) and 0.0 < transition_length < limit):
+        raise ValueError(f"transition_length = {transition_length} m is not allowed (allowed: "
+                         f"0 < transition_length < pi r_t = {limit:.6g} m)")
+    k, lc = 1.0 / r_t, float(transition_length)
+    turn = 0.5 * lc * k
+    # tail part built from the origin, then shifted so the arc centre is the drum centre (0, 0)
+    c1 = Clothoid("tail_in", (0.0, 0.0), 0.5 * math.pi, lc, 0.0, k)
+    p1 = c1.end
+    centre = p1 - _normal(c1.end_angle) / k
+    shift = -centre
+    c1 = Clothoid("tail_in", tuple(shift), 0.5 * math.pi, lc, 0.0, k)
+    arc_len = (math.pi - 2.0 * turn) * r_t
+    a1 = Arc("tail_arc", tuple(c1.end), c1.end_angle, arc_len, k)
+    c2 = Clothoid("tail_out", tuple(a1.end), a1.end_angle, lc, k, 0.0)
+    p0, p3 = np.asarray(c1.start), c2.end
+    straight = axis_distance - p0[1] - p3[1]
+    if not straight > 0.0:
+        raise ValueError(f"axis_distance = {axis_distance} m is not allowed (allowed: > "
+                         f"{p0[1] + p3[1]:.6g} m for these transitions)")
+    up = Line("up_straight", tuple(p3), c2.end_angle, straight)
+    h1 = Clothoid("head_in", tuple(up.end), up.angle0, lc, 0.0, k)
+    a2 = Arc("head_arc", tuple(h1.end), h1.end_angle, arc_len, k)
+    h2 = Clothoid("head_out", tuple(a2.end), a2.end_angle, lc, k, 0.0)
+    down = Line("down_straight", tuple(h2.end), h2.end_angle, straight)
+    return Trajectory([c1, a1, c2, up, h1, a2, h2, down])
 
 
 def elevator_trajectory(r_t: float, axis_distance: float) -> ElevatorTrajectory:

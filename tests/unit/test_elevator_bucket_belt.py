@@ -192,3 +192,18 @@ def test_undamped_first_swing_is_belt_rate_over_natural_frequency():
     kin = revolution_kinematics(p, revolutions=0.3)   # passes the tail-drum entry
     amp = first_extremum(kin, kin.jump_time_s[0], 0.5 * 2 * math.pi / p.natural_frequency)
     assert amp == pytest.approx(-(1.0 / R) / p.natural_frequency, rel=0.01)
+
+
+def test_clothoid_transition_reduces_pitching():
+    """With clothoid transitions (0.1 m) the belt direction's angular acceleration is finite
+    (v^2 kappa', no Dirac pulses) and the soft bucket's deviation is well below the circular
+    stadium's (v / r_T) / omega_n swing (gravity off): less than 20 % of it."""
+    from dembody.elevator.trajectory import smoothed_elevator_trajectory
+    p = soft(damping_n_m_s_per_rad=0.05 * 2 * math.sqrt(50.0 * BucketBeltParams().inertia),
+             gravity_m_per_s2=0.0)
+    circ = revolution_kinematics(p)
+    smooth = revolution_kinematics(p, smoothed_elevator_trajectory(R, H, 0.1))
+    assert smooth.jump_time_s.size == 0 and circ.jump_time_s.size == 4
+    assert np.max(np.abs(smooth.belt_angular_acceleration_rad_per_s2)) == pytest.approx(1.0 / R / 0.1)
+    ratio = np.max(np.abs(smooth.deviation_angle_rad)) / np.max(np.abs(circ.deviation_angle_rad))
+    assert ratio < 0.2

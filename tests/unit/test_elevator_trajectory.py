@@ -87,3 +87,25 @@ def test_bad_input_names_field_value_and_range():
         elevator_trajectory(R, 0.3)
     with pytest.raises(ValueError, match="closed"):
         Trajectory([Line("a", (0.0, 0.0), 0.0, 1.0), Arc("b", (1.0, 0.0), 0.0, 1.0, 1.0)])
+
+
+def test_clothoid_transitions_close_with_continuous_curvature():
+    """smoothed_elevator_trajectory: 8 segments, closed with a continuous tangent (checked by the
+    constructor), no curvature jumps, clothoid tangent = d point/ds, curvature 0 -> 1/r_T linear
+    over the transition length, the arc about the drum centre (0, 0) at radius r_T."""
+    from dembody.elevator.trajectory import Clothoid, smoothed_elevator_trajectory
+    tr = smoothed_elevator_trajectory(R, H, 0.1)
+    assert len(tr.segments) == 8 and np.allclose(tr.curvature_jumps, 0.0, atol=1e-12)
+    c = tr.segments[0]
+    assert isinstance(c, Clothoid)
+    u = np.linspace(1e-3, 0.1 - 1e-3, 50)
+    e = 1e-6
+    fd = (c.point(u + e) - c.point(u - e)) / (2 * e)
+    assert np.max(np.abs(fd - np.stack([np.cos(c.angle(u)), -np.sin(c.angle(u))], -1))) < 1e-8
+    assert c.end_angle - c.angle0 == pytest.approx(0.1 / (2 * R))        # tau = L / (2 R), Eq. 138
+    arc = tr.segments[1]
+    assert np.allclose(arc.centre, [0.0, 0.0], atol=1e-12)
+    assert np.allclose(tr.curvature(tr.starts[1] + 0.01), 1 / R)
+    assert tr.curvature_rate(0.05) == pytest.approx(1 / R / 0.1)
+    with pytest.raises(ValueError, match=r"transition_length = 1.0 m .*pi r_t"):
+        smoothed_elevator_trajectory(R, H, 1.0)
