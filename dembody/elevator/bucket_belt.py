@@ -23,7 +23,8 @@ theta' jumps by -v Delta kappa (the impulse-like change of the belt direction's 
 phi'' is a Dirac pulse there, beta'' stays finite).
 
 Integration: the linear part (k, d, J) is propagated *exactly* with the closed-form 2x2 matrix
-exponential (an exponential integrator); M is held constant over a sub-step; a tangent-point jump
+exponential (an exponential integrator); M is held constant over a sub-step at its mid-step value
+(belt position at t + h/2, theta from a predictor: an exponential midpoint rule); a tangent-point jump
 inside a sub-step is added exactly as an impulse at its crossing time. Explicit RK4 would need
 h < 2.8 / |lambda_max| with lambda_max = (d + sqrt(d^2 - 4 k J)) / (2 J): about 2e-5 s at the
 defaults (k = 4e5 N m/rad, d = 200 N m s/rad, J = 1.37e-3 kg m^2, natural frequency
@@ -279,20 +280,25 @@ class MachineBucketBelt:
 
     def _substep(self, h: float) -> None:
         tr, v = self.trajectory, self.params.belt_speed_m_per_s
-        s_old = self.belt_position()
-        th, om = self._prop.advance(self.theta, self.omega, self._moment(self.theta, s_old), h)
         s_new = self.belt_position(self.t + h)
         seg_new = tr.segment_at(s_new)
-        # the segment index is state, so a tangent point is never counted twice after rounding
+        # tangent points passed in this sub-step: the jump of theta' propagated to the end
+        # (the segment index is state, so a tangent point is never counted twice after rounding)
         cross = seg_new != self._seg
+        dth = dom = 0.0
         if np.any(cross):
             nxt = seg_new[cross]
             d_omega = -v * tr.curvature_jumps[nxt]            # beta' continuous, phi' jumps
             rest = np.clip((s_new[cross] - tr.starts[nxt]) / v, 0.0, h)
-            dth, dom = self._prop.impulse(d_omega, rest)
-            th[cross] += dth
-            om[cross] += dom
-        self.theta, self.omega, self._seg = th, om, seg_new
+            dth, dom = np.zeros(self.n), np.zeros(self.n)
+            dth[cross], dom[cross] = self._prop.impulse(d_omega, rest)
+        # moment held at its mid-step value: belt position at t + h/2, theta from a predictor
+        # (exponential midpoint rule, second order; a start value would act as negative damping)
+        s_mid = self.belt_position(self.t + 0.5 * h)
+        th_p, _ = self._prop.advance(self.theta, self.omega, self._moment(self.theta, s_mid), h)
+        th_mid = 0.5 * (self.theta + th_p + dth)
+        th, om = self._prop.advance(self.theta, self.omega, self._moment(th_mid, s_mid), h)
+        self.theta, self.omega, self._seg = th + dth, om + dom, seg_new
         self.t += h
 
     def advance(self, dt: float) -> None:

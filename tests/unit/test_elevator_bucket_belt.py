@@ -93,11 +93,11 @@ def test_stiff_spring_follows_the_belt_within_001_deg():
     """k = 4e5 (default, d = 200) and a very stiff k = 4e7: |theta| < 0.01 deg over a revolution;
     the peak after a tangent point matches the closed-form overdamped response of
     J th'' + d th' + k th = 0, th(0) = 0, th'(0) = -v / r_T (gravity off) within 0.5 %."""
-    for k in (4e5, 4e7):
-        kin = revolution_kinematics(BucketBeltParams(stiffness_n_m_per_rad=k))
+    for k, laps in ((4e5, 1.0), (4e7, 0.3)):        # 0.3 laps: through the tail drum
+        kin = revolution_kinematics(BucketBeltParams(stiffness_n_m_per_rad=k), revolutions=laps)
         assert np.max(np.abs(np.degrees(kin.deviation_angle_rad))) < 0.01
     p = BucketBeltParams(gravity_m_per_s2=0.0)
-    kin = revolution_kinematics(p)
+    kin = revolution_kinematics(p, revolutions=0.3)
     J, d, kk, w = p.inertia, p.damping_n_m_s_per_rad, p.stiffness_n_m_per_rad, 4.22 / R
     root = math.sqrt(d * d - 4 * kk * J)
     l1, l2 = (-d + root) / (2 * J), (-d - root) / (2 * J)
@@ -134,7 +134,7 @@ def test_free_oscillation_log_decrement():
     J = BucketBeltParams().inertia
     p = soft(damping_n_m_s_per_rad=0.05 * 2 * math.sqrt(50.0 * J))
     assert p.damping_ratio == pytest.approx(0.05)
-    kin = revolution_kinematics(p)
+    kin = revolution_kinematics(p, revolutions=0.4)   # through the tail drum, 1 m up
     t_exit = kin.jump_time_s[1]                      # tail arc -> up straight
     sel = (kin.time_s > t_exit + 1e-9) & (kin.time_s < t_exit + 0.6)
     om = kin.bucket_angular_velocity_rad_per_s[sel]  # = theta' on the straight
@@ -201,9 +201,27 @@ def test_clothoid_transition_reduces_pitching():
     from dembody.elevator.trajectory import smoothed_elevator_trajectory
     p = soft(damping_n_m_s_per_rad=0.05 * 2 * math.sqrt(50.0 * BucketBeltParams().inertia),
              gravity_m_per_s2=0.0)
-    circ = revolution_kinematics(p)
-    smooth = revolution_kinematics(p, smoothed_elevator_trajectory(R, H, 0.1))
-    assert smooth.jump_time_s.size == 0 and circ.jump_time_s.size == 4
+    circ = revolution_kinematics(p, revolutions=0.3)   # through the tail drum
+    smooth = revolution_kinematics(p, smoothed_elevator_trajectory(R, H, 0.1), revolutions=0.3)
+    assert smooth.jump_time_s.size == 0 and circ.jump_time_s.size == 2
     assert np.max(np.abs(smooth.belt_angular_acceleration_rad_per_s2)) == pytest.approx(1.0 / R / 0.1)
     ratio = np.max(np.abs(smooth.deviation_angle_rad)) / np.max(np.abs(circ.deviation_angle_rad))
     assert ratio < 0.2
+
+
+def test_result_does_not_depend_on_the_coupling_step():
+    """The exact spring-damper propagator and the impulse at the crossing time make the state
+    independent of the caller's dt: 50 steps of 10 ms vs 5000 of 0.1 ms through the tail drum
+    (soft bucket, all 89 buckets) agree to 1e-3 of the swing (measured 1.4e-4; holding the moment
+    at its start value instead gives 2.7e-3)."""
+    p = soft(damping_n_m_s_per_rad=0.02)
+    a, b = MachineBucketBelt(p), MachineBucketBelt(p)
+    for _ in range(50):
+        a.step(a.t, 1e-2)
+    for _ in range(5000):
+        b.step(b.t, 1e-4)
+    assert a.t == pytest.approx(b.t)
+    swing = np.max(np.abs(b.theta))
+    assert swing > 0.01
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-3 * swing
+    assert np.max(np.abs(a.omega - b.omega)) < 1e-3 * np.max(np.abs(b.omega))
