@@ -225,3 +225,14 @@ def test_result_does_not_depend_on_the_coupling_step():
     assert swing > 0.01
     assert np.max(np.abs(a.theta - b.theta)) < 1e-3 * swing
     assert np.max(np.abs(a.omega - b.omega)) < 1e-3 * np.max(np.abs(b.omega))
+
+
+def test_params_from_the_elevator_description():
+    """BucketBeltParams.from_description takes H, r_T, pitch, bucket count, speed, m_B and r_B of
+    the test elevator; keywords override."""
+    from dembody.elevator.description import ElevatorDescription
+    p = BucketBeltParams.from_description(ElevatorDescription(), stiffness_n_m_per_rad=5e4)
+    assert (p.axis_distance_m, p.pitch_m, p.bucket_count) == (5.5, 0.138, 89)
+    assert p.pitch_radius_m == pytest.approx(0.205, rel=1e-14)
+    assert p.belt_speed_m_per_s == 4.22 and p.bucket_mass_kg == DEFAULT_BUCKET_MASS_KG
+    assert p.com_offset_m == 0.053 and p.stiffness_n_m_per_rad == 5e4
