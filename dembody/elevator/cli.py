@@ -99,3 +99,71 @@ def speeds(
 
     result = check_speed_table()
     typer.echo(json.dumps(result.to_dict(), indent=2) if as_json else result.to_text())
+
+
+@app.command()
+def kinematics(
+    speed: float = typer.Option(..., "--speed", help="belt speed v [m/s], 0 < v <= 50"),
+    stiffness: float = typer.Option(4e5, "--stiffness", help="joint torsion stiffness k [N m/rad], > 0"),
+    damping: float = typer.Option(2e2, "--damping", help="joint torsion damping d [N m s/rad], >= 0"),
+    bucket_mass: Optional[float] = typer.Option(None, "--bucket-mass",
+                                                help="bucket mass m_B [kg], > 0 (default: sheet-box estimate)"),
+    as_json: bool = typer.Option(False, "--json", help="print the summary as JSON"),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="write Figs. 5-20 to 5-23 for this run (PNG/PDF/SVG)"),
+    out: Optional[Path] = typer.Option(None, "--out", help="directory for summary.json and timeseries.csv"),
+    vtk: Optional[Path] = typer.Option(None, "--vtk", help="directory for the VTK series of the whole belt"),
+    vtk_frames: int = typer.Option(60, "--vtk-frames", help="frames over one revolution for --vtk, >= 1"),
+    vtk_dt: float = typer.Option(5e-5, "--vtk-dt", help="machine-model step for --vtk [s], > 0"),
+) -> None:
+    """One bucket over one lap at belt speed --speed: deviation angle, angular velocities and
+    accelerations, centre-of-mass speed, Fr^2 and discharge class (Figs. 5-20 to 5-23)."""
+    import math
+
+    def check(name, value, ok, allowed):
+        if not (math.isfinite(value) and ok):
+            _fail(f"{name} = {value!r} is not allowed (allowed: {allowed})")
+
+    check("--speed", speed, 0.0 < speed <= 50.0, "0 < v <= 50 m/s")
+    check("--stiffness", stiffness, stiffness > 0.0, "k > 0 N m/rad")
+    check("--damping", damping, damping >= 0.0, "d >= 0 N m s/rad")
+    if bucket_mass is not None:
+        check("--bucket-mass", bucket_mass, 0.0 < bucket_mass <= 1000.0, "0 < m_B <= 1000 kg")
+    if vtk is not None:
+        if vtk_frames < 1:
+            _fail(f"--vtk-frames = {vtk_frames!r} is not allowed (allowed: integer >= 1)")
+        check("--vtk-dt", vtk_dt, vtk_dt > 0.0, "dt > 0 s")
+
+    from dembody.elevator.bucket_belt import BucketBeltParams
+    from dembody.elevator.kinematics_report import export_vtk, kinematics_summary, plot_kinematics
+
+    kw = dict(belt_speed_m_per_s=speed, stiffness_n_m_per_rad=stiffness, damping_n_m_s_per_rad=damping)
+    if bucket_mass is not None:
+        kw["bucket_mass_kg"] = bucket_mass
+    try:
+        params = BucketBeltParams(**kw)
+        summary, kin = kinematics_summary(params)
+    except ValueError as exc:
+        _fail(str(exc))
+        return
+    result = summary.to_dict()
+    if out is not None:
+        import numpy as np
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+        cols = {"time_s": kin.time_s, "belt_position_m": kin.belt_position_m,
+                "deviation_angle_rad": kin.deviation_angle_rad,
+                "bucket_angular_velocity_rad_per_s": kin.bucket_angular_velocity_rad_per_s,
+                "belt_angular_velocity_rad_per_s": kin.belt_angular_velocity_rad_per_s,
+                "bucket_angular_acceleration_rad_per_s2": kin.bucket_angular_acceleration_rad_per_s2,
+                "belt_angular_acceleration_rad_per_s2": kin.belt_angular_acceleration_rad_per_s2,
+                "com_speed_m_per_s": kin.com_speed_m_per_s}
+        np.savetxt(out / "timeseries.csv", np.column_stack(list(cols.values())), delimiter=",",
+                   header=",".join(cols), comments="", fmt="%.9g")
+    if plot is not None:
+        plot_kinematics(kin, plot, summary)
+        typer.echo(f"figure written to {plot}", err=True)
+    if vtk is not None:
+        info = export_vtk(params, vtk, frames=vtk_frames, dt=vtk_dt)
+        result["vtk"] = info
+        typer.echo(f"VTK series written to {vtk} ({info['frames']} frames, {info['steps']} steps)", err=True)
+    typer.echo(json.dumps(result, indent=2) if as_json else summary.to_text())
