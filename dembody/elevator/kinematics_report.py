@@ -11,6 +11,7 @@ revolution of `MachineBucketBelt` as a ParaView series.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -217,8 +218,10 @@ def plot_speed_profiles(kins: list[RevolutionKinematics], path: str | Path) -> N
     ax.set_xlabel("belt position from the start of the lap (middle of the down straight) [m]")
     ax.set_ylabel("centre-of-mass speed [m/s]")
     p = kins[0].params
-    ax.set_title(f"Bucket centre-of-mass speed over one lap (k = {p.stiffness_n_m_per_rad:g} N m/rad, "
-                 f"r_B = {p.com_offset_m:g} m, r_T = {p.pitch_radius_m:g} m); dotted: tangent points")
+    ax.set_title(f"Bucket centre-of-mass speed over one lap (cf. Fig. 5-23)\n"
+                 f"k = {p.stiffness_n_m_per_rad:g} N m/rad, r_B = {p.com_offset_m:g} m, "
+                 f"r_T = {p.pitch_radius_m:g} m; on the drums v (1 + r_B/r_T); dotted: tangent points",
+                 fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(loc="center left")
     path = Path(path)
@@ -305,3 +308,62 @@ def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, 
     write_collection(out / "glyphs.pvd", entries_g)
     return {"dir": str(out), "frames": frames, "dt_s": dt, "steps": int(step), "buckets": n,
             "revolution_time_s": period, "files": ["belt.vtu", "buckets.pvd", "glyphs.pvd"]}
+
+
+# ---------------------------------------------------------------------------------- stored result
+STORED_SPEEDS = (0.53, 1.19, 2.12, 4.22)
+
+
+def stored_results(out_dir: str | Path, speeds=STORED_SPEEDS) -> dict:
+    """docs/results/elevator_kinematics: kinematics.json and com_speed_profiles.png at the defaults."""
+    import subprocess
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, kins = [], []
+    for v in speeds:
+        summary, kin = kinematics_summary(BucketBeltParams(belt_speed_m_per_s=v))
+        kins.append(kin)
+        rows.append({"belt_speed_m_per_s": v, "froude_squared": summary.froude_squared,
+                     "discharge": summary.discharge,
+                     "max_abs_deviation_deg": summary.max_abs_deviation_deg,
+                     "max_lag_entering_drum_deg": summary.max_lag_entering_drum_deg,
+                     "max_lead_leaving_drum_deg": summary.max_lead_leaving_drum_deg,
+                     "max_bucket_angular_acceleration_rad_per_s2": summary.max_bucket_angular_acceleration_rad_per_s2,
+                     "max_bucket_angular_velocity_rad_per_s": summary.max_bucket_angular_velocity_rad_per_s,
+                     "belt_angular_velocity_jump_rad_per_s": summary.belt_angular_velocity_jump_rad_per_s,
+                     "min_com_speed_m_per_s": summary.min_com_speed_m_per_s,
+                     "max_com_speed_m_per_s": summary.max_com_speed_m_per_s,
+                     "com_speed_on_drum_m_per_s": summary.com_speed_on_drum_m_per_s})
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                check=True).stdout.strip()
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "dembody"], capture_output=True,
+                                    text=True).stdout.strip())
+    except (OSError, subprocess.CalledProcessError):
+        commit, dirty = "unknown", False
+    p = BucketBeltParams()
+    result = {
+        "command": f".venv/bin/python -m dembody.elevator.kinematics_report {out_dir}",
+        "git_commit": commit, "dembody_tree_dirty": dirty,
+        "parameters": {"stiffness_n_m_per_rad": p.stiffness_n_m_per_rad,
+                       "damping_n_m_s_per_rad": p.damping_n_m_s_per_rad, "bucket_mass_kg": p.bucket_mass_kg,
+                       "com_offset_m": p.com_offset_m, "pitch_radius_m": p.pitch_radius_m,
+                       "axis_distance_m": p.axis_distance_m, "gravity_m_per_s2": p.gravity_m_per_s2},
+        "model": "one bucket, one lap from the middle of the down straight, line/arc trajectory, "
+                 "revolution_kinematics (exact spring-damper propagator)",
+        "rows": rows, "figure": "com_speed_profiles.png"}
+    (out / "kinematics.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    plot_speed_profiles(kins, out / "com_speed_profiles.png")
+    return result
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import sys
+
+    res = stored_results(sys.argv[1] if len(sys.argv) > 1 else "docs/results/elevator_kinematics")
+    for r in res["rows"]:
+        print(f"v = {r['belt_speed_m_per_s']:5.2f} m/s  Fr^2 = {r['froude_squared']:.4f} ({r['discharge']})  "
+              f"max |theta| = {r['max_abs_deviation_deg']:.5f} deg  max beta'' = "
+              f"{r['max_bucket_angular_acceleration_rad_per_s2']:.3g} rad/s^2  com speed "
+              f"{r['min_com_speed_m_per_s']:.4f} ... {r['max_com_speed_m_per_s']:.4f} m/s")
