@@ -652,3 +652,27 @@ def result_table(rows: list[dict]) -> list[str]:
         out.append(f"  {r['engine']:<9} {setting:<10} {r['particles']:>9,} {r['steps']:>6} {r['seconds']:>9.2f} "
                    f"{format_rate(r['particle_steps_per_s']):>17}  {'; '.join(notes)}")
     return out
+
+
+def report_ratios(rows: list[dict], case: str, particles: int, report: dict, log) -> None:
+    """Append and print dembody / LIGGGHTS ratios for equal thread and rank counts."""
+    ours = {r["threads"]: r for r in rows if r["engine"] == "dembody"}
+    theirs = {r["ranks"]: r for r in rows if r["engine"] == "liggghts" and "error" not in r}
+    for k in sorted(set(ours) & set(theirs)):
+        ratio = ours[k]["particle_steps_per_s"] / theirs[k]["particle_steps_per_s"]
+        report["ratios"].append({"case": case, "particles": particles, "threads": k, "ranks": k,
+                                 "dembody_over_liggghts": ratio})
+        log(f"  ratio dembody {k} thread{'s' if k != 1 else ''} / LIGGGHTS {k} rank{'s' if k != 1 else ''}: "
+            f"{ratio:.2f} (particle-steps/s; > 1 means dembody is faster)")
+
+
+def write_report(report: dict, destination: str | None, log) -> None:
+    """The JSON report to stdout ('-') or a file."""
+    import sys as _sys
+
+    if destination == "-":
+        json.dump(report, _sys.stdout, indent=2)
+        _sys.stdout.write("\n")
+    elif destination:
+        Path(destination).write_text(json.dumps(report, indent=2) + "\n")
+        log(f"results written to {destination}")

@@ -522,25 +522,13 @@ def main(argv=None) -> int:
                 if bp["entries"] > 1.5 * bp["entries_if_not_clamped"]:
                     log(f"    {bp['entries'] - bp['entries_if_not_clamped']:,} of the {bp['entries']:,} entries "
                         "scanned come from particles outside the grid, clamped to its boundary cells")
-            ours = {r["threads"]: r for r in rows if r["engine"] == "dembody"}
-            theirs = {r["ranks"]: r for r in rows if r["engine"] == "liggghts"}
-            for k in sorted(set(ours) & set(theirs)):
-                ratio = ours[k]["particle_steps_per_s"] / theirs[k]["particle_steps_per_s"]
-                report["ratios"].append({"case": case, "particles": n, "threads": k, "ranks": k,
-                                         "dembody_over_liggghts": ratio})
-                log(f"  ratio dembody {k} thread{'s' if k != 1 else ''} / LIGGGHTS {k} rank{'s' if k != 1 else ''}: "
-                    f"{ratio:.2f} (particle-steps/s; > 1 means dembody is faster)")
+            harness.report_ratios(rows, case, n, report, log)
             report["cases"].append(record)
             del sim, state
             gc.collect()
             log()
 
-    if args.json == "-":
-        json.dump(report, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    elif args.json:
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
-        log(f"results written to {args.json}")
+    harness.write_report(report, args.json, log)
     return 0
 
 

@@ -267,25 +267,13 @@ def main(argv=None) -> int:
             f"{mem['pair_bytes_per_particle']:,.0f} neighbour lists, pair loads and histories); "
             f"process RSS grew {case['rss_growth_bytes_per_particle']:,.0f} B/particle while timing, "
             f"peak RSS {case['peak_rss_bytes'] / 2 ** 20:,.0f} MiB")
-        ours = {r["threads"]: r for r in rows if r["engine"] == "dembody"}
-        theirs = {r["ranks"]: r for r in rows if r["engine"] == "liggghts" and "error" not in r}
-        for k in sorted(set(ours) & set(theirs)):
-            ratio = ours[k]["particle_steps_per_s"] / theirs[k]["particle_steps_per_s"]
-            report["ratios"].append({"case": CASE, "particles": n, "threads": k, "ranks": k,
-                                     "dembody_over_liggghts": ratio})
-            log(f"  ratio dembody {k} thread{'s' if k != 1 else ''} / LIGGGHTS {k} rank{'s' if k != 1 else ''}: "
-                f"{ratio:.2f} (particle-steps/s; > 1 means dembody is faster)")
+        harness.report_ratios(rows, CASE, n, report, log)
         report["cases"].append(case)
         del sim, state
         gc.collect()
         log()
 
-    if args.json == "-":
-        json.dump(report, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    elif args.json:
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
-        log(f"results written to {args.json}")
+    harness.write_report(report, args.json, log)
     return 0
 
 
