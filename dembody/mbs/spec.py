@@ -19,7 +19,7 @@ from typing import Annotated, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from dembody.fmi.variable_map import FmuVariableMap
-from dembody.mbs.integrators import ADAPTIVE_METHODS, FIXED_METHODS, METHODS, make_integrator
+from dembody.mbs.integrators import ADAPTIVE_METHODS, FIXED_METHODS, make_integrator
 
 Vector = tuple[float, float, float]
 
