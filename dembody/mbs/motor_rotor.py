@@ -4,13 +4,24 @@ The drive of the simplified test rig (thesis section 4.4.3, REFERENCE.md section
 induction motor (Eq. 131-133, Table 4-6) drives the rotor (the cross with the bucket) through a belt
 with speed ratio i = w_motor / w_rotor. Minimal coordinate: the rotor angle theta about the axis a.
 
-    J_eq theta'' = i M(i theta', f(t)) - c theta' - T_c tanh(theta' / w_eps) + a . T_ext
-    J_eq = J_rotor + i^2 J_motor
+    J_eq theta'' = i M(i theta', f(t)) - c theta' - T_c tanh(theta' / w_eps) - m_e g r_e sin(theta + phi_e)
+                   + a . T_ext
+    J_eq = J_rotor + i^2 J_motor + m_e r_e^2
 
 M is the Kloss torque (`MotorKloss.torque`), f(t) the inverter ramp (`FrequencyRamp`), c a viscous
 and T_c a (smoothed) Coulomb bearing/belt friction at the rotor, T_ext the external torque about the
 rotor's reference point (a point on the axis) from the DEM. The belt is ideal (no slip, no losses).
-Mechanical motor power P = M w_motor [W].
+Mechanical motor power P = M w_motor [W] (the thesis' Fig. 4-25 computes the same; it compares it with
+the efficiency-corrected electrical power).
+
+Optional eccentric point mass m_e at radius r_e (series II of the rig: 4 kg at 0.129 m) on a horizontal
+axis: theta + phi_e is its angle from hanging straight down, so gravity g pulls it back with
+-m_e g r_e sin(theta + phi_e).
+
+`breakdown_scaling`: 'constant' holds M_k over the inverter frequency (constant V/f, the default);
+'frequency' scales it as M_k f / f_rated, which is what setting the Matlab function's rated power per
+experiment (Fig. 4-25/4-27, constant (8)) to P_N f / f_rated amounts to. Only the latter keeps the
+4 kg load of series II from starting at 5 Hz (docs/rig.md shows the numbers).
 
 The thesis gives the belt ratio as 1:4.8 in the text and 1:4.48 in the Simulink figure; the default
 here is the text's 4.8 (a parameter). Rotor inertia and friction are not given in the text (they
@@ -26,6 +37,8 @@ import numpy as np
 from dembody.mbs.base import MachineOde
 from dembody.mbs.motor import FrequencyRamp, MotorKloss
 
+BREAKDOWN_SCALINGS = ("constant", "frequency")
+
 
 class MachineMotorRotor(MachineOde):
     """Motor + belt + rotor, one body (`body`, default "rotor") turning about `axis` through `center`.
@@ -40,13 +53,22 @@ class MachineMotorRotor(MachineOde):
     def __init__(self, motor: MotorKloss | None = None, ramp: FrequencyRamp | None = None, ratio: float = 4.8,
                  rotor_inertia: float = 0.1, viscous_friction: float = 0.02, coulomb_friction: float = 0.2,
                  friction_speed: float = 0.05, theta0: float = 0.0, omega0: float = 0.0,
-                 center=(0.0, 0.0, 0.0), axis=(0.0, 0.0, 1.0), body: str = "rotor", integrator=None) -> None:
+                 center=(0.0, 0.0, 0.0), axis=(0.0, 0.0, 1.0), body: str = "rotor", integrator=None,
+                 eccentric_mass: float = 0.0, eccentric_radius: float = 0.129, eccentric_phase: float = 0.0,
+                 gravity: float = 9.81, breakdown_scaling: str = "constant", rated_frequency: float = 50.0) -> None:
         for name, v in (("ratio", ratio), ("rotor_inertia", rotor_inertia), ("friction_speed", friction_speed)):
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"MachineMotorRotor.{name} must be > 0, got {v!r}")
-        for name, v in (("viscous_friction", viscous_friction), ("coulomb_friction", coulomb_friction)):
+        for name, v in (("viscous_friction", viscous_friction), ("coulomb_friction", coulomb_friction),
+                        ("eccentric_mass", eccentric_mass), ("eccentric_radius", eccentric_radius),
+                        ("gravity", gravity)):
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"MachineMotorRotor.{name} must be >= 0, got {v!r}")
+        if not (math.isfinite(rated_frequency) and rated_frequency > 0):
+            raise ValueError(f"MachineMotorRotor.rated_frequency must be > 0 Hz, got {rated_frequency!r}")
+        if breakdown_scaling not in BREAKDOWN_SCALINGS:
+            raise ValueError(f"MachineMotorRotor.breakdown_scaling = {breakdown_scaling!r} is unknown; allowed: "
+                             f"{', '.join(BREAKDOWN_SCALINGS)}")
         super().__init__([body], integrator)
         self.motor = motor or MotorKloss()
         self.ramp = ramp or FrequencyRamp()
@@ -60,7 +82,11 @@ class MachineMotorRotor(MachineOde):
         if not np.linalg.norm(a) > 0:
             raise ValueError("MachineMotorRotor.axis must not be the zero vector")
         self.axis = a / np.linalg.norm(a)
-        self.inertia = self.rotor_inertia + self.ratio ** 2 * self.motor.inertia
+        self.eccentric_mass, self.eccentric_radius = float(eccentric_mass), float(eccentric_radius)
+        self.eccentric_phase, self.gravity = float(eccentric_phase), float(gravity)
+        self.breakdown_scaling, self.rated_frequency = breakdown_scaling, float(rated_frequency)
+        self.inertia = (self.rotor_inertia + self.ratio ** 2 * self.motor.inertia
+                        + self.eccentric_mass * self.eccentric_radius ** 2)
         self._body = body
         self._mk = self.motor.breakdown_torque
         self._sk = self.motor.breakdown_slip
@@ -74,7 +100,17 @@ class MachineMotorRotor(MachineOde):
 
     def motor_torque(self, t: float, omega: float) -> float:
         """Kloss torque at the motor shaft [N m] at time t [s] for rotor speed omega [rad/s]."""
-        return self.motor.torque(self.ratio * omega, self.ramp(t))
+        return self._kloss(self.ratio * omega, self.ramp(t))
+
+    def _kloss(self, wm: float, f: float) -> float:
+        m = self.motor.torque(wm, f)
+        if self.breakdown_scaling == "frequency":
+            m *= f / self.rated_frequency
+        return m
+
+    def eccentric_torque(self, theta: float) -> float:
+        """Gravity torque of the eccentric mass about the axis [N m] at rotor angle theta [rad]."""
+        return -self.eccentric_mass * self.gravity * self.eccentric_radius * math.sin(theta + self.eccentric_phase)
 
     def friction_torque(self, omega: float) -> float:
         """Friction torque at the rotor [N m] (opposes omega [rad/s])."""
@@ -83,7 +119,8 @@ class MachineMotorRotor(MachineOde):
     def _rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         omega = y[1]
         drive = self.ratio * self.motor_torque(t, omega)
-        return np.array([omega, (drive - self.friction_torque(omega) + self._text) / self.inertia])
+        load = self._text + self.eccentric_torque(y[0]) if self.eccentric_mass else self._text
+        return np.array([omega, (drive - self.friction_torque(omega) + load) / self.inertia])
 
     def _write_states(self) -> None:
         theta, omega = float(self.y[0]), float(self.y[1])
@@ -99,9 +136,9 @@ class MachineMotorRotor(MachineOde):
         theta, omega = float(self.y[0]), float(self.y[1])
         f = self.ramp(self.t)
         wm = self.ratio * omega
-        m = self.motor.torque(wm, f)
+        m = self._kloss(wm, f)
         return {"frequency_Hz": f, "rotor_angle_rad": theta, "rotor_speed_rad_per_s": omega,
                 "rotor_speed_rpm": omega * 30.0 / math.pi, "motor_speed_rad_per_s": wm,
                 "motor_speed_rpm": wm * 30.0 / math.pi, "motor_torque_N_m": m,
                 "slip": self.motor.slip(wm, f), "power_W": m * wm,
-                "external_torque_N_m": self._text}
+                "external_torque_N_m": self._text, "eccentric_torque_N_m": self.eccentric_torque(theta)}

@@ -111,6 +111,12 @@ class MotorRotorSpec(_Strict):
     omega0: float = 0.0
     center: Vector = (0.0, 0.0, 0.0)
     axis: Vector = (0.0, 0.0, 1.0)
+    eccentric_mass: float = Field(0.0, ge=0, description="kg")
+    eccentric_radius: float = Field(0.129, ge=0, description="m")
+    eccentric_phase: float = Field(0.0, description="rad from hanging down at theta = 0")
+    gravity: float = Field(9.81, ge=0, description="m/s^2")
+    breakdown_scaling: Literal["constant", "frequency"] = "constant"
+    rated_frequency: float = Field(50.0, gt=0, description="Hz")
     integrator: IntegratorSpec = Field(default_factory=lambda: IntegratorSpec(method="rk4", step=1e-4))
 
 

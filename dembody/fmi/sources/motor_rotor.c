@@ -5,7 +5,9 @@
  *   f(t)  inverter ramp f_start -> f_end over ramp_time from t_ramp_start [Hz]
  *   w_ref = 2 pi f / p,  w_m = ratio * omega,  M_N = P_N / (2 pi n_N / 60),  M_k = breakdown_factor M_N
  *   M = 2 M_k s_k w_ref (w_ref - w_m) / (s_k^2 w_ref^2 + (w_ref - w_m)^2)      (Eq. 131-132 times w_ref^2)
- *   (J_rotor + ratio^2 J_motor) omega' = ratio M - c omega - T_c tanh(omega / w_eps) + torque_z
+ *   M_k scaled by f / rated_frequency when breakdown_scaling = 1 (0: constant M_k)
+ *   (J_rotor + ratio^2 J_motor + m_e r_e^2) omega' = ratio M - c omega - T_c tanh(omega / w_eps)
+ *                                                   - m_e g r_e sin(theta + phi_e) + torque_z
  */
 #include "model_vars.h"
 
@@ -23,7 +25,8 @@ static double frequency(const double *r, double t) {
 
 static double motor_torque(const double *r, double f, double wm) {
     const double mn = r[VR_rated_power] / (2.0 * M_PI * r[VR_rated_speed_rpm] / 60.0);
-    const double mk = r[VR_breakdown_factor] * mn, sk = r[VR_breakdown_slip];
+    const double scale = r[VR_breakdown_scaling] != 0.0 ? f / r[VR_rated_frequency] : 1.0;
+    const double mk = scale * r[VR_breakdown_factor] * mn, sk = r[VR_breakdown_slip];
     const double wref = 2.0 * M_PI * f / r[VR_pole_pairs], dw = wref - wm;
     const double den = sk * sk * wref * wref + dw * dw;
     return den == 0.0 ? 0.0 : 2.0 * mk * sk * wref * dw / den;
@@ -33,8 +36,10 @@ static void model_derivatives(const double *r, double t, const double *x, double
     const double i = r[VR_ratio], w = x[1];
     const double m = motor_torque(r, frequency(r, t), i * w);
     const double fr = r[VR_viscous_friction] * w + r[VR_coulomb_friction] * tanh(w / r[VR_friction_speed]);
+    const double me = r[VR_eccentric_mass], re = r[VR_eccentric_radius];
+    const double te = -me * r[VR_gravity] * re * sin(x[0] + r[VR_eccentric_phase]);
     dx[0] = w;
-    dx[1] = (i * m - fr + r[VR_torque_z]) / (r[VR_rotor_inertia] + i * i * r[VR_motor_inertia]);
+    dx[1] = (i * m - fr + te + r[VR_torque_z]) / (r[VR_rotor_inertia] + i * i * r[VR_motor_inertia] + me * re * re);
 }
 
 static void model_outputs(double *r, double t) {

@@ -1,0 +1,268 @@
+"""The drive of the simplified test rig (thesis section 4.4.3.4, REFERENCE.md section 6).
+
+Inverter -> induction motor (Kloss, Table 4-6) -> belt (ratio i = w_motor / w_cross, 1:4.8 by default,
+1:4.48 the Simulink figure's alternative) -> cross with the bucket, bearing and belt friction at the
+cross. The same equations run as the built-in `MachineMotorRotor` or as the `motor_rotor` FMU compiled
+from `dembody/fmi/sources/motor_rotor.c` (`rig_machine(..., kind="fmu")`).
+
+The text does not give the inverter ramp, the inertias or the friction (they were fitted to series I);
+our choices (docs/rig.md):
+- the inverter ramps at a fixed rate, `ramp_rate` = 50 Hz/s (0 -> 50 Hz in 1 s), so a run at f Hz
+  ramps for f / 50 s. A fixed rate (not a fixed time) is how inverter ramps are set, and it keeps the
+  acceleration term of the peak power proportional to f, as series I shows;
+- friction is Coulomb (torque independent of speed, so the no-load power grows linearly with f, as
+  Fig. 4-23 shows), fitted by `fit_no_load_friction` so that the peak power at 50 Hz is 400 W;
+- the inertia of the cross side comes from the geometry (`dembody.rig.geometry`), plus the belt pulleys.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from dembody.mbs.integrators import IntegratorRK4
+from dembody.mbs.motor import FrequencyRamp, MotorKloss
+from dembody.mbs.motor_rotor import BREAKDOWN_SCALINGS, MachineMotorRotor
+from dembody.mbs.protocol import BodyLoad
+
+RIG_BODY = "cross"
+MACHINE_KINDS = ("builtin", "fmu")
+
+
+def fmu_variable_map(center=(0.0, 0.0, 0.0)) -> dict:
+    """Variable map of the motor_rotor FMU for the rig: its z axis is the rig's +y axis; the cross
+    stays at `center` [m] (constant outputs)."""
+    c = [float(v) for v in center]
+    return {"bodies": {RIG_BODY: {"inputs": {"torque_y": "torque_z"},
+                                  "outputs": {"position_x": {"offset": c[0]}, "position_y": {"offset": c[1]},
+                                              "position_z": {"offset": c[2]}, "angle_y": "theta",
+                                              "angular_velocity_y": "omega"}}},
+            "signals": ["motor_torque", "motor_speed", "power", "frequency"]}
+
+# Fitted with `fit_no_load_friction(RigDrive(coulomb_friction=0), 400 W)` on the default geometry
+# (docs/rig.md shows the fit); a test re-fits and checks this value.
+FITTED_COULOMB_FRICTION = 9.865
+
+
+@dataclass(frozen=True)
+class RigDrive:
+    """Drive parameters of the rig (SI units).
+
+    motor: Kloss data (Table 4-6); ratio i = w_motor / w_cross [-]; cross_inertia [kg m^2] about the
+    axis (cross, plates, bucket; from the geometry); pulley inertias [kg m^2] on the motor and on the
+    cross shaft; coulomb_friction [N m] and viscous_friction [N m s/rad] at the cross; ramp_rate [Hz/s]
+    of the inverter; eccentric_mass [kg] at eccentric_radius [m] (series II); breakdown_scaling
+    'constant' (M_k independent of f) or 'frequency' (M_k f / 50 Hz); integrator_step [s] (RK4).
+    """
+
+    motor: MotorKloss = field(default_factory=MotorKloss)
+    ratio: float = 4.8
+    cross_inertia: float = 0.0632
+    motor_pulley_inertia: float = 1.0e-4
+    cross_pulley_inertia: float = 1.44e-2
+    coulomb_friction: float = FITTED_COULOMB_FRICTION
+    viscous_friction: float = 0.0
+    friction_speed: float = 0.05
+    ramp_rate: float = 50.0
+    eccentric_mass: float = 0.0
+    eccentric_radius: float = 0.129
+    breakdown_scaling: str = "constant"
+    integrator_step: float = 1e-4
+
+    def __post_init__(self) -> None:
+        for name in ("ratio", "cross_inertia", "ramp_rate", "friction_speed", "integrator_step"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"rig drive: {name} = {v!r} is invalid; allowed: a number > 0")
+        for name in ("motor_pulley_inertia", "cross_pulley_inertia", "coulomb_friction", "viscous_friction",
+                     "eccentric_mass", "eccentric_radius"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"rig drive: {name} = {v!r} is invalid; allowed: a number >= 0")
+        if self.breakdown_scaling not in BREAKDOWN_SCALINGS:
+            raise ValueError(f"rig drive: breakdown_scaling = {self.breakdown_scaling!r} is unknown; allowed: "
+                             f"{', '.join(BREAKDOWN_SCALINGS)}")
+
+    @property
+    def rotor_inertia(self) -> float:
+        """Inertia about the cross axis without the motor [kg m^2]: cross + its pulley + the motor pulley
+        reflected through the belt (i^2 J)."""
+        return self.cross_inertia + self.cross_pulley_inertia + self.ratio ** 2 * self.motor_pulley_inertia
+
+    def ramp(self, frequency: float) -> FrequencyRamp:
+        """The inverter ramp 0 -> `frequency` [Hz] at `ramp_rate`."""
+        return FrequencyRamp(f_end=frequency, ramp_time=frequency / self.ramp_rate)
+
+    def synchronous_cross_speed(self, frequency: float) -> float:
+        """Cross speed [rad/s] at the field speed: 2 pi f / (p i) (Eq. 133 through the belt)."""
+        return self.motor.field_speed(frequency) / self.ratio
+
+    def steady_slip(self, frequency: float, load_torque: float = 0.0) -> float:
+        """Slip [-] where the Kloss torque (Eq. 131) balances the friction plus `load_torque` [N m] at the
+        cross (reflected to the motor by 1/i): the stable branch s = s_k (a - sqrt(a^2 - 1)),
+        a = M_k / M. Raises if the torque exceeds the breakdown torque (the motor stalls)."""
+        mk = self.motor.breakdown_torque * (frequency / 50.0 if self.breakdown_scaling == "frequency" else 1.0)
+        w_guess = self.synchronous_cross_speed(frequency)
+        m = (self.coulomb_friction * math.tanh(w_guess / self.friction_speed) + self.viscous_friction * w_guess
+             + load_torque) / self.ratio
+        if m <= 0.0:
+            return 0.0
+        a = mk / m
+        if a < 1.0:
+            raise ValueError(f"rig drive: the torque {m:.4g} N m at the motor exceeds the breakdown torque "
+                             f"{mk:.4g} N m at {frequency} Hz; the motor stalls")
+        s = self.motor.breakdown_slip * (a - math.sqrt(a * a - 1.0))
+        if self.viscous_friction > 0.0:  # viscous part depends on the speed: fixed-point refinement
+            for _ in range(50):
+                w = w_guess * (1.0 - s)
+                m = (self.coulomb_friction * math.tanh(w / self.friction_speed) + self.viscous_friction * w
+                     + load_torque) / self.ratio
+                a = mk / m
+                s = self.motor.breakdown_slip * (a - math.sqrt(a * a - 1.0))
+        return s
+
+    def steady_cross_speed(self, frequency: float, load_torque: float = 0.0) -> float:
+        """No-load (or constant-load) steady cross speed [rad/s]: synchronous speed reduced by the slip."""
+        return self.synchronous_cross_speed(frequency) * (1.0 - self.steady_slip(frequency, load_torque))
+
+
+def check_frequency(frequency: float, allow_above_rated: bool = False) -> float:
+    """Inverter frequency [Hz]: > 0 and <= 50 Hz (the rated frequency) unless `allow_above_rated`."""
+    if not (isinstance(frequency, (int, float)) and math.isfinite(frequency) and frequency > 0):
+        raise ValueError(f"rig: frequency = {frequency!r} Hz is invalid; allowed: 0 < f <= 50 Hz")
+    if frequency > 50.0 and not allow_above_rated:
+        raise ValueError(f"rig: frequency = {frequency!r} Hz is above the motor's rated 50 Hz (the Kloss model "
+                         f"with constant breakdown torque does not hold in field weakening); allowed: "
+                         f"0 < f <= 50 Hz, or pass the explicit override (--allow-above-rated)")
+    return float(frequency)
+
+
+def rig_machine(drive: RigDrive, frequency: float, kind: str = "builtin", center=(0.0, 0.0, 0.0),
+                fmu_dir: Path | str | None = None, eccentric_phase: float = 0.0, theta0: float = 0.0):
+    """The rig drive as a machine model for body `cross` turning about +y through `center` [m] from the
+    angle `theta0` [rad]: `kind` 'builtin' (MachineMotorRotor) or 'fmu' (the motor_rotor FMU built from
+    its C source into `fmu_dir`, co-simulation, same parameters). The eccentric mass hangs straight
+    down at theta = -eccentric_phase."""
+    if kind not in MACHINE_KINDS:
+        raise ValueError(f"rig: machine = {kind!r} is unknown; allowed: {', '.join(MACHINE_KINDS)}")
+    ramp = drive.ramp(frequency)
+    if kind == "builtin":
+        return MachineMotorRotor(motor=drive.motor, ramp=ramp, ratio=drive.ratio, rotor_inertia=drive.rotor_inertia,
+                                 viscous_friction=drive.viscous_friction, coulomb_friction=drive.coulomb_friction,
+                                 friction_speed=drive.friction_speed, center=center, axis=(0.0, 1.0, 0.0),
+                                 body=RIG_BODY, integrator=IntegratorRK4(step=drive.integrator_step), theta0=theta0,
+                                 eccentric_mass=drive.eccentric_mass, eccentric_radius=drive.eccentric_radius,
+                                 eccentric_phase=eccentric_phase, breakdown_scaling=drive.breakdown_scaling)
+    import tempfile
+
+    from dembody.fmi.build import build_fmu
+    from dembody.fmi.machine import MachineFmu
+
+    out = Path(fmu_dir) if fmu_dir is not None else Path(tempfile.gettempdir()) / "dembody_fmus"
+    path = build_fmu("motor_rotor", out)
+    m = drive.motor
+    params = {"rated_power": m.rated_power, "rated_speed_rpm": m.rated_speed_rpm, "pole_pairs": float(m.pole_pairs),
+              "breakdown_factor": m.breakdown_factor, "breakdown_slip": m.breakdown_slip, "motor_inertia": m.inertia,
+              "ratio": drive.ratio, "rotor_inertia": drive.rotor_inertia, "viscous_friction": drive.viscous_friction,
+              "coulomb_friction": drive.coulomb_friction, "friction_speed": drive.friction_speed,
+              "f_start": ramp.f_start, "f_end": ramp.f_end, "ramp_time": ramp.ramp_time, "t_ramp_start": ramp.t_start,
+              "eccentric_mass": drive.eccentric_mass, "eccentric_radius": drive.eccentric_radius,
+              "eccentric_phase": eccentric_phase, "breakdown_scaling": 1.0 if drive.breakdown_scaling == "frequency" else 0.0,
+              "cs_step": drive.integrator_step, "theta0": theta0}
+    return MachineFmu(path, fmu_variable_map(center), "co-simulation", params)
+
+
+def machine_signals(machine) -> dict[str, float]:
+    """Rig signals with one naming for both machine kinds: frequency_Hz, cross_speed_rpm, motor_speed_rpm,
+    motor_torque_N_m, power_W (mechanical motor power M w_motor)."""
+    s = machine.signals()
+    if "power_W" in s:
+        return {"frequency_Hz": s["frequency_Hz"], "cross_speed_rpm": s["rotor_speed_rpm"],
+                "motor_speed_rpm": s["motor_speed_rpm"], "motor_torque_N_m": s["motor_torque_N_m"],
+                "power_W": s["power_W"]}
+    w = machine.body_states()[RIG_BODY].angular_velocity[1]
+    return {"frequency_Hz": s["frequency"], "cross_speed_rpm": w * 30.0 / math.pi,
+            "motor_speed_rpm": s["motor_speed"] * 30.0 / math.pi, "motor_torque_N_m": s["motor_torque"],
+            "power_W": s["power"]}
+
+
+@dataclass
+class DriveRun:
+    """Time series of an uncoupled drive run: t [s], frequency [Hz], cross speed [rpm], motor speed [rpm],
+    motor torque [N m], power [W], cross angle [rad]."""
+
+    frequency: float
+    t: np.ndarray
+    frequency_Hz: np.ndarray
+    cross_speed_rpm: np.ndarray
+    motor_speed_rpm: np.ndarray
+    motor_torque_N_m: np.ndarray
+    power_W: np.ndarray
+    angle_rad: np.ndarray
+
+    @property
+    def peak_power(self) -> float:
+        """Largest power [W] of the run."""
+        return float(np.max(self.power_W))
+
+    @property
+    def started(self) -> bool:
+        """True when the cross made at least one full revolution."""
+        return bool(np.max(np.abs(self.angle_rad)) >= 2.0 * math.pi)
+
+    def as_dict(self) -> dict:
+        """Plain lists for JSON."""
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+
+
+def run_drive(drive: RigDrive, frequency: float, duration: float, kind: str = "builtin", dt: float = 1e-3,
+              load_torque=None, fmu_dir=None, eccentric_phase: float = 0.0) -> DriveRun:
+    """Run the drive alone (series I, or II with `drive.eccentric_mass`) for `duration` [s] in steps of
+    `dt` [s]; `load_torque(t, theta, omega)` [N m] about +y may add a load (tests)."""
+    m = rig_machine(drive, frequency, kind, fmu_dir=fmu_dir, eccentric_phase=eccentric_phase)
+    n = int(round(duration / dt))
+    rows = np.zeros((n + 1, 7))
+    try:
+        m.initialize(0.0)
+        for k in range(n + 1):
+            st = m.body_states()[RIG_BODY]
+            theta = 2.0 * math.atan2(st.quaternion[2], st.quaternion[0])
+            if k:
+                theta = rows[k - 1, 6] + _wrap(theta - rows[k - 1, 6])
+            sig = machine_signals(m)
+            rows[k] = (k * dt, sig["frequency_Hz"], sig["cross_speed_rpm"], sig["motor_speed_rpm"],
+                       sig["motor_torque_N_m"], sig["power_W"], theta)
+            if k == n:
+                break
+            if load_torque is not None:
+                m.apply_loads({RIG_BODY: BodyLoad(torque=[0.0, load_torque(k * dt, theta, st.angular_velocity[1]), 0.0])})
+            m.step(k * dt, dt)
+    finally:
+        m.terminate()
+    return DriveRun(frequency, *rows.T)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def fit_no_load_friction(drive: RigDrive, target_peak_power: float = 400.0, frequency: float = 50.0,
+                         duration: float | None = None) -> float:
+    """Coulomb friction [N m] at the cross that makes the no-load peak power at `frequency` [Hz] equal
+    `target_peak_power` [W] (series I: about 400 W at 50 Hz), by bisection on `run_drive`."""
+    duration = duration if duration is not None else frequency / drive.ramp_rate + 2.0
+    lo, hi = 0.0, drive.ratio * drive.motor.breakdown_torque * 0.95
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        try:
+            p = run_drive(replace(drive, coulomb_friction=mid), frequency, duration, dt=2e-3).peak_power
+        except FloatingPointError:
+            p = math.inf
+        if p > target_peak_power:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
