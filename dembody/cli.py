@@ -11,6 +11,7 @@ import typer
 
 from dembody.elevator.cli import app as elevator_app
 from dembody.fmi.cli import app as fmu_app
+from dembody.geometry.bucket_cli import bucket_command
 from dembody.verify_cli import app as verify_app
 
 app = typer.Typer(help="dembody: coupled DEM and multibody simulation of bulk-handling machines.",
@@ -18,6 +19,7 @@ app = typer.Typer(help="dembody: coupled DEM and multibody simulation of bulk-ha
 app.add_typer(elevator_app, name="elevator")
 app.add_typer(verify_app, name="verify")
 app.add_typer(fmu_app, name="fmu")
+app.command("bucket")(bucket_command)
 
 
 def _fail(message: str) -> None:
