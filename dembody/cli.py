@@ -9,6 +9,7 @@ from typing import Optional
 
 import typer
 
+from dembody.calibration.cli import app as calibrate_app
 from dembody.elevator.cli import app as elevator_app
 from dembody.fmi.cli import app as fmu_app
 from dembody.geometry.bucket_cli import bucket_command
@@ -20,6 +21,7 @@ app.add_typer(elevator_app, name="elevator")
 app.add_typer(verify_app, name="verify")
 app.add_typer(fmu_app, name="fmu")
 app.command("bucket")(bucket_command)
+app.add_typer(calibrate_app, name="calibrate")
 
 
 def _fail(message: str) -> None:

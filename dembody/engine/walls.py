@@ -1,7 +1,8 @@
 """Analytic walls: infinite planes, finite rectangles, axis-aligned boxes, inner and outer cylinders.
 
 Each wall has a material and an optional prescribed motion: a constant translation velocity inside a
-time window, and for cylinders a spin about their own axis (the surface moves, the shape does not).
+time window, and for cylinders a spin about their own axis, for planes a spin about their normal through
+their point (a turntable; the surface moves, the shape does not).
 The kernels see walls as flat arrays (`WallArrays`); `wall_contact_geometry` gives the closest point
 of one wall to a sphere.
 """
@@ -42,7 +43,7 @@ def _unit(v, what: str) -> np.ndarray:
 @dataclass
 class WallMotion:
     """Constant translation `velocity` [m/s] between `start` and `end` [s]; `angular_velocity`
-    [rad/s] about the wall's own axis (cylinders only)."""
+    [rad/s] about the wall's own axis (cylinders) or normal through its point (planes)."""
 
     velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
     angular_velocity: float = 0.0
@@ -155,9 +156,9 @@ def build_wall_arrays(walls: list[Wall], material_index) -> WallArrays:
         names.append(name)
 
     for w in walls:
-        if not isinstance(w, WallCylinder) and w.motion.angular_velocity != 0.0:
+        if not isinstance(w, (WallCylinder, WallPlane)) and w.motion.angular_velocity != 0.0:
             raise ValueError(f"wall '{w.name}': motion.angular_velocity = {w.motion.angular_velocity} is "
-                             "invalid; allowed: 0 (only cylinders spin about their axis)")
+                             "invalid; allowed: 0 (only cylinders and planes spin)")
         row = np.zeros(GEOM_COLUMNS)
         if isinstance(w, WallPlane):
             row[G_POINT:G_POINT + 3] = w.point

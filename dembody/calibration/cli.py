@@ -1,0 +1,197 @@
+"""`dembody calibrate ...`: virtual calibration tests, sweeps and the calibration report."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+import warnings
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+app = typer.Typer(help="Bulk calibration: virtual angle-of-repose, draw-down and trough tests; sweeps; report.",
+                  no_args_is_help=True, add_completion=False)
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code=2)
+
+
+def _command() -> str:
+    return "dembody " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction):
+    from dembody.calibration.common import BulkParameters
+
+    return BulkParameters(friction=friction, rolling_friction=rolling_friction, youngs_modulus=youngs_modulus,
+                          restitution=restitution, wall_friction=wall_friction)
+
+
+class _Progress:
+    """Rich progress line of a single study (simulated time)."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self.last = -1.0
+
+    def __call__(self, phase: str, t: float) -> None:
+        if self.quiet or t - self.last < 0.25:
+            return
+        self.last = t
+        print(f"  {phase}: t = {t:.2f} s", file=sys.stderr, flush=True)
+
+
+FRICTION = typer.Option(0.3, "--friction", help="Particle-particle sliding friction.")
+ROLLING = typer.Option(0.4, "--rolling-friction", help="Rolling friction (EPSD2), particles and walls.")
+YOUNG = typer.Option(1e7, "--youngs-modulus", help="Young's modulus [Pa].")
+RESTITUTION = typer.Option(0.2, "--restitution", help="Coefficient of restitution.")
+WALL = typer.Option(0.377, "--wall-friction", help="PVC-steel sliding friction.")
+MODE = typer.Option("quick", "--mode", help="quick | reduced | full (see docs/calibration.md).")
+OUT = typer.Option(None, "--out", "-o", help="Folder for result.json and plots.")
+QUIET = typer.Option(False, "--quiet", "-q", help="No progress lines.")
+
+
+@app.command()
+def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = ROLLING,
+        youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
+        cylinder_diameter: Optional[float] = typer.Option(None, "--cylinder-diameter", help="[m] (mode default)."),
+        fill_ratio: Optional[float] = typer.Option(None, "--fill-ratio", help="Fill height / cylinder diameter."),
+        lift_speed: Optional[float] = typer.Option(None, "--lift-speed", help="[m/s] (mode default)."),
+        seed: int = typer.Option(1, "--seed", help="Packing seed."),
+        out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
+    """Cylinder-lift test: heap angle over 32 directions."""
+    from dembody.calibration.cylinder_lift import config_for, run_cylinder_lift
+
+    warnings.simplefilter("ignore")
+    changes = {k: v for k, v in (("cylinder_diameter", cylinder_diameter), ("fill_ratio", fill_ratio),
+                                 ("lift_speed", lift_speed)) if v is not None}
+    try:
+        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
+        config = config_for(mode, seed=seed, **changes)
+    except ValueError as err:
+        _fail(str(err))
+    result = run_cylinder_lift(params, mode=mode, config=config, progress=_Progress(quiet))
+    typer.echo(f"cylinder lift ({mode}): angle {result.angle:.2f} +- {result.angle_std:.2f} deg over "
+               f"{len(result.fit.angles)} directions; {result.particles} particles, heap {result.heap_height * 1e3:.1f} mm "
+               f"high, column packing {result.column_packing:.3f}; {result.simulated_time:.2f} s simulated in "
+               f"{result.wall_seconds:.0f} s")
+    if out is not None:
+        typer.echo(f"results in {result.save(out, command=_command())}")
+
+
+@app.command()
+def drawdown(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = ROLLING,
+             youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
+             orifice: Optional[float] = typer.Option(None, "--orifice", help="Slot width [m] (mode default)."),
+             seed: int = typer.Option(1, "--seed", help="Packing seed."),
+             out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
+    """Draw-down test: shear angle (upper box), angle of repose (lower box), mass flow, lower-box mass."""
+    from dembody.calibration.drawdown import config_for, run_drawdown
+
+    warnings.simplefilter("ignore")
+    changes = {"orifice": orifice} if orifice is not None else {}
+    try:
+        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
+        config = config_for(mode, seed=seed, **changes)
+    except ValueError as err:
+        _fail(str(err))
+    r = run_drawdown(params, mode=mode, config=config, progress=_Progress(quiet))
+    typer.echo(f"draw-down ({mode}): shear angle {r.shear_angle:.2f} deg {[round(a, 2) for a in r.shear_angles]}, "
+               f"lower box {r.lower_angle:.2f} deg {[round(a, 2) for a in r.lower_angles]}, mass flow "
+               f"{r.mass_flow:.4g} kg/s, lower box {r.mass_lower:.4g} kg of {r.mass_initial:.4g} kg; "
+               f"{r.particles} particles, {r.simulated_time:.2f} s simulated in {r.wall_seconds:.0f} s")
+    if out is not None:
+        typer.echo(f"results in {r.save(out, command=_command())}")
+
+
+@app.command()
+def trough(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = ROLLING,
+           youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
+           speeds: Optional[str] = typer.Option(None, "--speeds", help="Comma-separated rpm (mode default)."),
+           run_time: Optional[float] = typer.Option(None, "--run-time", help="Seconds per speed (mode default)."),
+           out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
+    """Rotating trough (1000 mm) with a fixed blade: blade force and dynamic angle over speed."""
+    from dembody.calibration.trough import config_for, run_trough
+
+    warnings.simplefilter("ignore")
+    changes: dict = {}
+    try:
+        if speeds:
+            changes["speeds"] = tuple(float(s) for s in speeds.split(","))
+        if run_time is not None:
+            changes["run_time"] = run_time
+        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
+        config = config_for(mode, **changes)
+    except ValueError as err:
+        _fail(str(err) if "invalid" in str(err) or "unknown" in str(err) else f"--speeds = {speeds!r} is invalid; "
+              "allowed: comma-separated numbers [rpm]")
+    r = run_trough(params, mode=mode, config=config, progress=_Progress(quiet))
+    for s in r.speeds:
+        typer.echo(f"{s.rpm:5.1f} rpm: blade force {s.blade_force:.3f} N (|F| {s.blade_force_magnitude:.3f} N), "
+                   f"dynamic angle {s.angle:.2f} +- {s.angle_std:.2f} deg, pile {s.pile_height * 1e3:.1f} mm")
+    typer.echo(f"fits: force {r.force_fit[0]:.4g} N/rpm, angle {r.angle_fit[0]:.4g} deg/rpm")
+    if out is not None:
+        typer.echo(f"results in {r.save(out, command=_command())}")
+
+
+@app.command()
+def sweep(folder: Path = typer.Argument(..., help="Sweep folder (one JSON per grid point; resumes)."),
+          study: str = typer.Option("aor", "--study", help="aor | drawdown | synthetic."),
+          mode: str = typer.Option("reduced", "--mode", help="Mode of the study (aor: quick | reduced | full)."),
+          friction_range: str = typer.Option("0.1:0.7:0.1", "--friction", help="start:stop:step, within 0 ... 1.5."),
+          rolling_range: str = typer.Option("0.1:0.7:0.1", "--rolling-friction", help="start:stop:step, within 0 ... 1.5."),
+          youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
+          scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler."),
+          workers: int = typer.Option(2, "--workers", help="Local cluster worker processes (1 thread each)."),
+          timeout: float = typer.Option(10.0, "--timeout", help="Seconds to wait for --scheduler."),
+          serial: bool = typer.Option(False, "--serial", help="Run in this process, without Dask."),
+          max_runs: Optional[int] = typer.Option(None, "--max-runs", help="Stop after this many new points."),
+          quiet: bool = QUIET) -> None:
+    """Sweep particle friction x rolling friction on Dask; finished points are kept and skipped."""
+    from dembody.calibration.sweep import SweepError, SweepSpec, parameter_grid, run_sweep
+
+    warnings.simplefilter("ignore")
+    try:
+        mus = parameter_grid(*_range(friction_range, "--friction"), "friction")
+        murs = parameter_grid(*_range(rolling_range, "--rolling-friction"), "rolling_friction")
+        spec = SweepSpec(study=study, mode=mode, frictions=mus, rolling_frictions=murs,
+                         base={"youngs_modulus": youngs_modulus, "restitution": restitution,
+                               "wall_friction": wall_friction})
+        outcome = run_sweep(spec, folder, scheduler=scheduler, workers=workers, serial=serial, timeout=timeout,
+                            max_runs=max_runs, progress=not quiet)
+    except (ValueError, SweepError) as err:
+        _fail(str(err))
+    typer.echo(f"sweep {folder}: {len(outcome.ran)} run now, {len(outcome.skipped)} found done, "
+               f"{len(outcome.failed)} failed")
+    for name, err in outcome.failed.items():
+        typer.echo(f"  failed {name}: {err}", err=True)
+
+
+def _range(text: str, option: str) -> tuple[float, float, float]:
+    parts = text.split(":")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        values = []
+    if len(values) == 1:
+        values = [values[0], values[0], 1.0]
+    if len(values) != 3:
+        raise ValueError(f"{option} = {text!r} is invalid; allowed: start:stop:step or one value")
+    return values[0], values[1], values[2]
+
+
+@app.command()
+def report(folders: list[Path] = typer.Argument(..., help="Sweep folders (aor and/or drawdown)."),
+           out: Path = typer.Option(..., "--out", "-o", help="Folder for report.png/json/md.")) -> None:
+    """Calibration report: contour maps, target bands, intersection, chosen pair (Fig. 4-16, Table 4-3)."""
+    from dembody.calibration.report import build_report
+    from dembody.calibration.sweep import SweepError
+
+    try:
+        summary = build_report(folders, out)
+    except (ValueError, SweepError) as err:
+        _fail(str(err))
+    typer.echo((Path(out) / "report.md").read_text())

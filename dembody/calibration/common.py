@@ -1,0 +1,60 @@
+"""Shared pieces of the calibration studies: the bulk parameter set and its material table."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from dembody.materials import MaterialTable, PairOverride, preset
+
+# Sweep and parameter limits of the calibration (friction coefficients).
+PARAMETER_MAX = 1.5
+
+
+@dataclass(frozen=True)
+class BulkParameters:
+    """DEM parameters of the PVC granulate being calibrated (REFERENCE.md section 5).
+
+    friction: particle-particle sliding friction; rolling_friction: particle-particle (and wall) rolling
+    friction (EPSD2); youngs_modulus [Pa]; restitution; wall_friction: PVC-steel sliding friction;
+    wall_rolling_friction: PVC-steel rolling friction (None: the particle value); density [kg/m^3]."""
+
+    friction: float = 0.3
+    rolling_friction: float = 0.4
+    youngs_modulus: float = 1.0e7
+    restitution: float = 0.2
+    wall_friction: float = 0.377
+    wall_rolling_friction: float | None = None
+    density: float = 1350.0
+
+    def __post_init__(self) -> None:
+        for name in ("friction", "rolling_friction", "wall_friction"):
+            value = getattr(self, name)
+            if not (0.0 <= value <= PARAMETER_MAX):
+                raise ValueError(f"{name} = {value} is invalid; allowed: 0 ... {PARAMETER_MAX}")
+        if self.wall_rolling_friction is not None and not (0.0 <= self.wall_rolling_friction <= PARAMETER_MAX):
+            raise ValueError(f"wall_rolling_friction = {self.wall_rolling_friction} is invalid; "
+                             f"allowed: 0 ... {PARAMETER_MAX}")
+        if not self.youngs_modulus > 0:
+            raise ValueError(f"youngs_modulus = {self.youngs_modulus} is invalid; allowed: > 0 Pa")
+        if not (0.0 < self.restitution <= 1.0):
+            raise ValueError(f"restitution = {self.restitution} is invalid; allowed: 0 < e <= 1")
+        if not self.density > 0:
+            raise ValueError(f"density = {self.density} is invalid; allowed: > 0 kg/m^3")
+
+    def to_dict(self) -> dict:
+        """Plain dict (JSON)."""
+        return asdict(self)
+
+    def material_table(self) -> MaterialTable:
+        """Materials 'pvc' (the bulk) and 'steel' (walls, floor, blade) with the PVC-steel pair set
+        explicitly: sliding friction = wall_friction, rolling friction = wall_rolling_friction or the
+        particle value, restitution = e."""
+        table = MaterialTable()
+        table.add(preset("pvc", friction=self.friction, rolling_friction=self.rolling_friction,
+                         youngs_modulus=self.youngs_modulus, restitution=self.restitution,
+                         density=self.density), "pvc")
+        table.add(preset("steel"), "steel")
+        wall_mu_r = self.rolling_friction if self.wall_rolling_friction is None else self.wall_rolling_friction
+        table.overrides[frozenset({"pvc", "steel"})] = PairOverride(
+            friction=self.wall_friction, rolling_friction=wall_mu_r, restitution=self.restitution)
+        return table

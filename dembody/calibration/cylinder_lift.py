@@ -1,0 +1,233 @@
+"""Virtual cylinder-lift test (angle of repose, REFERENCE.md section 5, Table 4-3).
+
+A steel cylinder standing on a steel floor is filled with PVC spheres (random packing, then settled),
+lifted at `lift_speed` (8 mm/s in the experiment) until all bulk has run out of its lower end, and the
+heap is left to come to rest. The heap angle is measured along 32 directions around the heap and
+averaged (`dembody.calibration.heap`).
+
+Modes: "full" is the size the issue asks for (80 mm cylinder filled to 2.6 diameters with spheres
+uniform in diameter 2.5-6 mm, about 13,000 particles, lift at 8 mm/s); "quick" is a small test for
+trends and unit tests (40 mm cylinder, 4 mm spheres, faster lift), "reduced" is the sweep size (see
+docs/calibration.md for its check against the full size).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from dembody.calibration.common import BulkParameters
+from dembody.calibration.heap import HeapFit, heap_angle
+from dembody.engine.simulation import ContactSettings, Simulation
+from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
+from dembody.particles.distributions import SizeUniform
+from dembody.particles.insertion import RegionCylinder
+
+MIN_CYLINDER_DIAMETERS = 10.0  # cylinder diameter / largest particle diameter, at least
+
+
+@dataclass(frozen=True)
+class CylinderLiftConfig:
+    """Geometry and run control of the cylinder-lift test (SI units).
+
+    cylinder_diameter [m]; fill_ratio: settled fill height / cylinder diameter (the particle count
+    follows from it at `packing_fraction`); min/max_diameter [m] of the spheres (uniform by number);
+    lift_speed [m/s]; dt [s]; settle_max [s]: longest settling of the filled column; rest_speed [m/s]:
+    the column / heap counts as at rest when no particle is faster; rest_max [s]: longest wait for the
+    heap after the lift; insertion_fraction: solid fraction of the random packing before settling."""
+
+    cylinder_diameter: float = 0.08
+    fill_ratio: float = 2.6
+    min_diameter: float = 0.0025
+    max_diameter: float = 0.006
+    packing_fraction: float = 0.6
+    lift_speed: float = 0.008
+    dt: float = 5e-5
+    settle_max: float = 1.5
+    settle_min: float = 0.3
+    rest_speed: float = 0.02
+    rest_min: float = 0.3
+    rest_max: float = 3.0
+    insertion_fraction: float = 0.28
+    directions: int = 32
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        if not self.max_diameter >= self.min_diameter > 0:
+            raise ValueError(f"min_diameter = {self.min_diameter}, max_diameter = {self.max_diameter} are invalid; "
+                             "allowed: 0 < min_diameter <= max_diameter [m]")
+        if not self.cylinder_diameter >= MIN_CYLINDER_DIAMETERS * self.max_diameter * (1 - 1e-9):
+            raise ValueError(f"cylinder_diameter = {self.cylinder_diameter} m is invalid; allowed: at least "
+                             f"{MIN_CYLINDER_DIAMETERS:g} particle diameters, i.e. >= "
+                             f"{MIN_CYLINDER_DIAMETERS * self.max_diameter:.4g} m for max_diameter "
+                             f"{self.max_diameter} m")
+        for name in ("fill_ratio", "lift_speed", "dt", "settle_max", "rest_speed", "rest_max"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} = {getattr(self, name)} is invalid; allowed: > 0")
+        if not (0.05 <= self.insertion_fraction <= 0.35):
+            raise ValueError(f"insertion_fraction = {self.insertion_fraction} is invalid; allowed: 0.05 ... 0.35")
+
+
+MODES: dict[str, CylinderLiftConfig] = {
+    "full": CylinderLiftConfig(),
+    # Sweep size: same grains and lift speed, smaller cylinder (docs/calibration.md: size check).
+    "reduced": CylinderLiftConfig(cylinder_diameter=0.06, fill_ratio=2.0),
+    # Seconds: 4 mm spheres, 10 diameters wide cylinder, fast lift; for trends and tests only.
+    "quick": CylinderLiftConfig(cylinder_diameter=0.04, fill_ratio=1.2, min_diameter=0.004, max_diameter=0.004,
+                                lift_speed=0.1, settle_max=0.4, settle_min=0.15, rest_min=0.1, rest_max=0.6,
+                                rest_speed=0.03),
+}
+
+
+def config_for(mode: str, **changes) -> CylinderLiftConfig:
+    """The preset of `mode` ('quick', 'reduced', 'full') with fields changed."""
+    if mode not in MODES:
+        raise ValueError(f"mode = {mode!r} is unknown; allowed: {', '.join(MODES)}")
+    return replace(MODES[mode], **changes)
+
+
+@dataclass
+class CylinderLiftResult:
+    """Outcome of one cylinder-lift run: the heap angle [deg] (mean of the directions), its spread,
+    particle count, settled column packing fraction and height [m], heap height [m] and foot radius
+    [m], simulated [s] and wall-clock [s] time, the parameters and configuration, and the fit."""
+
+    angle: float
+    angle_std: float
+    particles: int
+    particles_lost: int
+    column_height: float
+    column_packing: float
+    heap_height: float
+    heap_foot_radius: float
+    lift_time: float
+    simulated_time: float
+    wall_seconds: float
+    parameters: dict
+    config: dict
+    mode: str
+    fit: HeapFit = field(repr=False)
+    positions: np.ndarray = field(repr=False)
+    radii: np.ndarray = field(repr=False)
+
+    def summary(self) -> dict:
+        """JSON-ready result (without the particle arrays)."""
+        d = {k: v for k, v in asdict(self).items() if k not in ("fit", "positions", "radii")}
+        d["fit"] = self.fit.summary()
+        return d
+
+    def save(self, folder: str | Path, command: str | None = None) -> Path:
+        """Write result.json, heap.npz (final particle positions and radii) and the plots to `folder`."""
+        from dembody.io.files import atomic_write_bytes, atomic_write_text, ensure_writable_folder
+        from dembody.calibration.plots import plot_heap
+
+        folder = ensure_writable_folder(folder)
+        summary = self.summary()
+        if command:
+            summary["command"] = command
+        import io
+
+        buf = io.BytesIO()
+        np.savez_compressed(buf, positions=self.positions, radii=self.radii)
+        atomic_write_bytes(folder / "heap.npz", buf.getvalue())
+        plot_heap(self, folder / "heap.png")
+        atomic_write_text(folder / "result.json", json.dumps(summary, indent=2) + "\n")
+        return folder
+
+
+def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> tuple[Simulation, WallMotion]:
+    """The filled, unsettled cylinder on the floor; returns the simulation and the cylinder's motion
+    (its start is set when the lift begins)."""
+    radius = 0.5 * config.cylinder_diameter
+    fill_height = config.fill_ratio * config.cylinder_diameter
+    region_height = fill_height * config.packing_fraction / config.insertion_fraction
+    # Heap foot for a 25 deg heap of the bulk volume, with margin: the domain (particles leaving it are lost).
+    bulk_volume = math.pi * radius ** 2 * fill_height
+    foot = (3.0 * bulk_volume / (math.pi * math.tan(math.radians(25.0)))) ** (1.0 / 3.0)
+    half = 1.5 * foot + 2 * config.max_diameter
+    top = region_height + 4 * config.max_diameter
+    motion = WallMotion(velocity=(0.0, 0.0, config.lift_speed), start=math.inf)
+    walls = [WallPlane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "steel", name="floor"),
+             WallCylinder((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), radius, "steel", side="inner", axial_min=0.0,
+                          axial_max=top, motion=motion, name="cylinder")]
+    sim = Simulation(params.material_table(), ContactSettings(rolling="epsd2"), dt=config.dt,
+                     domain=((-half, -half, -0.05), (half, half, top + 0.5)), walls=walls,
+                     allow_unsafe_time_step=True)
+    region = RegionCylinder((0.0, 0.0), radius - 0.5 * config.max_diameter * 0.05, 0.0, region_height)
+    sim.insert_packed(region, SizeUniform(config.min_diameter, config.max_diameter), "pvc", seed=config.seed,
+                      fill_height=fill_height, packing_fraction=config.packing_fraction)
+    return sim, motion
+
+
+def _max_speed(sim: Simulation) -> float:
+    v = sim.particles.velocity
+    return float(np.sqrt((v * v).sum(axis=1)).max(initial=0.0))
+
+
+def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: float, chunk: float,
+                    progress: Callable[[str, float], None] | None, phase: str) -> None:
+    t0 = sim.time
+    steps = max(1, int(round(chunk / sim.dt)))
+    while sim.time - t0 < maximum:
+        sim.step(steps)
+        if progress:
+            progress(phase, sim.time)
+        if sim.time - t0 >= minimum and _max_speed(sim) < speed:
+            return
+
+
+def column_measures(sim: Simulation, radius: float) -> tuple[float, float]:
+    """Height [m] (99th percentile of particle tops) and mean solid fraction of the settled column."""
+    p = sim.particles
+    height = float(np.percentile(p.position[:, 2] + p.radius, 99.5))
+    solid = float(np.sum(4.0 / 3.0 * np.pi * p.radius ** 3))
+    return height, solid / (math.pi * radius ** 2 * height)
+
+
+def run_cylinder_lift(params: BulkParameters | None = None, mode: str = "quick",
+                      config: CylinderLiftConfig | None = None,
+                      progress: Callable[[str, float], None] | None = None) -> CylinderLiftResult:
+    """Run the cylinder-lift test with `params` (default: the calibrated PVC set) in `mode` (or with an
+    explicit `config`); `progress(phase, t)` is called every few hundred steps."""
+    params = params or BulkParameters()
+    config = config or config_for(mode)
+    wall0 = _time.perf_counter()
+    sim, motion = build_cylinder_lift(params, config)
+    radius = 0.5 * config.cylinder_diameter
+    # 1. Settle the filled column.
+    _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, 0.02, progress, "settle")
+    column_height, column_packing = column_measures(sim, radius)
+    # 2. Lift until no particle is inside the cylinder any more (centres below its lower edge are out).
+    motion.start = sim.time
+    lift_start = sim.time
+    chunk = max(1, int(round(0.02 / sim.dt)))
+    max_lift = (column_height + 4 * config.max_diameter) / config.lift_speed
+    while sim.time - lift_start < max_lift:
+        sim.step(chunk)
+        if progress:
+            progress("lift", sim.time)
+        bottom = config.lift_speed * (sim.time - lift_start)
+        x = sim.particles.position
+        inside = (np.hypot(x[:, 0], x[:, 1]) < radius) & (x[:, 2] > bottom)
+        if not inside.any():
+            break
+    # Park the cylinder where it is (no further motion) and let the heap come to rest.
+    motion.end = sim.time
+    lift_time = sim.time - lift_start
+    _run_until_rest(sim, config.rest_min, config.rest_max, config.rest_speed, 0.02, progress, "rest")
+    p = sim.particles
+    x, r = p.position[: p.count].copy(), p.radius[: p.count].copy()
+    fit = heap_angle(x, r, directions=config.directions, bin_width=config.min_diameter + config.max_diameter)
+    rho = np.hypot(x[:, 0], x[:, 1])
+    return CylinderLiftResult(
+        angle=fit.angle, angle_std=fit.angle_std, particles=int(p.count), particles_lost=int(sim.lost_count),
+        column_height=column_height, column_packing=column_packing, heap_height=fit.heap_height,
+        heap_foot_radius=float(np.percentile(rho, 99.0)), lift_time=lift_time, simulated_time=sim.time,
+        wall_seconds=_time.perf_counter() - wall0, parameters=params.to_dict(), config=asdict(config),
+        mode=mode, fit=fit, positions=x, radii=r)

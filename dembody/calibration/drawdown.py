@@ -1,0 +1,267 @@
+"""Virtual draw-down test (REFERENCE.md section 5, Table 4-3): two stacked boxes, an orifice with a
+shutter between them; the upper box is weighed while it drains.
+
+The dissertation does not give the rig's dimensions, so this geometry is our choice
+(docs/calibration.md, "Draw-down geometry"): both boxes have the same depth D (y) between steel
+front and back walls; the upper box (width W_u in x, fill height H) has a slot orifice of width `a`
+across its full depth in the middle of its floor, closed by a steel shutter plate that slides out in
++y at 1 m/s after the fill has settled; the lower box (width W_l) stands below with its floor a gap
+G below the upper floor. Measured:
+- shear angle: the slope of the two wedges left in the upper box (surface = top of the highest
+  particle per bin of one mean diameter, fitted between 15 % and 85 % of the wedge height, as for
+  the heap, `heap.fit_profile`), mean of the two sides;
+- angle of repose in the lower box: the two flanks of the heap there, same fit;
+- mass flow [kg/s]: slope of the upper box's mass over time between 20 % and 80 % of the drained mass;
+- mass in the lower box [kg] at the end.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from dembody.calibration.common import BulkParameters
+from dembody.calibration.heap import fit_profile
+from dembody.engine.simulation import ContactSettings, Simulation
+from dembody.engine.walls import WallMotion, WallPlane, WallRectangle
+from dembody.particles.distributions import SizeUniform
+from dembody.particles.insertion import RegionBox
+
+
+@dataclass(frozen=True)
+class DrawdownConfig:
+    """Geometry [m] and run control of the draw-down test (module doc)."""
+
+    upper_width: float = 0.16
+    depth: float = 0.06
+    fill_height: float = 0.08
+    orifice: float = 0.04
+    lower_width: float = 0.40
+    gap: float = 0.12
+    min_diameter: float = 0.0025
+    max_diameter: float = 0.006
+    packing_fraction: float = 0.6
+    insertion_fraction: float = 0.28
+    shutter_speed: float = 1.0
+    dt: float = 5e-5
+    settle_min: float = 0.3
+    settle_max: float = 1.0
+    rest_speed: float = 0.02
+    flow_max: float = 6.0
+    sample_interval: float = 0.01
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        if not self.max_diameter >= self.min_diameter > 0:
+            raise ValueError(f"min_diameter = {self.min_diameter}, max_diameter = {self.max_diameter} are invalid; "
+                             "allowed: 0 < min_diameter <= max_diameter [m]")
+        for name in ("upper_width", "depth", "fill_height", "orifice", "lower_width", "gap"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} = {getattr(self, name)} is invalid; allowed: > 0 m")
+        if not self.orifice >= 3 * self.max_diameter:
+            raise ValueError(f"orifice = {self.orifice} m is invalid; allowed: >= 3 particle diameters "
+                             f"({3 * self.max_diameter:.4g} m), smaller ones jam")
+        if not self.orifice < self.upper_width - 4 * self.max_diameter:
+            raise ValueError(f"orifice = {self.orifice} m is invalid; allowed: < upper_width - 4 diameters "
+                             f"({self.upper_width - 4 * self.max_diameter:.4g} m)")
+        if not self.depth >= 6 * self.max_diameter:
+            raise ValueError(f"depth = {self.depth} m is invalid; allowed: >= 6 particle diameters "
+                             f"({6 * self.max_diameter:.4g} m)")
+        if not self.lower_width >= self.upper_width:
+            raise ValueError(f"lower_width = {self.lower_width} m is invalid; allowed: >= upper_width "
+                             f"{self.upper_width} m")
+
+
+MODES: dict[str, DrawdownConfig] = {
+    "full": DrawdownConfig(),
+    "quick": DrawdownConfig(upper_width=0.08, depth=0.032, fill_height=0.05, orifice=0.024, lower_width=0.2,
+                            gap=0.07, min_diameter=0.004, max_diameter=0.004, settle_min=0.15, settle_max=0.4,
+                            flow_max=2.0, rest_speed=0.03),
+}
+
+
+def config_for(mode: str, **changes) -> DrawdownConfig:
+    """The preset of `mode` ('quick', 'full') with fields changed."""
+    if mode not in MODES:
+        raise ValueError(f"mode = {mode!r} is unknown; allowed: {', '.join(MODES)}")
+    return replace(MODES[mode], **changes)
+
+
+@dataclass
+class DrawdownResult:
+    """Draw-down outcome: shear angle in the upper box [deg] (per side), angle of repose in the lower
+    box [deg] (per flank), mass flow [kg/s], masses [kg], the upper box's mass history, run facts."""
+
+    shear_angle: float
+    shear_angles: list[float]
+    lower_angle: float
+    lower_angles: list[float]
+    mass_flow: float
+    mass_lower: float
+    mass_initial: float
+    mass_left_upper: float
+    particles: int
+    particles_lost: int
+    simulated_time: float
+    wall_seconds: float
+    parameters: dict
+    config: dict
+    mode: str
+    history: list[tuple[float, float]] = field(repr=False)
+    positions: np.ndarray = field(repr=False)
+    radii: np.ndarray = field(repr=False)
+
+    def summary(self) -> dict:
+        """JSON-ready result (without the particle arrays)."""
+        return {k: v for k, v in asdict(self).items() if k not in ("positions", "radii")}
+
+    def save(self, folder: str | Path, command: str | None = None) -> Path:
+        """Write result.json, state.npz and drawdown.png to `folder`."""
+        import io
+
+        from dembody.calibration.plots import plot_drawdown
+        from dembody.io.files import atomic_write_bytes, atomic_write_text, ensure_writable_folder
+
+        folder = ensure_writable_folder(folder)
+        summary = self.summary()
+        if command:
+            summary["command"] = command
+        buf = io.BytesIO()
+        np.savez_compressed(buf, positions=self.positions, radii=self.radii)
+        atomic_write_bytes(folder / "state.npz", buf.getvalue())
+        plot_drawdown(self, folder / "drawdown.png")
+        atomic_write_text(folder / "result.json", json.dumps(summary, indent=2) + "\n")
+        return folder
+
+
+def build_drawdown(params: BulkParameters, config: DrawdownConfig) -> tuple[Simulation, WallMotion, float]:
+    """The filled, unsettled rig; returns (simulation, shutter motion, upper floor height [m])."""
+    c = config
+    z_u = c.gap
+    region_h = c.fill_height * c.packing_fraction / c.insertion_fraction
+    top = z_u + region_h + 2 * c.max_diameter
+    hw, hd, hl = 0.5 * c.upper_width, 0.5 * c.depth, 0.5 * c.lower_width
+    ex, ey, ez = (1, 0, 0), (0, 1, 0), (0, 0, 1)
+    plate_floor = 0.5 * (c.upper_width - c.orifice)
+    shutter = WallMotion(velocity=(0.0, c.shutter_speed, 0.0), start=math.inf)
+    walls = [
+        # Upper box: side walls, front/back, floor either side of the slot, the shutter in the slot.
+        WallRectangle((-hw, 0, z_u + 0.5 * (top - z_u)), ex, ey, c.depth, top - z_u, "steel", name="upper_left"),
+        WallRectangle((hw, 0, z_u + 0.5 * (top - z_u)), ex, ey, c.depth, top - z_u, "steel", name="upper_right"),
+        WallRectangle((0, -hd, z_u + 0.5 * (top - z_u)), ey, ez, top - z_u, c.upper_width, "steel", name="upper_front"),
+        WallRectangle((0, hd, z_u + 0.5 * (top - z_u)), ey, ez, top - z_u, c.upper_width, "steel", name="upper_back"),
+        WallRectangle((-hw + 0.5 * plate_floor, 0, z_u), ez, ex, plate_floor, c.depth, "steel", name="upper_floor_l"),
+        WallRectangle((hw - 0.5 * plate_floor, 0, z_u), ez, ex, plate_floor, c.depth, "steel", name="upper_floor_r"),
+        WallRectangle((0, 0, z_u), ez, ex, c.orifice, c.depth, "steel", motion=shutter, name="shutter"),
+        # Lower box.
+        WallPlane((0, 0, 0), ez, "steel", name="lower_floor"),
+        WallRectangle((-hl, 0, 0.5 * z_u), ex, ey, c.depth, z_u, "steel", name="lower_left"),
+        WallRectangle((hl, 0, 0.5 * z_u), ex, ey, c.depth, z_u, "steel", name="lower_right"),
+        WallRectangle((0, -hd, 0.5 * z_u), ey, ez, z_u, c.lower_width, "steel", name="lower_front"),
+        WallRectangle((0, hd, 0.5 * z_u), ey, ez, z_u, c.lower_width, "steel", name="lower_back"),
+    ]
+    sim = Simulation(params.material_table(), ContactSettings(rolling="epsd2"), dt=c.dt,
+                     domain=((-hl - 0.02, -hd - 0.02, -0.05), (hl + 0.02, hd + 0.02, top + 0.2)), walls=walls,
+                     allow_unsafe_time_step=True)
+    m = 0.02 * c.max_diameter
+    region = RegionBox((-hw + m, -hd + m, z_u + m), (hw - m, hd - m, z_u + region_h))
+    area_fill = c.upper_width * c.depth
+    sim.insert_packed(region, SizeUniform(c.min_diameter, c.max_diameter), "pvc", seed=c.seed,
+                      mass=c.packing_fraction * area_fill * c.fill_height * params.density)
+    return sim, shutter, z_u
+
+
+def _max_speed(sim: Simulation) -> float:
+    v = sim.particles.velocity
+    return float(np.sqrt((v * v).sum(axis=1)).max(initial=0.0))
+
+
+def _upper_mass(sim: Simulation, z_u: float) -> float:
+    p = sim.particles
+    return float(p.mass[p.position[:, 2] > z_u].sum())
+
+
+def _two_sided(x: np.ndarray, top: np.ndarray, center: float, half: float, bin_width: float,
+               outward_down: bool) -> list[float]:
+    """Angles [deg] of the two sides of a profile along x around `center` (half-width `half`).
+    outward_down: the surface falls away from the centre (heap); otherwise it rises (wedges)."""
+    angles = []
+    for side in (-1.0, 1.0):
+        s = side * (x - center)
+        sel = (s >= 0) & (s <= half)
+        if sel.sum() < 3:
+            continue
+        coord = s[sel] if outward_down else half - s[sel]
+        nb = max(1, int(math.ceil(half / bin_width)))
+        b = np.minimum((coord / bin_width).astype(int), nb - 1)
+        h = np.full(nb, -np.inf)
+        np.maximum.at(h, b, top[sel])
+        h[~np.isfinite(h)] = np.nan
+        if np.all(np.isnan(h)):
+            continue
+        res = fit_profile((np.arange(nb) + 0.5) * bin_width, h, float(np.nanmax(h)))
+        if res is not None:
+            angles.append(res[0])
+    return angles
+
+
+def run_drawdown(params: BulkParameters | None = None, mode: str = "quick", config: DrawdownConfig | None = None,
+                 progress: Callable[[str, float], None] | None = None) -> DrawdownResult:
+    """Run the draw-down test (module doc) with `params` (default: the calibrated PVC set)."""
+    params = params or BulkParameters()
+    c = config or config_for(mode)
+    wall0 = _time.perf_counter()
+    sim, shutter, z_u = build_drawdown(params, c)
+    chunk = max(1, int(round(0.02 / sim.dt)))
+    t0 = sim.time
+    while sim.time - t0 < c.settle_max:
+        sim.step(chunk)
+        if progress:
+            progress("settle", sim.time)
+        if sim.time - t0 >= c.settle_min and _max_speed(sim) < c.rest_speed:
+            break
+    m0 = _upper_mass(sim, z_u)
+    shutter.start = sim.time
+    shutter.end = sim.time + (c.depth + 0.01) / c.shutter_speed
+    t_open = sim.time
+    history = [(0.0, m0)]
+    sample = max(1, int(round(c.sample_interval / sim.dt)))
+    still = 0.0
+    while sim.time - t_open < c.flow_max:
+        sim.step(sample)
+        history.append((sim.time - t_open, _upper_mass(sim, z_u)))
+        if progress and len(history) % 10 == 0:
+            progress("flow", sim.time)
+        if sim.time - t_open > 0.2 and _max_speed(sim) < c.rest_speed:
+            still += c.sample_interval
+            if still >= 0.1:
+                break
+        else:
+            still = 0.0
+    t = np.array([h[0] for h in history])
+    m = np.array([h[1] for h in history])
+    drained = m0 - m
+    total = drained[-1]
+    window = (drained >= 0.2 * total) & (drained <= 0.8 * total)
+    mass_flow = float(-np.polyfit(t[window], m[window], 1)[0]) if window.sum() >= 3 else float("nan")
+    p = sim.particles
+    x, r = p.position[: p.count].copy(), p.radius[: p.count].copy()
+    top = x[:, 2] + r
+    bin_width = c.min_diameter + c.max_diameter
+    up = x[:, 2] > z_u
+    shear = _two_sided(x[up, 0], top[up] - z_u, 0.0, 0.5 * c.upper_width, 0.5 * bin_width, outward_down=False)
+    low = ~up
+    lower = _two_sided(x[low, 0], top[low], 0.0, 0.5 * c.lower_width, bin_width, outward_down=True)
+    return DrawdownResult(
+        shear_angle=float(np.mean(shear)) if shear else float("nan"), shear_angles=shear,
+        lower_angle=float(np.mean(lower)) if lower else float("nan"), lower_angles=lower,
+        mass_flow=mass_flow, mass_lower=float(p.mass[: p.count][low].sum()), mass_initial=m0,
+        mass_left_upper=float(m[-1]), particles=int(p.count), particles_lost=int(sim.lost_count),
+        simulated_time=sim.time, wall_seconds=_time.perf_counter() - wall0, parameters=params.to_dict(),
+        config=asdict(c), mode=mode, history=[(float(a), float(b)) for a, b in history], positions=x, radii=r)
