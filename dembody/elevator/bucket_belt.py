@@ -35,9 +35,13 @@ k_M = m_B r_B (g + v^2 kappa_max) (<= 0.1 rad per sub-step), and less than half 
 segment (at most one crossing per sub-step). The natural frequency omega_n sets the output
 sampling of `revolution_kinematics` (T_d / 60 or log-spaced from 1 / (20 |lambda_max|)).
 
-Bucket mass default: the dissertation does not give m_B (REFERENCE.md section 7). The default is the
-sheet-box estimate `ElevatorDescription().bucket_mass` = 0.488 kg (125 x 106 mm bucket, 1 mm
-steel, `estimate_bucket_mass`), so design and kinematics use the same number.
+Bucket mass and inertia default: the dissertation does not give m_B (REFERENCE.md section 7). The
+default is the sheet of the parametric 125 x 106 - C bucket (`dembody.geometry.bucket`, docs/bucket.md,
+1 mm steel): m_B = `ElevatorDescription().bucket_mass` = 0.361 kg and its own inertia about the
+centre of mass, about the pitching axis, I = 7.56e-4 kg m^2 (scaled with m_B when m_B is given), so
+design and kinematics use the same numbers. The centre of mass stays at the dissertation's
+r_B = 0.053 m (= e1 / 2); the sheet's own centre of mass is 0.040 m from the back plate (see
+`bucket_bodies` and docs/elevator_kinematics.md).
 """
 
 from __future__ import annotations
@@ -50,9 +54,13 @@ import numpy as np
 
 from dembody.elevator.description import ElevatorDescription
 from dembody.elevator.trajectory import Trajectory, elevator_trajectory
+from dembody.geometry.bucket import BucketGeometry, bucket_mesh
+from dembody.geometry.mesh import TriangleMesh
 from dembody.mbs.protocol import BodyLoad, BodyState, check_load_names
 
-DEFAULT_BUCKET_MASS_KG = ElevatorDescription().bucket_mass  # 0.488 kg, see module docstring
+_DEFAULT_DESCRIPTION = ElevatorDescription()
+DEFAULT_BUCKET_MASS_KG = _DEFAULT_DESCRIPTION.bucket_mass                  # 0.361 kg, see module docstring
+DEFAULT_BUCKET_INERTIA_KG_M2 = _DEFAULT_DESCRIPTION.bucket.estimated_inertia()  # 7.56e-4 kg m^2 at that mass
 GRAVITY = 9.81  # m/s^2
 
 
@@ -71,13 +79,20 @@ class BucketBeltParams:
     belt_speed_m_per_s: float = 4.22        # v [m/s], > 0
     bucket_mass_kg: float = DEFAULT_BUCKET_MASS_KG   # m_B [kg]
     com_offset_m: float = 0.053             # r_B, joint -> centre of mass [m]
-    bucket_inertia_kg_m2: float = 0.0       # own inertia about the centre of mass I [kg m^2]
+    bucket_inertia_kg_m2: float | None = None   # own inertia about the centre of mass I [kg m^2];
+    #                                           None: the parametric bucket's, scaled by m_B / 0.361 kg
     stiffness_n_m_per_rad: float = 4e5      # k [N m/rad], > 0
     damping_n_m_s_per_rad: float = 2e2      # d [N m s/rad], >= 0
     gravity_m_per_s2: float = GRAVITY       # g [m/s^2], acts along -z
     s0_m: float = 0.0                       # belt position of bucket 0 at t = 0 [m]
 
     def __post_init__(self) -> None:
+        if self.bucket_inertia_kg_m2 is None:
+            m = self.bucket_mass_kg
+            scaled = DEFAULT_BUCKET_INERTIA_KG_M2 * m / DEFAULT_BUCKET_MASS_KG \
+                if isinstance(m, (int, float)) and math.isfinite(m) else DEFAULT_BUCKET_INERTIA_KG_M2
+            object.__setattr__(self, "bucket_inertia_kg_m2", scaled)
+
         def pos(name, value, upper=math.inf, strict=True):
             ok = math.isfinite(value) and (value > 0.0 if strict else value >= 0.0) and value <= upper
             if not ok:
@@ -129,9 +144,29 @@ class BucketBeltParams:
         values = dict(axis_distance_m=desc.axis_distance_m, pitch_radius_m=desc.tail_pitch_radius_m,
                       pitch_m=desc.bucket_pitch_m, bucket_count=desc.resolved_bucket_count,
                       belt_speed_m_per_s=desc.belt_speed, bucket_mass_kg=desc.bucket_mass,
+                      bucket_inertia_kg_m2=desc.bucket.estimated_inertia() * desc.bucket_mass
+                      / desc.bucket.estimated_mass(),
                       com_offset_m=desc.bucket_com_offset_m)
         values.update(overrides)
         return cls(**values)
+
+
+#: Bucket frame (docs/bucket.md: x projection, y width, z up the back wall) -> body frame of the belt
+#: model (x along the belt travel, z the bucket-side belt normal): x_body = z_b, y_body = -y_b,
+#: z_body = x_b. On the up-going strand the opening then faces the travel direction (up).
+BUCKET_TO_BODY = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+
+
+def bucket_body_mesh(geometry: BucketGeometry | None = None, name: str = "bucket") -> TriangleMesh:
+    """The parametric bucket's mesh in the bucket-belt body frame [m]: the back plate's outer face
+    on the belt (body z = 0), its mounting point at the joint (the body origin), the projection
+    along +z (the belt normal), the opening towards +x (the belt travel).
+
+    With the default geometry the mounting point is at the height of the sheet's centre of mass,
+    so the sheet's centre of mass lies on the body z axis at x_S = 0.040 m; the model's point mass
+    sits at r_B = `com_offset_m` (0.053 m by default) on the same axis.
+    """
+    return bucket_mesh(geometry or BucketGeometry(), name=name).transformed(BUCKET_TO_BODY, name=name)
 
 
 class _Propagator:
@@ -223,6 +258,33 @@ class MachineBucketBelt:
 
     def body_names(self) -> list[str]:
         return list(self._names)
+
+    def bucket_bodies(self, geometry: BucketGeometry | None = None, material: str = "steel",
+                      mesh: TriangleMesh | None = None) -> list:
+        """One `RigidBody` per bucket (named as `body_names`), each carrying the bucket mesh in the
+        body frame (`bucket_body_mesh(geometry)`, or `mesh` if given), posed at the current state.
+        The body origin and reference point are the joint, so contact torques come back about the
+        joint, as `apply_loads` expects."""
+        from dembody.bodies import RigidBody
+
+        m = mesh if mesh is not None else bucket_body_mesh(geometry)
+        bodies = []
+        for k, name in enumerate(self._names):
+            bodies.append(RigidBody(name=name, meshes=[m], material=material, position=self._pos[k].copy(),
+                                    quaternion=self._quat[k].copy(), velocity=self._vel[k].copy(),
+                                    angular_velocity=self._angvel[k].copy()))
+        return bodies
+
+    def posed_vertices(self, vertices: np.ndarray) -> np.ndarray:
+        """Body-frame vertices [V, 3] placed on every bucket now: [n, V, 3] in the world [m]."""
+        c, s = self._quat[:, 0], self._quat[:, 2]           # rotation about +y by beta
+        cb, sb = c * c - s * s, 2.0 * c * s                  # cos beta, sin beta
+        v = np.asarray(vertices, float)
+        out = np.empty((self.n, len(v), 3))
+        out[:, :, 0] = cb[:, None] * v[None, :, 0] + sb[:, None] * v[None, :, 2] + self._pos[:, None, 0]
+        out[:, :, 1] = v[None, :, 1] + self._pos[:, None, 1]
+        out[:, :, 2] = -sb[:, None] * v[None, :, 0] + cb[:, None] * v[None, :, 2] + self._pos[:, None, 2]
+        return out
 
     def initialize(self, t0: float) -> None:
         """Start at t0 [s] with theta = theta0, theta' = omega0 (default: relative rest)."""
@@ -481,3 +543,44 @@ def revolution_kinematics(params: BucketBeltParams | None = None, trajectory: Tr
         bucket_angular_acceleration_rad_per_s2=acc, com_speed_m_per_s=com_speed,
         jump_time_s=np.asarray(jt)[order], jump_belt_position_m=np.asarray(js)[order],
         jump_delta_omega_rad_per_s=np.asarray(jw)[order])
+
+
+# ---------------------------------------------------------------------------------- logger
+#: Axes of the bucket-fixed 3-axis accelerometer (section 5.2.2.1, Fig. 5-7): "the Y axis points in
+#: the direction of gravity [on the loaded strand], the Z axis orthogonally out of the bucket back".
+#: In the body frame: Y = -x_body (against the travel: down on the up-going strand), Z = +z_body
+#: (the belt normal, away from the belt), X = Y x Z = +y_body (along the drum axis).
+LOGGER_AXES_IN_BODY = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])   # rows X, Y, Z
+
+
+def logger_specific_force(kin: RevolutionKinematics, position_body_m=None) -> np.ndarray:
+    """Specific force f = a - g [m/s^2] an accelerometer fixed to the bucket reads, in logger axes
+    (X, Y, Z) = columns of the [n, 3] result, at every sample of `kin`.
+
+    position_body_m: the sensor's (x, z) in the body frame [m] (x along the belt travel at
+    theta = 0, z along the belt normal from the joint); default (0, r_B), at the model's centre of
+    mass (the thesis does not say where in the bucket the logger sat, Fig. 5-7).
+    Kinematics: a = a_P + beta'' (-x n_b + z t_b) - beta'^2 (x t_b + z n_b) with the joint's
+    a_P = -v^2 kappa n (finite; at the tangent points it jumps), t_b = (cos beta, -sin beta),
+    n_b = (sin beta, cos beta); gravity -g z. At rest upright f = +g up, so Y reads -g on the
+    up-going strand and +g on the down-going one; X is 0 (planar model).
+    """
+    p = kin.params
+    px, pz = (0.0, p.com_offset_m) if position_body_m is None else (float(position_body_m[0]),
+                                                                     float(position_body_m[1]))
+    if not (math.isfinite(px) and math.isfinite(pz) and math.hypot(px, pz) <= 5.0):
+        raise _range_error("position_body_m", position_body_m, "finite (x, z) within 5 m of the joint")
+    v, g = p.belt_speed_m_per_s, p.gravity_m_per_s2
+    phi, beta = kin.belt_angle_rad, kin.bucket_angle_rad
+    kap = kin.belt_angular_velocity_rad_per_s / v
+    bd, bdd = kin.bucket_angular_velocity_rad_per_s, kin.bucket_angular_acceleration_rad_per_s2
+    n_belt = np.stack([np.sin(phi), np.cos(phi)], axis=-1)
+    t_b = np.stack([np.cos(beta), -np.sin(beta)], axis=-1)
+    n_b = np.stack([np.sin(beta), np.cos(beta)], axis=-1)
+    acc = (-(v * v * kap)[:, None] * n_belt + bdd[:, None] * (-px * n_b + pz * t_b)
+           - (bd * bd)[:, None] * (px * t_b + pz * n_b))
+    f = acc + np.array([0.0, g])[None, :]
+    out = np.zeros((len(phi), 3))
+    out[:, 1] = -np.einsum("ij,ij->i", f, t_b)
+    out[:, 2] = np.einsum("ij,ij->i", f, n_b)
+    return out

@@ -18,6 +18,7 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from dembody.elevator.buckets import known_sizes, lookup_bucket, parse_designation
+from dembody.geometry.bucket import BucketGeometry, cached_mass_properties
 
 DEFAULT_BELT_SPEED = 4.22  # m/s, Table 5-1 series VIII, the speed of the scooping study
 PositiveLength = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -49,8 +50,8 @@ class BucketSpec(BaseModel):
     projection_m: float | None = Field(None, gt=0.0, le=2.0, description="bucket projection e1 [m]")
     volume_m3: float | None = Field(None, gt=0.0, le=5.0, description="bucket volume V_B [m^3] (water fill)")
     height_m: float | None = Field(None, gt=0.0, le=2.0,
-                                   description="bucket height [m], only for the mass estimate; "
-                                               "default = projection")
+                                   description="bucket height [m] for the parametric bucket (mass, inertia); "
+                                               "default: the 125 x 106 - C bucket's 0.100 m scaled with e1")
     wall_thickness_m: float = Field(0.001, gt=0.0, le=0.05,
                                     description="sheet thickness [m] for the mass estimate")
     material_density_kg_per_m3: float = Field(7850.0, gt=0.0, le=25000.0,
@@ -99,11 +100,31 @@ class BucketSpec(BaseModel):
         rows = lookup_bucket(self.designation, self.series)
         return f"Table {rows[0].table} row {rows[0].row}" if len(rows) == 1 else None
 
+    def geometry(self) -> BucketGeometry:
+        """The parametric bucket (`dembody.geometry.bucket`, docs/bucket.md) of this size.
+
+        b, e1 and the sheet thickness from this spec; height, front angle and bottom radius those of
+        the default 125 x 106 - C bucket, height and radius scaled with e1 / 0.106 m (the radius
+        capped at the largest that fits) unless height_m is given.
+        """
+        base = BucketGeometry()
+        scale = self.projection_m / base.projection_m
+        h = self.height_m if self.height_m is not None else base.height_m * scale
+        g = BucketGeometry(width_m=self.width_m, projection_m=self.projection_m, height_m=h,
+                           front_angle_deg=base.front_angle_deg, bottom_radius_m=0.0,
+                           wall_thickness_m=self.wall_thickness_m)
+        return g.with_(bottom_radius_m=min(base.bottom_radius_m * scale, g.max_bottom_radius()))
+
     def estimated_mass(self) -> float:
-        """Sheet-box estimate of the bucket mass [kg] (see `estimate_bucket_mass`)."""
-        h = self.height_m if self.height_m is not None else self.projection_m
-        return estimate_bucket_mass(self.width_m, self.projection_m, h, self.wall_thickness_m,
-                                    self.material_density_kg_per_m3)
+        """Bucket mass [kg]: the sheet mass of the parametric bucket `geometry()` (watertight mesh,
+        divergence theorem) at material_density_kg_per_m3. 125 x 106 - C, 1 mm steel: 0.361 kg.
+        (`estimate_bucket_mass` is the older open-box estimate, 0.488 kg for the same bucket.)"""
+        return cached_mass_properties(self.geometry(), self.material_density_kg_per_m3).mass
+
+    def estimated_inertia(self) -> float:
+        """Own inertia [kg m^2] of the bucket sheet about the axis through its centre of mass
+        parallel to the drum axis (the pitching axis), from `geometry()`."""
+        return float(cached_mass_properties(self.geometry(), self.material_density_kg_per_m3).inertia_com[1, 1])
 
 
 class ElevatorDescription(BaseModel):
@@ -190,7 +211,7 @@ class ElevatorDescription(BaseModel):
 
     @property
     def bucket_mass(self) -> float:
-        """m_B [kg]: given, or the sheet-box estimate from the bucket geometry."""
+        """m_B [kg]: given, or the sheet mass of the parametric bucket (`BucketSpec.estimated_mass`)."""
         if self.bucket_mass_kg is not None:
             return float(self.bucket_mass_kg)
         return self.bucket.estimated_mass()

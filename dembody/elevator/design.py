@@ -402,7 +402,7 @@ def design_elevator(description: ElevatorDescription | None = None,
         _q("bucket_projection", "bucket projection", "e1", e1, "m", "", bucket_note),
         _q("bucket_volume", "bucket volume", "V_B", V_B, "m^3", "", bucket_note),
         _q("bucket_mass", "bucket mass", "m_B", m_B, "kg", "",
-           f"estimate: sheet box, {b.wall_thickness_m * 1e3:g} mm, {b.material_density_kg_per_m3:g} kg/m^3"
+           f"estimate: parametric bucket sheet, {b.wall_thickness_m * 1e3:g} mm, {b.material_density_kg_per_m3:g} kg/m^3"
            if d.bucket_mass_is_estimate else "given"),
         _q("belt_speed", "belt speed", "v_Z", v, "m/s", "",
            "given" if d.belt_speed_m_per_s is not None
@@ -583,9 +583,11 @@ def design_elevator(description: ElevatorDescription | None = None,
         notes.append(f"With peak scooping (2 F_WS) the return strand at the boot would go slack "
                      f"(F_Sp - F_WS = {prim.value('F_Sp_minus_F_WS'):.4g} N < 0): raise the take-up force.")
     if d.bucket_mass_is_estimate:
-        notes.append(f"Bucket mass not given: estimated {m_B:.3g} kg (open sheet box b x e1 x "
-                     f"{(b.height_m or e1):g} m, {b.wall_thickness_m * 1e3:g} mm, "
-                     f"{b.material_density_kg_per_m3:g} kg/m^3). It enters F_T and F1max, not F_U.")
+        bg = b.geometry()
+        notes.append(f"Bucket mass not given: estimated {m_B:.3g} kg (sheet of the parametric bucket "
+                     f"b x e1 x h = {bg.width_m:g} x {bg.projection_m:g} x {bg.height_m:.4g} m, docs/bucket.md, "
+                     f"{b.wall_thickness_m * 1e3:g} mm, {b.material_density_kg_per_m3:g} kg/m^3). "
+                     "It enters F_T and F1max, not F_U.")
 
     return DesignResult(inputs=inp, results=res, variants=variants, design_basis=basis, notes=notes,
                         curves=curves,

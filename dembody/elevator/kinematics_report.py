@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from dembody.elevator.bucket_belt import (BucketBeltParams, MachineBucketBelt, RevolutionKinematics,
-                                          revolution_kinematics)
+                                          bucket_body_mesh, logger_specific_force, revolution_kinematics)
+from dembody.geometry.bucket import BucketGeometry
 
 
 @dataclass
@@ -50,6 +51,14 @@ class KinematicsSummary:
     com_speed_on_drum_m_per_s: float          # v (1 + r_B / r_T)
     revolution_time_s: float
     samples: int
+    drum_speed_rpm: float = 0.0               # v / r_T * 60 / (2 pi)
+    froude_squared_table_5_1_radius: float = 0.0   # v^2 / (g 0.18713 m): the radius Table 5-1's Fr^2 imply
+    logger_position_body_m: tuple[float, float] = (0.0, 0.0)   # (x, z) of the accelerometer
+    logger_y_min_m_per_s2: float = 0.0        # specific force along the logger's Y (down the back wall)
+    logger_y_max_m_per_s2: float = 0.0
+    logger_z_min_m_per_s2: float = 0.0        # ... along Z (out of the bucket back)
+    logger_z_max_m_per_s2: float = 0.0
+    logger_z_drum_centripetal_m_per_s2: float = 0.0   # -v^2 (r_T + z_L) / r_T^2 (stiff bucket on a drum)
     notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
@@ -65,6 +74,8 @@ class KinematicsSummary:
             f"r_T = {s.pitch_radius_m:g} m, r_B = {s.com_offset_m:g} m",
             f"  omega_n = {s.natural_frequency_rad_per_s:.4g} rad/s, zeta = {s.damping_ratio:.3g}",
             f"  Fr^2 = v^2/(g r_T)                 {s.froude_squared:.4f}   discharge: {cls}",
+            f"  drum speed v/r_T                   {s.drum_speed_rpm:.2f} 1/min; Table 5-1's Fr^2 convention "
+            f"(r = 0.18713 m, not a machine radius) would print {s.froude_squared_table_5_1_radius:.3f}",
             f"  deviation theta min / max [deg]    {s.min_deviation_deg:+.5f} / {s.max_deviation_deg:+.5f}",
             f"  entering a drum (lag) [deg]        {s.max_lag_entering_drum_deg:+.5f}",
             f"  leaving a drum (lead) [deg]        {s.max_lead_leaving_drum_deg:+.5f}",
@@ -75,6 +86,12 @@ class KinematicsSummary:
             f"of {s.belt_angular_velocity_jump_rad_per_s:.4g} rad/s at the tangent points",
             f"  centre-of-mass speed [m/s]         {s.min_com_speed_m_per_s:.4f} ... {s.max_com_speed_m_per_s:.4f} "
             f"(v (1 + r_B/r_T) = {s.com_speed_on_drum_m_per_s:.4f})",
+            f"  logger at body (x, z) = ({s.logger_position_body_m[0]:g}, {s.logger_position_body_m[1]:g}) m, "
+            f"specific force a - g [m/s^2]:",
+            f"    Y (down the back wall)           {s.logger_y_min_m_per_s2:.4g} ... {s.logger_y_max_m_per_s2:.4g} "
+            f"(straights: -g up, +g down)",
+            f"    Z (out of the bucket back)       {s.logger_z_min_m_per_s2:.4g} ... {s.logger_z_max_m_per_s2:.4g} "
+            f"(drum: {s.logger_z_drum_centripetal_m_per_s2:.4g} + g cos(beta))",
         ]
         lines += [f"  note: {n}" for n in s.notes]
         return "\n".join(lines)
@@ -108,9 +125,16 @@ def _drum_extremes(kin: RevolutionKinematics) -> tuple[float, float]:
 
 
 def kinematics_summary(params: BucketBeltParams | None = None,
-                       kin: RevolutionKinematics | None = None) -> tuple[KinematicsSummary, RevolutionKinematics]:
+                       kin: RevolutionKinematics | None = None,
+                       logger_position_body_m=None) -> tuple[KinematicsSummary, RevolutionKinematics]:
+    """One bucket over one lap reduced to the numbers of section 5.2.2 (see `KinematicsSummary`);
+    logger_position_body_m: (x, z) of the accelerometer in the body frame [m], default (0, r_B)."""
+    from dembody.elevator.speeds import TABLE_5_1_FROUDE_RADIUS_M
+
     p = params if params is not None else BucketBeltParams()
     kin = kin if kin is not None else revolution_kinematics(p)
+    lpos = (0.0, p.com_offset_m) if logger_position_body_m is None else tuple(float(x) for x in logger_position_body_m)
+    f_log = logger_specific_force(kin, lpos)
     v, r_t, r_b = p.belt_speed_m_per_s, p.pitch_radius_m, p.com_offset_m
     fr2 = v * v / (p.gravity_m_per_s2 * r_t)
     ratio, cls = _discharge(p, fr2)
@@ -134,6 +158,12 @@ def kinematics_summary(params: BucketBeltParams | None = None,
         min_com_speed_m_per_s=float(kin.com_speed_m_per_s.min()),
         com_speed_on_drum_m_per_s=v * (1.0 + r_b / r_t),
         revolution_time_s=float(kin.time_s[-1]), samples=int(kin.time_s.size),
+        drum_speed_rpm=v / r_t * 60.0 / (2.0 * math.pi),
+        froude_squared_table_5_1_radius=v * v / (p.gravity_m_per_s2 * TABLE_5_1_FROUDE_RADIUS_M),
+        logger_position_body_m=lpos,
+        logger_y_min_m_per_s2=float(f_log[:, 1].min()), logger_y_max_m_per_s2=float(f_log[:, 1].max()),
+        logger_z_min_m_per_s2=float(f_log[:, 2].min()), logger_z_max_m_per_s2=float(f_log[:, 2].max()),
+        logger_z_drum_centripetal_m_per_s2=-v * v * (r_t + lpos[1]) / r_t ** 2,
         notes=["the belt direction's angular acceleration is infinite (Dirac pulse) at the tangent "
                "points of the line/arc trajectory (Fig. 5-22); the finite part is reported"])
     return summary, kin
@@ -230,6 +260,48 @@ def plot_speed_profiles(kins: list[RevolutionKinematics], path: str | Path) -> N
     plt.close(fig)
 
 
+def plot_logger(kins: list[RevolutionKinematics], path: str | Path, logger_position_body_m=None) -> None:
+    """Specific force of the bucket-fixed logger (Y and Z axes, section 5.2.2.1) over one lap, one
+    panel per belt speed (cf. Figs. 5-9 to 5-13); symmetric-log y axis (linear within +-2 g) because
+    the bucket's finite angular acceleration at the tangent points gives short, large Y peaks."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(kins)
+    cols = 2 if n > 1 else 1
+    rows = int(math.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 2.6 * rows + 0.8), constrained_layout=True,
+                             squeeze=False)
+    for ax, kin in zip(axes.ravel(), kins):
+        p = kin.params
+        f = logger_specific_force(kin, logger_position_body_m)
+        t = kin.time_s
+        g = p.gravity_m_per_s2
+        ax.plot(t, f[:, 1], color="C0", lw=0.9, label="Y (down the back wall)")
+        ax.plot(t, f[:, 2], color="C3", lw=0.9, label="Z (out of the bucket back)")
+        for tj in kin.jump_time_s:
+            ax.axvline(tj, color="grey", lw=0.5, ls=":")
+        ax.set_yscale("symlog", linthresh=2.0 * g)
+        ax.set_title(f"v = {p.belt_speed_m_per_s:g} m/s (Fr² = {p.belt_speed_m_per_s ** 2 / (g * p.pitch_radius_m):.3g} "
+                     f"with r_T); peaks Y {f[:, 1].min():.3g} ... {f[:, 1].max():.3g}", fontsize=9)
+        ax.set_xlabel("time from the middle of the down straight [s]")
+        ax.set_ylabel("a - g [m/s²]")
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    axes.ravel()[0].legend(loc="lower left", fontsize=8)
+    p = kins[0].params
+    pos = (0.0, p.com_offset_m) if logger_position_body_m is None else logger_position_body_m
+    fig.suptitle(f"Bucket-fixed 3-axis logger, specific force over one lap (model; cf. Figs. 5-9 ... 5-13); "
+                 f"sensor at body (x, z) = ({pos[0]:g}, {pos[1]:g}) m, k = {p.stiffness_n_m_per_rad:g} N m/rad, "
+                 f"m_B = {p.bucket_mass_kg:.3g} kg; dotted: tangent points", fontsize=10)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 # ---------------------------------------------------------------------------------- VTK
 def _xyz(xz: np.ndarray) -> np.ndarray:
     out = np.zeros((xz.shape[0], 3))
@@ -237,15 +309,21 @@ def _xyz(xz: np.ndarray) -> np.ndarray:
     return out
 
 
+#: Bucket shape of the VTK export: the default bucket, coarser (512 triangles instead of 2372).
+VTK_BUCKET_GEOMETRY = BucketGeometry(element_size_m=0.03, arc_segments=4)
+
+
 def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, dt: float = 5e-5,
-               belt_points: int = 600) -> dict:
+               belt_points: int = 600, bucket_geometry: BucketGeometry | None = VTK_BUCKET_GEOMETRY) -> dict:
     """Write the belt line, buckets and glyphs over one revolution to out_dir (ParaView series).
 
     Files: belt.vtu (closed polyline, static), buckets_NNNN.vtu (one vertex per bucket: joint
     position, point data bucket_angle_deg, deviation_angle_deg, angular_velocity, orientation
     (unit joint -> centre-of-mass vector), com_velocity), glyphs_NNNN.vtu (a line cell per bucket
-    from the joint to its centre of mass) and buckets.pvd / glyphs.pvd. The machine model is
-    stepped at dt [s]; frames are equally spaced in time over one revolution (frame 0 = t = 0).
+    from the joint to its centre of mass), meshes_NNNN.vtu (the parametric bucket mesh of every
+    bucket as mounted, `bucket_body_mesh(bucket_geometry)`; cell data bucket_id; None: no meshes)
+    and buckets.pvd / glyphs.pvd / meshes.pvd. The machine model is stepped at dt [s]; frames are
+    equally spaced in time over one revolution (frame 0 = t = 0).
     """
     import meshio
 
@@ -270,7 +348,8 @@ def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, 
     frame_steps = np.round(np.linspace(0, steps_total, frames + 1)[:-1]).astype(int) if frames > 1 else np.array([0])
     r_b = params.com_offset_m
     n = model.n
-    entries_b, entries_g = [], []
+    entries_b, entries_g, entries_m = [], [], []
+    body_mesh = bucket_body_mesh(bucket_geometry) if bucket_geometry is not None else None
     step = 0
 
     def write_frame(i: int) -> None:
@@ -298,6 +377,15 @@ def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, 
                      file_format="vtu")
         entries_b.append((model.t, fb))
         entries_g.append((model.t, fg))
+        if body_mesh is not None:
+            fm = f"meshes_{i:04d}.vtu"
+            nv, nt = len(body_mesh.vertices), body_mesh.triangle_count
+            pts = model.posed_vertices(body_mesh.vertices).reshape(-1, 3)
+            tris = (body_mesh.triangles[None, :, :] + nv * np.arange(n)[:, None, None]).reshape(-1, 3)
+            meshio.write(out / fm, meshio.Mesh(pts, [("triangle", tris)],
+                                               cell_data={"bucket_id": [np.repeat(np.arange(n), nt).astype(np.int32)]}),
+                         file_format="vtu")
+            entries_m.append((model.t, fm))
 
     for i, target in enumerate(frame_steps):
         while step < target:
@@ -306,8 +394,13 @@ def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, 
         write_frame(i)
     write_collection(out / "buckets.pvd", entries_b)
     write_collection(out / "glyphs.pvd", entries_g)
+    files = ["belt.vtu", "buckets.pvd", "glyphs.pvd"]
+    if body_mesh is not None:
+        write_collection(out / "meshes.pvd", entries_m)
+        files.append("meshes.pvd")
     return {"dir": str(out), "frames": frames, "dt_s": dt, "steps": int(step), "buckets": n,
-            "revolution_time_s": period, "files": ["belt.vtu", "buckets.pvd", "glyphs.pvd"]}
+            "revolution_time_s": period, "files": files,
+            "bucket_mesh_triangles": 0 if body_mesh is None else body_mesh.triangle_count}
 
 
 # ---------------------------------------------------------------------------------- stored result

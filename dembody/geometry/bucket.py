@@ -27,6 +27,7 @@ dissertation's fill grades imply, REFERENCE.md section 7); see docs/bucket.md fo
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -442,6 +443,13 @@ def bucket_mass_properties(g: BucketGeometry | None = None, density: float = STE
     from the mesh by the divergence theorem; `density` [kg/m^3] (default steel 7850)."""
     g = g or BucketGeometry()
     return mesh_mass_properties(bucket_mesh(g), density)
+
+
+@functools.lru_cache(maxsize=64)
+def cached_mass_properties(g: BucketGeometry, density: float = STEEL_DENSITY) -> MassProperties:
+    """`bucket_mass_properties`, cached per (geometry, density) (geometries are frozen); do not
+    modify the returned arrays."""
+    return bucket_mass_properties(g, density)
 
 
 def sheet_mass(g: BucketGeometry | None = None, density: float = STEEL_DENSITY) -> float:

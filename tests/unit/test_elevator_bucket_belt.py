@@ -36,10 +36,20 @@ def first_extremum(kin, t_c, span):
     return dev[np.argmax(np.abs(dev))]
 
 
-def test_default_mass_is_the_sheet_box_estimate():
-    """Default m_B = ElevatorDescription's 1 mm steel sheet-box estimate of a 125 x 106 bucket."""
-    assert DEFAULT_BUCKET_MASS_KG == pytest.approx(0.4884, abs=1e-4)
-    assert BucketBeltParams().inertia == pytest.approx(0.4884427 * 0.053 ** 2)
+def test_default_mass_and_inertia_from_the_parametric_bucket():
+    """Default m_B and I = the sheet (1 mm steel) of the parametric 125 x 106 - C bucket
+    (docs/bucket.md): J = m_B r_B^2 + I about the joint; I scales with a given m_B."""
+    from dembody.geometry.bucket import BucketGeometry, bucket_mass_properties
+
+    mp = bucket_mass_properties(BucketGeometry(), 7850.0)
+    assert DEFAULT_BUCKET_MASS_KG == pytest.approx(mp.mass, rel=1e-12)
+    assert DEFAULT_BUCKET_MASS_KG == pytest.approx(0.3612, abs=1e-4)
+    p = BucketBeltParams()
+    assert p.bucket_inertia_kg_m2 == pytest.approx(mp.inertia_com[1, 1], rel=1e-12)
+    assert p.inertia == pytest.approx(mp.mass * 0.053 ** 2 + mp.inertia_com[1, 1], rel=1e-12)
+    doubled = BucketBeltParams(bucket_mass_kg=2 * mp.mass)
+    assert doubled.bucket_inertia_kg_m2 == pytest.approx(2 * mp.inertia_com[1, 1], rel=1e-12)
+    assert BucketBeltParams(bucket_inertia_kg_m2=0.0).inertia == pytest.approx(mp.mass * 0.053 ** 2)
 
 
 def test_protocol_belt_points_on_trajectory_at_belt_speed():
@@ -103,7 +113,8 @@ def test_stiff_spring_follows_the_belt_within_001_deg():
     l1, l2 = (-d + root) / (2 * J), (-d - root) / (2 * J)
     t_star = math.log(l2 / l1) / (l1 - l2)
     peak = w / (l1 - l2) * (math.exp(l1 * t_star) - math.exp(l2 * t_star))
-    assert peak == pytest.approx(1.3474e-4, rel=1e-3)   # 0.00772 deg, hand value
+    # hand value at the defaults J = 0.3612 * 0.053^2 + 7.560e-4 = 1.7705e-3 kg m^2: 0.00987 deg
+    assert peak == pytest.approx(1.7221e-4, rel=1e-3)
     assert np.max(kin.deviation_angle_rad) == pytest.approx(peak, rel=5e-3)
     assert -np.min(kin.deviation_angle_rad) == pytest.approx(peak, rel=5e-3)
 
@@ -236,3 +247,85 @@ def test_params_from_the_elevator_description():
     assert p.pitch_radius_m == pytest.approx(0.205, rel=1e-14)
     assert p.belt_speed_m_per_s == 4.22 and p.bucket_mass_kg == DEFAULT_BUCKET_MASS_KG
     assert p.com_offset_m == 0.053 and p.stiffness_n_m_per_rad == 5e4
+
+
+def _arc_samples(kin, skip_s=0.01):
+    """Samples on the drum arcs at least skip_s after the tangent point (transient over)."""
+    on_arc = np.isin(np.array(kin.segment_names)[kin.segment], ["tail_arc", "head_arc"])
+    since = np.full(kin.time_s.shape, np.inf)
+    for tj in kin.jump_time_s:
+        d = kin.time_s - tj
+        since = np.where((d >= 0) & (d < since), d, since)
+    return on_arc & (since > skip_s), ~on_arc & (since > skip_s)
+
+
+@pytest.mark.parametrize("v, pos", [(4.22, None), (1.19, (0.03, 0.04)), (0.53, (-0.02, 0.09))])
+def test_logger_specific_force_closed_form(v, pos):
+    """Bucket-fixed accelerometer (section 5.2.2.1): with the stiff default spring the bucket moves
+    rigidly with the belt away from the tangent points. On a drum the sensor point P turns at
+    omega = v / r_T about the drum centre C: f = -omega^2 (P - C) + g z (so along Z, out of the back,
+    -v^2 (r_T + z_L) / r_T^2 + g cos(beta) for a sensor on the normal); on the straights only
+    gravity: Y = -g on the up strand, +g down, Z = 0. Tolerance 1e-3 of v^2 / r_T plus 1e-3 g
+    (the static deflection theta ~ 1e-6 rad and the decayed transient) plus, for the tangential
+    part, |p| times the bound of the bucket's angular acceleration evaluated from the sampled state:
+    the integrator holds the gravity moment over a sub-step h, so (M(t) - M_held) / J can reach
+    m g r_B omega h / (2 J) (0.27 rad/s^2 at 0.53 m/s; the state itself is exact to ~1e-9 rad)."""
+    from dembody.elevator.bucket_belt import logger_specific_force
+
+    p = BucketBeltParams(belt_speed_m_per_s=v)
+    kin = revolution_kinematics(p)
+    f = logger_specific_force(kin, pos)
+    px, pz = (0.0, p.com_offset_m) if pos is None else pos
+    g, r_t = p.gravity_m_per_s2, p.pitch_radius_m
+    beta = kin.bucket_angle_rad
+    t_b = np.stack([np.cos(beta), -np.sin(beta)], -1)
+    n_b = np.stack([np.sin(beta), np.cos(beta)], -1)
+    tr = MachineBucketBelt(p).trajectory
+    joint = tr.point(kin.belt_position_m)
+    sensor = joint + px * t_b + pz * n_b
+    centre = np.where((joint[:, 1] > 2.75)[:, None], [[0.0, p.axis_distance_m]], [[0.0, 0.0]])
+    arc, straight = _arc_samples(kin)
+    assert arc.sum() > 100 and straight.sum() > 100
+    fc = -(v / r_t) ** 2 * (sensor - centre) + np.array([0.0, g])
+    tol = 1e-3 * v * v / r_t + 1e-3 * g
+    hold = p.bucket_mass_kg * g * p.com_offset_m * (v / r_t) * MachineBucketBelt(p).h_max / (2 * p.inertia)
+    tol_t = tol + math.hypot(px, pz) * hold
+    assert np.allclose(f[arc, 1], -np.einsum("ij,ij->i", fc, t_b)[arc], atol=tol_t)
+    assert np.allclose(f[arc, 2], np.einsum("ij,ij->i", fc, n_b)[arc], atol=tol_t)
+    if pos is None:   # on the normal: the radial component in the closed form of the issue
+        assert np.allclose(f[arc, 2], (-v * v * (r_t + pz) / r_t ** 2 + g * np.cos(beta))[arc], atol=tol_t)
+    up = straight & (joint[:, 0] < 0)
+    down = straight & (joint[:, 0] > 0)
+    assert np.allclose(f[up, 1], -g, atol=1e-3 * g) and np.allclose(f[down, 1], g, atol=1e-3 * g)
+    assert np.allclose(f[straight, 2], 0.0, atol=1e-3 * g)
+    assert np.all(f[:, 0] == 0.0)
+
+
+def test_bucket_bodies_carry_the_parametric_mesh_on_the_belt():
+    """One RigidBody per bucket with the bucket mesh in the body frame: the back plate's outer face
+    on the belt (body z = 0 plane, through the joint), projection e1 along the belt normal, opening
+    along the travel (on the up strand: up); the sheet's centre of mass on the body z axis at
+    x_S = 0.040 m (the model's point mass sits at r_B = 0.053 m)."""
+    from dembody.elevator.bucket_belt import bucket_body_mesh
+    from dembody.geometry.bucket import BucketGeometry, water_fill_volume
+    from dembody.geometry.mass_properties import mesh_mass_properties
+
+    mesh = bucket_body_mesh()
+    lo, hi = mesh.bounds()
+    assert lo[2] == pytest.approx(0.0, abs=1e-12) and hi[2] == pytest.approx(0.106, abs=1e-12)
+    mp = mesh_mass_properties(mesh, 7850.0)
+    assert np.allclose(mp.centre_of_mass[:2], 0.0, atol=1e-12)
+    assert mp.centre_of_mass[2] == pytest.approx(0.0400, abs=2e-4)
+    m = MachineBucketBelt()
+    bodies = m.bucket_bodies()
+    assert [b.name for b in bodies] == m.body_names()
+    k = int(np.flatnonzero(np.isin(m.trajectory.segment_at(m.belt_position()), [1]))[3])   # up straight
+    b = bodies[k]
+    world = mesh.vertices @ b.rotation.T + b.position
+    assert np.allclose(world[:, 0].max(), -0.205, atol=1e-6)            # back plate on the belt x = -r_T
+    assert world[:, 0].min() == pytest.approx(-0.205 - 0.106, abs=1e-6)
+    # opening up: the cavity's fill (water volume) sits above the bottom; the rim is the top
+    rim = world[:, 2].max()
+    assert rim - world[:, 2].min() == pytest.approx(BucketGeometry().height_m, abs=1e-9)
+    assert water_fill_volume(BucketGeometry()) > 0
+    assert np.allclose(m.posed_vertices(mesh.vertices)[k], world, atol=1e-12)

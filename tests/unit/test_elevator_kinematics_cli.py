@@ -31,7 +31,9 @@ def test_json_fields_and_physics(summary_422):
     # lag entering a drum, lead leaving it, both small and of equal size (section 5.2.2.3)
     assert d["max_lag_entering_drum_deg"] < 0.0 < d["max_lead_leaving_drum_deg"]
     assert d["max_lead_leaving_drum_deg"] == pytest.approx(-d["max_lag_entering_drum_deg"], rel=0.05)
-    assert d["max_abs_deviation_deg"] == pytest.approx(0.0077, rel=0.05)
+    # closed-form overdamped peak after theta'(0) = -v / r_T at J = 1.7705e-3 kg m^2 (default bucket):
+    # 1.7221e-4 rad = 0.00987 deg (see test_elevator_bucket_belt.py); gravity adds a little
+    assert d["max_abs_deviation_deg"] == pytest.approx(0.00987, rel=0.05)
     # belt direction on the drum: v / r_T; the bucket overshoots it only slightly
     assert d["max_belt_angular_velocity_rad_per_s"] == pytest.approx(V / R_T, rel=1e-9)
     assert d["belt_angular_velocity_jump_rad_per_s"] == pytest.approx(V / R_T, rel=1e-9)
@@ -83,6 +85,21 @@ def test_vtk_export_reads_back(tmp_path):
     # the buckets move: the joint positions of two frames differ
     a, b = (meshio.read(out / entries[i][1]).points for i in (0, 1))
     assert np.linalg.norm(a - b, axis=1).min() > 0.1
+    # bucket meshes: 89 copies of the (coarse) parametric bucket, each touching the belt at its
+    # joint (back plate on the belt) and reaching e1 = 0.106 m out from it
+    mesh_files = [e.get("file") for e in ET.parse(out / "meshes.pvd").iter("DataSet")]
+    assert len(mesh_files) == 5
+    mm = meshio.read(out / mesh_files[-1])
+    ids = mm.cell_data["bucket_id"][0]
+    assert set(np.unique(ids)) == set(range(89))
+    last = meshio.read(out / entries[-1][1])
+    joints, normal = last.points, last.point_data["orientation"]   # joint -> centre of mass = belt normal
+    tri = mm.cells_dict["triangle"]
+    for k in (0, 30, 60):
+        pts = mm.points[np.unique(tri[ids == k])]
+        along = (pts - joints[k]) @ normal[k]
+        assert along.min() == pytest.approx(0.0, abs=1e-9) and along.max() == pytest.approx(0.106, abs=1e-9)
+        assert np.linalg.norm(pts - joints[k], axis=1).max() < 0.16
 
 
 @pytest.mark.parametrize("args, option, value, allowed", [

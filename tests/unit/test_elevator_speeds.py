@@ -49,3 +49,37 @@ def test_table_5_1_rpm_and_speed_imply_0_211_m():
     row = check_speed_table().rows[-1]
     assert row.radius_from_rpm_m == pytest.approx(4.22 / (2 * math.pi * 191 / 60), rel=1e-12)
     assert row.radius_from_rpm_m == pytest.approx(0.21099, abs=1e-5)
+
+
+def test_table_5_1_froude_from_rpm_reproduced_with_0_2379_m():
+    """The printed Fr^2 follow Fr^2 = omega_N^2 r / g with one radius r = 9.701 * 9.81 / omega_191^2
+    = 0.23788 m (row VIII) in rows II-VIII within the rounding of N (+-0.5 rpm) and Fr^2; with the
+    drum radius r_T = 0.205 m the rpm column gives 8.360 at 191 rpm (hand value
+    (2 pi 191 / 60)^2 * 0.205 / 9.81 = 8.3600)."""
+    from dembody.elevator.speeds import (TABLE_5_1_FROUDE_RADIUS_M, TABLE_5_1_RPM_FROUDE_RADIUS_M,
+                                         TABLE_5_1_SPEED_RADIUS_M)
+
+    assert TABLE_5_1_RPM_FROUDE_RADIUS_M == pytest.approx(0.23788, abs=1e-5)
+    assert TABLE_5_1_RPM_FROUDE_RADIUS_M == pytest.approx(TABLE_5_1_SPEED_RADIUS_M ** 2 / TABLE_5_1_FROUDE_RADIUS_M,
+                                                          rel=1e-12)
+    c = check_speed_table()
+    for row in c.rows[1:]:
+        fr_p = float(row.froude_squared_printed)
+        lo = (2 * math.pi * (row.drum_speed_rpm - 0.5) / 60) ** 2 * TABLE_5_1_RPM_FROUDE_RADIUS_M / 9.81
+        hi = (2 * math.pi * (row.drum_speed_rpm + 0.5) / 60) ** 2 * TABLE_5_1_RPM_FROUDE_RADIUS_M / 9.81
+        assert lo - 0.0005 <= fr_p <= hi + 0.0005, row.series
+        assert 0.2375 < row.radius_from_rpm_froude_m < 0.2381, row.series
+    assert c.rows[-1].froude_squared_from_rpm == pytest.approx(8.3600, rel=1e-4)
+
+
+def test_table_5_1_row_VIII_9_70_within_1_percent_with_the_print_radius():
+    """Issue 5: 4.22 m/s gives Fr^2 = 9.70 within 1 % -- only with the radius the print implies,
+    r = 0.18713 m (Eq. 9 form v^2 / (g r)); with r_T = 0.205 m it is 8.855 (-8.7 %)."""
+    from dembody.elevator.design import froude_squared
+    from dembody.elevator.speeds import TABLE_5_1_FROUDE_RADIUS_M
+
+    assert froude_squared(4.22, TABLE_5_1_FROUDE_RADIUS_M, 9.81) == pytest.approx(9.70, rel=0.01)
+    assert froude_squared(4.22, 0.205, 9.81) / 9.701 - 1 == pytest.approx(-0.0872, abs=5e-4)
+    for row in check_speed_table().rows[1:]:        # all reproducible rows within 1 %
+        fr = froude_squared(row.belt_speed_printed, TABLE_5_1_FROUDE_RADIUS_M, 9.81)
+        assert fr == pytest.approx(float(row.froude_squared_printed), rel=0.01), row.series
