@@ -10,9 +10,18 @@ Per DEM step from t to t + dt (coupling interval = `every` DEM steps, 1 by defau
 The machine therefore integrates with the loads of the last evaluation (zero-order hold), the usual
 explicit co-simulation scheme; tests/verification/test_pendulum_impact.py measures what it costs in
 energy.
+
+Array path: a machine with many bodies may offer `body_state_arrays()` -> (positions [n, 3],
+quaternions [n, 4], velocities [n, 3], angular velocities [n, 3]) at the reference points, rows in
+`body_names()` order, and optionally `apply_load_arrays(force [n, 3], torque [n, 3])` (same meaning as
+`apply_loads`). Then states go in through `Simulation.set_body_states` and loads come out of
+`Simulation.body_load_arrays` in a few numpy calls instead of a Python loop over the bodies; other
+machines use the dict path (`body_states` / `apply_loads`). Both paths give the same numbers.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from dembody.engine.simulation import Simulation
 from dembody.mbs.protocol import BodyLoad, MachineModel
@@ -23,7 +32,7 @@ class CoupledSimulation:
     machine name -> simulation body name) are driven by `machine`."""
 
     def __init__(self, sim: Simulation, machine: MachineModel, body_map: dict[str, str] | None = None,
-                 every: int = 1, extrapolate: bool = True) -> None:
+                 every: int = 1, extrapolate: bool = True, use_arrays: bool = True) -> None:
         if every < 1:
             raise ValueError(f"coupling.every = {every!r} is invalid; allowed: an integer >= 1 DEM steps")
         self.sim = sim
@@ -42,6 +51,15 @@ class CoupledSimulation:
         self._machine_time = sim.time
         self._steps = 0
         self._initialized = False
+        # Array path (see the module docstring): machine rows and simulation rows of the mapped bodies.
+        self.use_arrays = bool(use_arrays) and callable(getattr(machine, "body_state_arrays", None))
+        self._loads_as_arrays = self.use_arrays and callable(getattr(machine, "apply_load_arrays", None))
+        if self.use_arrays:
+            sim_rows = {b.name: k for k, b in enumerate(sim.bodies)}
+            self._machine_rows = np.array([names.index(m) for m in self.body_map], np.int64)
+            self._sim_rows = np.array([sim_rows[s] for s in self.body_map.values()], np.int64)
+            self._n_machine = len(names)
+            self._previous_arrays = None
 
     def initialize(self) -> None:
         """Start the machine at the simulation's time and put the bodies where it says."""
@@ -53,6 +71,12 @@ class CoupledSimulation:
         self._initialized = True
 
     def _set_states(self) -> None:
+        if self.use_arrays:
+            pos, quat, vel, omega = self.machine.body_state_arrays()
+            m = self._machine_rows
+            self.sim.set_body_states(pos[m], quat[m], vel[m], omega[m], indices=self._sim_rows,
+                                     at_reference_point=True)
+            return
         states = self.machine.body_states()
         for machine_name, sim_name in self.body_map.items():
             st = states[machine_name]
@@ -65,6 +89,30 @@ class CoupledSimulation:
             for sim_name in self.body_map.values():
                 sim.body(sim_name).advance(sim.dt)
             return
+        if self._loads_as_arrays:
+            self._apply_load_arrays(sim)
+        else:
+            self._apply_load_dicts(sim)
+        interval = self.every * sim.dt
+        self.machine.step(self._machine_time, interval)
+        # Times as t0 + n dt, not a running sum (FMUs compare communication points).
+        self._machine_time = sim.step_count * sim.dt
+        self._set_states()
+
+    def _apply_load_arrays(self, sim: Simulation) -> None:
+        force_all, torque_all = sim.body_load_arrays()
+        f, t = force_all[self._sim_rows], torque_all[self._sim_rows]
+        if self.extrapolate and self._previous_arrays is not None:
+            f0, t0 = self._previous_arrays
+            fe, te = 1.5 * f - 0.5 * f0, 1.5 * t - 0.5 * t0
+        else:
+            fe, te = f, t
+        self._previous_arrays = (f, t)
+        force, torque = np.zeros((self._n_machine, 3)), np.zeros((self._n_machine, 3))
+        force[self._machine_rows], torque[self._machine_rows] = fe, te
+        self.machine.apply_load_arrays(force, torque)
+
+    def _apply_load_dicts(self, sim: Simulation) -> None:
         for machine_name, sim_name in self.body_map.items():
             b = sim.body(sim_name)
             load = self._loads[machine_name]
@@ -78,11 +126,6 @@ class CoupledSimulation:
                 load.torque[:] = b.torque
             self._previous[machine_name] = (b.force.copy(), b.torque.copy())
         self.machine.apply_loads(self._loads)
-        interval = self.every * sim.dt
-        self.machine.step(self._machine_time, interval)
-        # Times as t0 + n dt, not a running sum (FMUs compare communication points).
-        self._machine_time = sim.step_count * sim.dt
-        self._set_states()
 
     def step(self, steps: int = 1) -> None:
         """Advance `steps` DEM steps (the machine follows every `every` steps)."""

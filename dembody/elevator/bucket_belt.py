@@ -308,6 +308,17 @@ class MachineBucketBelt:
         for name, load in loads.items():
             self._torque_y[self._index[name]] = float(load.torque[1])
 
+    def apply_load_arrays(self, force_n, torque_n_m) -> None:
+        """`apply_loads` as arrays (the coupling's array path): force [n, 3] (N, through the joint;
+        carried by it) and torque [n, 3] (N m, about the joints; only y acts), rows in
+        `body_names()` order."""
+        torque = np.asarray(torque_n_m, float)
+        if torque.shape != (self.n, 3) or np.asarray(force_n).shape != (self.n, 3):
+            raise ValueError(f"MachineBucketBelt.apply_load_arrays: force and torque must have shape "
+                             f"({self.n}, 3); got {np.asarray(force_n).shape} and {torque.shape}")
+        self._force_com[:] = 0.0
+        self._torque_y[:] = torque[:, 1]
+
     def set_com_loads(self, force_n=None, torque_n_m=None) -> None:
         """Force [N] (n, 3) at the centres of mass and torque [N m] (n, 3) per bucket."""
         self._force_com[:] = 0.0 if force_n is None else np.asarray(force_n, float).reshape(self.n, 3)[:, [0, 2]]
@@ -396,6 +407,12 @@ class MachineBucketBelt:
     def body_states(self) -> dict[str, BodyState]:
         """States now (the arrays are reused by the next step; copy() to keep them)."""
         return self._states
+
+    def body_state_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """States now as arrays in `body_names()` order, at the joints (the reference points):
+        positions [n, 3] (m), quaternions [n, 4], velocities [n, 3] (m/s), angular velocities [n, 3]
+        (rad/s); live arrays, reused by the next step (the coupling's array path)."""
+        return self._pos, self._quat, self._vel, self._angvel
 
     def signals(self) -> dict[str, float]:
         return {"time_s": self.t,

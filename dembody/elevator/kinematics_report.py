@@ -407,15 +407,77 @@ def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, 
 STORED_SPEEDS = (0.53, 1.19, 2.12, 4.22)
 
 
+def plot_bucket_meshes(params: BucketBeltParams, path: str | Path,
+                       bucket_geometry: BucketGeometry | None = VTK_BUCKET_GEOMETRY) -> None:
+    """Side view (x-z) of the bucket meshes as mounted on the belt around the tail and head drums
+    at t = 0 (what `export_vtk` writes as meshes_0000.vtu)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+
+    model = MachineBucketBelt(params)
+    mesh = bucket_body_mesh(bucket_geometry)
+    tri = model.posed_vertices(mesh.vertices)[:, mesh.triangles].reshape(-1, 3, 3)
+    tr = model.trajectory
+    line = tr.point(np.linspace(0.0, tr.length, 800))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.5), constrained_layout=True)
+    r_t = params.pitch_radius_m
+    for ax, zc, title in zip(axes, (0.0, params.axis_distance_m), ("tail drum (boot)", "head drum")):
+        sel = np.abs(tri[:, :, 2].mean(axis=1) - zc) < 0.6
+        ax.add_collection(PolyCollection(tri[sel][:, :, [0, 2]], facecolor="lightsteelblue", edgecolor="k",
+                                         linewidths=0.1))
+        ax.plot(line[:, 0], line[:, 1], "r-", lw=0.8, label=f"belt line r_T = {r_t:g} m")
+        th = np.linspace(0.0, 2 * math.pi, 200)
+        ax.plot((r_t - 0.005) * np.cos(th), zc + (r_t - 0.005) * np.sin(th), "g-", lw=0.8, label="drum")
+        ax.set_xlim(-0.55, 0.55)
+        ax.set_ylim(zc - 0.55, zc + 0.55)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("z [m]")
+        ax.set_title(f"{title}: up-going strand at x = -r_T (openings up), t = 0", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper center", fontsize=8)
+    fig.suptitle(f"{model.n} parametric buckets ({mesh.triangle_count} triangles each) on the belt, "
+                 f"pitch {params.pitch_m:g} m", fontsize=10)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def stored_results(out_dir: str | Path, speeds=STORED_SPEEDS) -> dict:
-    """docs/results/elevator_kinematics: kinematics.json and com_speed_profiles.png at the defaults."""
+    """docs/results/elevator_kinematics: kinematics.json, com_speed_profiles.png (the `speeds`),
+    logger_specific_force.png (all speeds of Table 5-1) and bucket_meshes.png, at the defaults."""
     import subprocess
+
+    from dembody.elevator.buckets import printed_test_elevator_tables
+    from dembody.elevator.speeds import TABLE_5_1_FROUDE_RADIUS_M
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rows, kins = [], []
-    for v in speeds:
+    table = printed_test_elevator_tables()["table_5_1"]["rows"]
+    all_speeds = sorted({float(r[2]) for r in table} | set(speeds))
+    rows, kins, logger_rows, logger_kins = [], [], [], []
+    for v in all_speeds:
         summary, kin = kinematics_summary(BucketBeltParams(belt_speed_m_per_s=v))
+        printed = next((r for r in table if float(r[2]) == v), None)
+        logger_kins.append(kin)
+        logger_rows.append({"belt_speed_m_per_s": v,
+                            "table_5_1_series": printed[0] if printed else None,
+                            "table_5_1_rpm": float(printed[1]) if printed else None,
+                            "table_5_1_froude_squared_printed": printed[3] if printed else None,
+                            "drum_speed_rpm_with_r_T": summary.drum_speed_rpm,
+                            "froude_squared_eq9_r_T": summary.froude_squared,
+                            "froude_squared_with_0_18713_m": summary.froude_squared_table_5_1_radius,
+                            "discharge": summary.discharge,
+                            "logger_y_min_m_per_s2": summary.logger_y_min_m_per_s2,
+                            "logger_y_max_m_per_s2": summary.logger_y_max_m_per_s2,
+                            "logger_z_min_m_per_s2": summary.logger_z_min_m_per_s2,
+                            "logger_z_max_m_per_s2": summary.logger_z_max_m_per_s2,
+                            "logger_z_drum_centripetal_m_per_s2": summary.logger_z_drum_centripetal_m_per_s2})
+        if v not in speeds:
+            continue
         kins.append(kin)
         rows.append({"belt_speed_m_per_s": v, "froude_squared": summary.froude_squared,
                      "discharge": summary.discharge,
@@ -441,13 +503,20 @@ def stored_results(out_dir: str | Path, speeds=STORED_SPEEDS) -> dict:
         "git_commit": commit, "dembody_tree_dirty": dirty,
         "parameters": {"stiffness_n_m_per_rad": p.stiffness_n_m_per_rad,
                        "damping_n_m_s_per_rad": p.damping_n_m_s_per_rad, "bucket_mass_kg": p.bucket_mass_kg,
+                       "bucket_inertia_kg_m2": p.bucket_inertia_kg_m2, "joint_inertia_kg_m2": p.inertia,
                        "com_offset_m": p.com_offset_m, "pitch_radius_m": p.pitch_radius_m,
-                       "axis_distance_m": p.axis_distance_m, "gravity_m_per_s2": p.gravity_m_per_s2},
+                       "axis_distance_m": p.axis_distance_m, "gravity_m_per_s2": p.gravity_m_per_s2,
+                       "bucket": "parametric 125 x 106 - C, 1 mm steel (docs/bucket.md)",
+                       "logger_position_body_m": [0.0, p.com_offset_m],
+                       "table_5_1_froude_radius_m": TABLE_5_1_FROUDE_RADIUS_M},
         "model": "one bucket, one lap from the middle of the down straight, line/arc trajectory, "
                  "revolution_kinematics (exact spring-damper propagator)",
-        "rows": rows, "figure": "com_speed_profiles.png"}
+        "rows": rows, "logger_rows": logger_rows,
+        "figures": ["com_speed_profiles.png", "logger_specific_force.png", "bucket_meshes.png"]}
     (out / "kinematics.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     plot_speed_profiles(kins, out / "com_speed_profiles.png")
+    plot_logger(logger_kins, out / "logger_specific_force.png")
+    plot_bucket_meshes(p, out / "bucket_meshes.png")
     return result
 
 
@@ -460,3 +529,9 @@ if __name__ == "__main__":  # pragma: no cover
               f"max |theta| = {r['max_abs_deviation_deg']:.5f} deg  max beta'' = "
               f"{r['max_bucket_angular_acceleration_rad_per_s2']:.3g} rad/s^2  com speed "
               f"{r['min_com_speed_m_per_s']:.4f} ... {r['max_com_speed_m_per_s']:.4f} m/s")
+    for r in res["logger_rows"]:
+        print(f"v = {r['belt_speed_m_per_s']:5.2f} m/s  N(r_T) = {r['drum_speed_rpm_with_r_T']:.1f} "
+              f"(Table 5-1: {r['table_5_1_rpm']})  Fr^2 r_T {r['froude_squared_eq9_r_T']:.3f}, 0.18713 m "
+              f"{r['froude_squared_with_0_18713_m']:.3f} (print {r['table_5_1_froude_squared_printed']})  "
+              f"logger Y {r['logger_y_min_m_per_s2']:.4g} ... {r['logger_y_max_m_per_s2']:.4g}, Z "
+              f"{r['logger_z_min_m_per_s2']:.4g} ... {r['logger_z_max_m_per_s2']:.4g} m/s^2")

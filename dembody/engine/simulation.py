@@ -20,8 +20,9 @@ import numba
 import numpy as np
 
 from dembody.bodies import RigidBody
-from dembody.engine import kernels, mesh_contact, neighbours
+from dembody.engine import body_poses, kernels, mesh_contact, neighbours
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays
+from dembody.geometry.rotation import quaternions_to_matrices
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
@@ -140,6 +141,7 @@ class Simulation:
         self._mesh_max_overlap = np.zeros(0)
         # Called as hook(sim, t) after the drift to set body states for the new time t (machine models).
         self.body_state_hook = None
+        self._in_hook = False
         # Particles carried by bodies: ids, body index, offset in the body frame [m].
         self._attached_ids = np.zeros(0, np.int64)
         self._attached_body = np.zeros(0, np.int64)
@@ -243,13 +245,93 @@ class Simulation:
         self._body_load_steps = 0
         self._posed = None
         self._tri_grid = None
+        self._array_pose = None      # (indices, positions, quaternions, velocities, omegas, rotations)
+        self._body_reference_local = (np.array([b.reference_point for b in bodies]).reshape(-1, 3)
+                                      if bodies else np.zeros((0, 3)))
         for body in bodies:
             body.apply_motion(self.time)
         self._update_meshes()
 
+    def set_body_states(self, positions, quaternions, velocities, angular_velocities, indices=None,
+                        at_reference_point: bool = False) -> None:
+        """Set pose and twist of many bodies at once (vectorised door for machine models).
+
+        positions [n, 3] (m), quaternions [n, 4] (w, x, y, z; normalised here), velocities [n, 3]
+        (m/s), angular_velocities [n, 3] (rad/s), world frame, for the bodies `indices` [n] (rows of
+        `self.bodies`; default all, in order). at_reference_point: the positions and velocities are
+        those of each body's reference point (as machine models report them, like
+        `RigidBody.set_reference_state`); otherwise of the body origin. The bodies' attributes are
+        set (as views of fresh arrays); the world triangles follow at the step's mesh update in one
+        compiled call (at once when called outside a step)."""
+        nb = len(self.bodies)
+        idx = np.arange(nb) if indices is None else np.asarray(indices, dtype=np.int64).reshape(-1)
+        n = len(idx)
+        if n and (idx.min() < 0 or idx.max() >= nb or len(np.unique(idx)) != n):
+            raise ValueError(f"set_body_states: indices = {idx.tolist()} are invalid; allowed: distinct rows "
+                             f"0 ... {nb - 1} of the simulation's bodies")
+        arrays = []
+        for name, value, width in (("positions", positions, 3), ("quaternions", quaternions, 4),
+                                   ("velocities", velocities, 3), ("angular_velocities", angular_velocities, 3)):
+            a = np.array(value, dtype=float, copy=True)
+            if a.shape != (n, width):
+                raise ValueError(f"set_body_states: {name} has shape {a.shape}; allowed: ({n}, {width}) "
+                                 f"for {n} bodies")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"set_body_states: {name} holds non-finite values; allowed: finite values")
+            arrays.append(a)
+        x, q, v, w = arrays
+        norm = np.linalg.norm(q, axis=1)
+        if np.any(norm <= 0.0):
+            raise ValueError(f"set_body_states: quaternion of body {int(idx[np.argmax(norm <= 0)])} is zero; "
+                             "allowed: non-zero (w, x, y, z)")
+        q /= norm[:, None]
+        rot = quaternions_to_matrices(q)
+        if at_reference_point:
+            offset = np.einsum("nij,nj->ni", rot, self._body_reference_local[idx])
+            x -= offset
+            v -= np.cross(w, offset)
+        bodies = self.bodies
+        for j, k in enumerate(idx.tolist()):
+            b = bodies[k]
+            b.position, b.quaternion, b.velocity, b.angular_velocity = x[j], q[j], v[j], w[j]
+        self._array_pose = (idx, x, q, v, w, rot)
+        if not self._in_hook:
+            self._update_meshes()
+
+    def _update_meshes_from_arrays(self, pending) -> None:
+        """`_update_meshes` after `set_body_states`: the array rows directly, other bodies as usual."""
+        idx, x, q, v, w, rot = pending
+        nb = len(self.bodies)
+        poses = np.empty((nb, 7))
+        rot_all = np.empty((nb, 3, 3))
+        arrays = self._body_arrays
+        if len(idx) < nb:
+            others = np.setdiff1d(np.arange(nb), idx)
+            for k in others.tolist():
+                b = self.bodies[k]
+                poses[k, :3], poses[k, 3:] = b.position, b.quaternion
+                arrays[1, k], arrays[2, k] = b.velocity, b.angular_velocity
+                rot_all[k] = b.rotation
+        poses[idx, :3], poses[idx, 3:] = x, q
+        arrays[1, idx], arrays[2, idx] = v, w
+        rot_all[idx] = rot
+        arrays[0] = poses[:, :3]
+        arrays[3] = poses[:, :3] + np.einsum("nij,nj->ni", rot_all, self._body_reference_local)
+        moved = np.ones(nb, np.bool_) if self._posed is None else np.any(poses != self._posed, axis=1)
+        if not moved.any() and self._tri_grid is not None:
+            return
+        if len(self._tri_local):
+            body_poses.pose_triangles(self._tri_local, self._tri_body, moved, rot_all, poses[:, :3], self._tri_world)
+        self._posed = poses
+        self._tri_grid = None
+
     def _update_meshes(self) -> None:
         """World triangles and body arrays from the bodies' current poses; regrid when any moved."""
         if not self.bodies:
+            return
+        pending, self._array_pose = self._array_pose, None
+        if pending is not None:
+            self._update_meshes_from_arrays(pending)
             return
         poses = np.array([np.r_[b.position, b.quaternion] for b in self.bodies])
         moved = self._posed is None or not np.array_equal(poses, self._posed)
@@ -326,6 +408,11 @@ class Simulation:
             f = p.force[r] - p.mass[r] * self.gravity
             b.force = b.force + f
             b.torque = b.torque + np.cross(p.position[r] - b.reference_point_world(), f) + p.torque[r]
+
+    def body_load_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """Contact loads of all bodies from the last evaluation: force [B, 3] (N) and torque [B, 3]
+        (N m, about each body's reference point), rows as `self.bodies` (live arrays: copy to keep)."""
+        return self._body_force, self._body_torque
 
     def take_mean_body_loads(self) -> np.ndarray:
         """Mean force [N] and torque [N m] of each body [B, 6] over the steps since the last call."""
@@ -557,7 +644,11 @@ class Simulation:
                 for body in self.bodies:
                     body.apply_motion(self.time)
                 if self.body_state_hook is not None:
-                    self.body_state_hook(self, self.time)
+                    self._in_hook = True
+                    try:
+                        self.body_state_hook(self, self.time)
+                    finally:
+                        self._in_hook = False
                 self._update_meshes()
                 self._move_attached()
             for ins in self.insertions:

@@ -1,0 +1,33 @@
+"""Vectorised re-posing of body triangles (the array door `Simulation.set_body_states`).
+
+One compiled loop over all triangles of the bodies that moved: world = R_b local + x_b. Serial on
+purpose: 45,568 triangles (89 buckets) take about 0.9 ms on one thread here, and on this shared
+2-core machine a parallel loop cost 20 ms per call when the other core was busy.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def pose_triangles(tri_local, tri_body, moved, rotation, position, out):
+    """out[t] = rotation[b] @ tri_local[t] + position[b] for every triangle t of a moved body b.
+
+    tri_local, out [T, 3, 3] (m); tri_body [T] body index; moved [B] bool; rotation [B, 3, 3]
+    body-to-world; position [B, 3] (m)."""
+    for t in range(tri_local.shape[0]):
+        b = tri_body[t]
+        if not moved[b]:
+            continue
+        for k in range(3):
+            x, y, z = tri_local[t, k, 0], tri_local[t, k, 1], tri_local[t, k, 2]
+            for i in range(3):
+                out[t, k, i] = rotation[b, i, 0] * x + rotation[b, i, 1] * y + rotation[b, i, 2] * z + position[b, i]
+
+
+def warm_up() -> None:
+    """Compile (or load) the kernel on a tiny input."""
+    tri = np.zeros((1, 3, 3))
+    pose_triangles(tri, np.zeros(1, np.int64), np.ones(1, np.bool_), np.eye(3)[None], np.zeros((1, 3)), tri.copy())

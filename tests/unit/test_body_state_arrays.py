@@ -1,0 +1,106 @@
+"""The vectorised body-state door: `Simulation.set_body_states` and the coupling's array path."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from dembody.bodies import RigidBody
+from dembody.engine.simulation import ContactSettings, Simulation
+from dembody.geometry.mesh import box
+from dembody.geometry.rotation import quaternion_to_matrix
+from dembody.materials import MaterialTable, preset
+
+
+def _sim(n_bodies=4):
+    table = MaterialTable()
+    table.add(preset("steel"), "steel")
+    table.add(preset("pvc"), "pvc")
+    bodies = [RigidBody(f"b{k}", meshes=[box((0.1, 0.05, 0.02))], reference_point=[0.01 * k, 0.02, -0.03])
+              for k in range(n_bodies)]
+    return Simulation(table, ContactSettings(), domain=((-2, -2, -2), (2, 2, 2)), bodies=bodies)
+
+
+def _random_states(n, seed=1):
+    rng = np.random.default_rng(seed)
+    return (rng.normal(size=(n, 3)), rng.normal(size=(n, 4)), rng.normal(size=(n, 3)), rng.normal(size=(n, 3)))
+
+
+@pytest.mark.parametrize("at_ref", [False, True])
+def test_set_body_states_matches_the_per_body_door(at_ref):
+    """Same poses, twists, reference points and world triangles as RigidBody.set_state /
+    set_reference_state body by body (to round-off, 1e-14 m)."""
+    a, b = _sim(), _sim()
+    x, q, v, w = _random_states(4)
+    a.set_body_states(x, q, v, w, at_reference_point=at_ref)
+    for k, body in enumerate(b.bodies):
+        (body.set_reference_state if at_ref else body.set_state)(x[k], q[k], v[k], w[k])
+    b._update_meshes()
+    for ba, bb in zip(a.bodies, b.bodies):
+        for attr in ("position", "quaternion", "velocity", "angular_velocity"):
+            assert np.allclose(getattr(ba, attr), getattr(bb, attr), rtol=0, atol=1e-14), attr
+        assert np.allclose(ba.reference_point_world(), bb.reference_point_world(), atol=1e-14)
+    assert np.allclose(a._tri_world, b._tri_world, rtol=0, atol=1e-14)
+    assert np.allclose(a._body_arrays, b._body_arrays, rtol=0, atol=1e-14)
+    k = 2
+    expected = a.bodies[k].meshes[0].vertices[a.bodies[k].meshes[0].triangles] @ quaternion_to_matrix(q[k]).T
+    assert np.allclose(a._tri_world[a._body_rows[k]], expected + a.bodies[k].position, atol=1e-14)
+
+
+def test_set_body_states_subset_keeps_the_others():
+    s = _sim()
+    before = s._tri_world.copy()
+    x, q, v, w = _random_states(2, seed=3)
+    s.set_body_states(x, q, v, w, indices=[3, 1])
+    assert np.allclose(s.bodies[3].position, x[0]) and np.allclose(s.bodies[1].position, x[1])
+    for k in (0, 2):
+        assert np.array_equal(s._tri_world[s._body_rows[k]], before[s._body_rows[k]])
+        assert np.array_equal(s.bodies[k].position, np.zeros(3))
+
+
+@pytest.mark.parametrize("kwargs, fragment", [
+    (dict(indices=[0, 0, 1, 2]), "distinct rows 0 ... 3"),
+    (dict(indices=[0, 1, 2, 7]), "distinct rows 0 ... 3"),
+])
+def test_set_body_states_bad_indices(kwargs, fragment):
+    x, q, v, w = _random_states(4)
+    with pytest.raises(ValueError, match=fragment):
+        _sim().set_body_states(x, q, v, w, **kwargs)
+
+
+def test_set_body_states_bad_arrays():
+    s = _sim()
+    x, q, v, w = _random_states(4)
+    with pytest.raises(ValueError, match=r"positions has shape \(3, 3\); allowed: \(4, 3\)"):
+        s.set_body_states(x[:3], q, v, w)
+    q0 = q.copy()
+    q0[2] = 0.0
+    with pytest.raises(ValueError, match="quaternion of body 2 is zero"):
+        s.set_body_states(x, q0, v, w)
+    x[1, 1] = np.nan
+    with pytest.raises(ValueError, match="positions holds non-finite values"):
+        s.set_body_states(x, q, v, w)
+
+
+def test_coupled_elevator_array_path_equals_dict_path():
+    """89 bucket bodies on MachineBucketBelt with PVC spheres in ten buckets: the array path
+    (body_state_arrays / set_body_states / apply_load_arrays) and the dict path give the same
+    particles, bucket angles and body loads (to round-off) over 150 steps with bucket contacts."""
+    from dembody.elevator.coupled_belt import belt_simulation
+
+    warnings.simplefilter("ignore")
+    runs = []
+    for arrays in (True, False):
+        cs, machine = belt_simulation(loaded_buckets=range(10, 14), use_arrays=arrays)
+        assert cs.use_arrays == arrays
+        cs.step(150)
+        runs.append((cs.sim.particles.position.copy(), machine.theta.copy(), cs.sim.take_mean_body_loads(),
+                     cs.sim._tri_world.copy()))
+    (xa, ta, fa, tra), (xd, td, fd, trd) = runs
+    assert np.abs(fa[10:14, :3]).max() > 1e-3          # the spheres pushed their buckets (mean force, N)
+    assert np.allclose(xa, xd, rtol=0, atol=1e-12)
+    assert np.allclose(ta, td, rtol=0, atol=1e-15)
+    assert np.allclose(fa, fd, rtol=1e-9, atol=1e-12)
+    assert np.allclose(tra, trd, rtol=0, atol=1e-13)
