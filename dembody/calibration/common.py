@@ -58,3 +58,27 @@ class BulkParameters:
         table.overrides[frozenset({"pvc", "steel"})] = PairOverride(
             friction=self.wall_friction, rolling_friction=wall_mu_r, restitution=self.restitution)
         return table
+
+
+def check_diameters(min_diameter: float, max_diameter: float) -> None:
+    """Refuse a size range that is not 0 < min_diameter <= max_diameter [m]."""
+    if not max_diameter >= min_diameter > 0:
+        raise ValueError(f"min_diameter = {min_diameter}, max_diameter = {max_diameter} are invalid; "
+                         "allowed: 0 < min_diameter <= max_diameter [m]")
+
+
+def mode_config(modes: dict, mode: str, changes: dict):
+    """The preset config of `mode` from `modes` with fields changed (dataclasses.replace)."""
+    from dataclasses import replace
+
+    if mode not in modes:
+        raise ValueError(f"mode = {mode!r} is unknown; allowed: {', '.join(modes)}")
+    return replace(modes[mode], **changes)
+
+
+def max_speed(sim) -> float:
+    """Largest particle speed [m/s] of a simulation."""
+    import numpy as np
+
+    v = sim.particles.velocity[: sim.particles.count]
+    return float(np.sqrt((v * v).sum(axis=1)).max(initial=0.0))

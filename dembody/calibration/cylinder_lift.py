@@ -16,13 +16,13 @@ from __future__ import annotations
 import json
 import math
 import time as _time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import BulkParameters
+from dembody.calibration.common import BulkParameters, check_diameters, max_speed, mode_config
 from dembody.calibration.heap import HeapFit, heap_angle
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
@@ -59,9 +59,7 @@ class CylinderLiftConfig:
     seed: int = 1
 
     def __post_init__(self) -> None:
-        if not self.max_diameter >= self.min_diameter > 0:
-            raise ValueError(f"min_diameter = {self.min_diameter}, max_diameter = {self.max_diameter} are invalid; "
-                             "allowed: 0 < min_diameter <= max_diameter [m]")
+        check_diameters(self.min_diameter, self.max_diameter)
         if not self.cylinder_diameter >= MIN_CYLINDER_DIAMETERS * self.max_diameter * (1 - 1e-9):
             raise ValueError(f"cylinder_diameter = {self.cylinder_diameter} m is invalid; allowed: at least "
                              f"{MIN_CYLINDER_DIAMETERS:g} particle diameters, i.e. >= "
@@ -87,9 +85,7 @@ MODES: dict[str, CylinderLiftConfig] = {
 
 def config_for(mode: str, **changes) -> CylinderLiftConfig:
     """The preset of `mode` ('quick', 'reduced', 'full') with fields changed."""
-    if mode not in MODES:
-        raise ValueError(f"mode = {mode!r} is unknown; allowed: {', '.join(MODES)}")
-    return replace(MODES[mode], **changes)
+    return mode_config(MODES, mode, changes)
 
 
 @dataclass
@@ -165,11 +161,6 @@ def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> t
     return sim, motion
 
 
-def _max_speed(sim: Simulation) -> float:
-    v = sim.particles.velocity
-    return float(np.sqrt((v * v).sum(axis=1)).max(initial=0.0))
-
-
 def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: float, chunk: float,
                     progress: Callable[[str, float], None] | None, phase: str) -> None:
     t0 = sim.time
@@ -178,7 +169,7 @@ def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: floa
         sim.step(steps)
         if progress:
             progress(phase, sim.time)
-        if sim.time - t0 >= minimum and _max_speed(sim) < speed:
+        if sim.time - t0 >= minimum and max_speed(sim) < speed:
             return
 
 

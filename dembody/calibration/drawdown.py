@@ -20,13 +20,13 @@ from __future__ import annotations
 import json
 import math
 import time as _time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import BulkParameters
+from dembody.calibration.common import BulkParameters, check_diameters, max_speed, mode_config
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.engine.walls import WallMotion, WallPlane, WallRectangle
@@ -58,9 +58,7 @@ class DrawdownConfig:
     seed: int = 1
 
     def __post_init__(self) -> None:
-        if not self.max_diameter >= self.min_diameter > 0:
-            raise ValueError(f"min_diameter = {self.min_diameter}, max_diameter = {self.max_diameter} are invalid; "
-                             "allowed: 0 < min_diameter <= max_diameter [m]")
+        check_diameters(self.min_diameter, self.max_diameter)
         for name in ("upper_width", "depth", "fill_height", "orifice", "lower_width", "gap"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)} is invalid; allowed: > 0 m")
@@ -88,9 +86,7 @@ MODES: dict[str, DrawdownConfig] = {
 
 def config_for(mode: str, **changes) -> DrawdownConfig:
     """The preset of `mode` ('quick', 'full') with fields changed."""
-    if mode not in MODES:
-        raise ValueError(f"mode = {mode!r} is unknown; allowed: {', '.join(MODES)}")
-    return replace(MODES[mode], **changes)
+    return mode_config(MODES, mode, changes)
 
 
 @dataclass
@@ -177,11 +173,6 @@ def build_drawdown(params: BulkParameters, config: DrawdownConfig) -> tuple[Simu
     return sim, shutter, z_u
 
 
-def _max_speed(sim: Simulation) -> float:
-    v = sim.particles.velocity
-    return float(np.sqrt((v * v).sum(axis=1)).max(initial=0.0))
-
-
 def _upper_mass(sim: Simulation, z_u: float) -> float:
     p = sim.particles
     return float(p.mass[p.position[:, 2] > z_u].sum())
@@ -224,7 +215,7 @@ def run_drawdown(params: BulkParameters | None = None, mode: str = "quick", conf
         sim.step(chunk)
         if progress:
             progress("settle", sim.time)
-        if sim.time - t0 >= c.settle_min and _max_speed(sim) < c.rest_speed:
+        if sim.time - t0 >= c.settle_min and max_speed(sim) < c.rest_speed:
             break
     m0 = _upper_mass(sim, z_u)
     shutter.start = sim.time
@@ -238,7 +229,7 @@ def run_drawdown(params: BulkParameters | None = None, mode: str = "quick", conf
         history.append((sim.time - t_open, _upper_mass(sim, z_u)))
         if progress and len(history) % 10 == 0:
             progress("flow", sim.time)
-        if sim.time - t_open > 0.2 and _max_speed(sim) < c.rest_speed:
+        if sim.time - t_open > 0.2 and max_speed(sim) < c.rest_speed:
             still += c.sample_interval
             if still >= 0.1:
                 break

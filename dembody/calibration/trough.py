@@ -19,14 +19,14 @@ from __future__ import annotations
 import json
 import math
 import time as _time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from dembody.bodies import RigidBody
-from dembody.calibration.common import BulkParameters
+from dembody.calibration.common import BulkParameters, check_diameters, mode_config
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
@@ -54,9 +54,7 @@ class TroughConfig:
     seed: int = 1
 
     def __post_init__(self) -> None:
-        if not self.max_diameter >= self.min_diameter > 0:
-            raise ValueError(f"min_diameter = {self.min_diameter}, max_diameter = {self.max_diameter} are invalid; "
-                             "allowed: 0 < min_diameter <= max_diameter [m]")
+        check_diameters(self.min_diameter, self.max_diameter)
         if not (6 * self.max_diameter <= self.width < OUTER_RADIUS):
             raise ValueError(f"width = {self.width} m is invalid; allowed: {6 * self.max_diameter:.4g} ... "
                              f"{OUTER_RADIUS} m (at least 6 particle diameters)")
@@ -78,9 +76,7 @@ MODES: dict[str, TroughConfig] = {
 
 def config_for(mode: str, **changes) -> TroughConfig:
     """The preset of `mode` ('quick', 'full') with fields changed."""
-    if mode not in MODES:
-        raise ValueError(f"mode = {mode!r} is unknown; allowed: {', '.join(MODES)}")
-    return replace(MODES[mode], **changes)
+    return mode_config(MODES, mode, changes)
 
 
 @dataclass
