@@ -169,6 +169,21 @@ def bucket_body_mesh(geometry: BucketGeometry | None = None, name: str = "bucket
     return bucket_mesh(geometry or BucketGeometry(), name=name).transformed(BUCKET_TO_BODY, name=name)
 
 
+def check_bucket_fit(params: "BucketBeltParams", geometry: BucketGeometry | None = None) -> None:
+    """Refuse a bucket geometry that does not fit the belt (ValueError naming field, value, range).
+
+    Along the belt a bucket reaches mount_height behind its joint and h - mount_height ahead, so on
+    the straights neighbours collide when h >= pitch. On a drum the flat back plates, tangent at
+    joints an angle l_T / r_T apart, cross at r_T tan(l_T / (2 r_T)) >= l_T / 2 from each joint; they
+    touch only if both neighbours reach that point, which needs h >= 2 r_T tan(...) >= l_T: implied
+    by the straight check (and the buckets fan out on the outside of the drum).
+    """
+    g = geometry or BucketGeometry()
+    if g.height_m >= params.pitch_m:
+        raise _range_error("bucket height_m", g.height_m,
+                           f"< pitch_m = {params.pitch_m:g} m (neighbouring buckets would overlap on the straights)")
+
+
 class _Propagator:
     """Exact solution operator of J x'' + d x' + k x = M (M constant) over a time h."""
 
@@ -267,6 +282,8 @@ class MachineBucketBelt:
         joint, as `apply_loads` expects."""
         from dembody.bodies import RigidBody
 
+        if mesh is None:
+            check_bucket_fit(self.params, geometry)
         m = mesh if mesh is not None else bucket_body_mesh(geometry)
         bodies = []
         for k, name in enumerate(self._names):

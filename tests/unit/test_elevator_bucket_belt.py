@@ -329,3 +329,15 @@ def test_bucket_bodies_carry_the_parametric_mesh_on_the_belt():
     assert rim - world[:, 2].min() == pytest.approx(BucketGeometry().height_m, abs=1e-9)
     assert water_fill_volume(BucketGeometry()) > 0
     assert np.allclose(m.posed_vertices(mesh.vertices)[k], world, atol=1e-12)
+
+
+def test_bucket_that_does_not_fit_the_belt_is_refused():
+    """A bucket taller than the pitch: neighbours would overlap on the straights (on the drums they
+    fan out; see check_bucket_fit): a clear error before any run. The default (h = 0.100 m,
+    pitch 0.138 m) fits."""
+    from dembody.elevator.bucket_belt import check_bucket_fit
+    from dembody.geometry.bucket import BucketGeometry
+
+    check_bucket_fit(BucketBeltParams())
+    with pytest.raises(ValueError, match=r"bucket height_m = 0.15 .*< pitch_m = 0.138 m"):
+        MachineBucketBelt().bucket_bodies(BucketGeometry(height_m=0.15, front_angle_deg=15.0))
