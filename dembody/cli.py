@@ -13,6 +13,7 @@ from dembody.calibration.cli import app as calibrate_app
 from dembody.elevator.cli import app as elevator_app
 from dembody.fmi.cli import app as fmu_app
 from dembody.geometry.bucket_cli import bucket_command
+from dembody.rig.cli import rig_command
 from dembody.verify_cli import app as verify_app
 
 app = typer.Typer(help="dembody: coupled DEM and multibody simulation of bulk-handling machines.",
@@ -21,6 +22,7 @@ app.add_typer(elevator_app, name="elevator")
 app.add_typer(verify_app, name="verify")
 app.add_typer(fmu_app, name="fmu")
 app.command("bucket")(bucket_command)
+app.command("rig")(rig_command)
 app.add_typer(calibrate_app, name="calibrate")
 
 

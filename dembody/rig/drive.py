@@ -7,12 +7,15 @@ from `dembody/fmi/sources/motor_rotor.c` (`rig_machine(..., kind="fmu")`).
 
 The text does not give the inverter ramp, the inertias or the friction (they were fitted to series I);
 our choices (docs/rig.md):
-- the inverter ramps at a fixed rate, `ramp_rate` = 50 Hz/s (0 -> 50 Hz in 1 s), so a run at f Hz
-  ramps for f / 50 s. A fixed rate (not a fixed time) is how inverter ramps are set, and it keeps the
-  acceleration term of the peak power proportional to f, as series I shows;
-- friction is Coulomb (torque independent of speed, so the no-load power grows linearly with f, as
-  Fig. 4-23 shows), fitted by `fit_no_load_friction` so that the peak power at 50 Hz is 400 W;
-- the inertia of the cross side comes from the geometry (`dembody.rig.geometry`), plus the belt pulleys.
+- the inertia of the cross side comes from the geometry (`dembody.rig.geometry`), plus the belt pulleys;
+- bearing and belt friction is Coulomb (a torque independent of speed, so the no-load power grows
+  linearly with f as Fig. 4-23 shows), 1 N m at the cross (assumed: about 8 % of the motor's rated
+  torque at the motor shaft, 33 W at 50 Hz);
+- the inverter ramps at a fixed rate (how inverter ramps are set; it keeps the acceleration power at
+  the end of the ramp proportional to f, so the peak power is linear in f), fitted by `fit_no_load`
+  so that the no-load peak power at 50 Hz is 400 W: 180.7 Hz/s (0 -> 50 Hz in 0.28 s).
+The other reading (all of the 400 W as friction: 9.585 N m at a 50 Hz/s ramp) leaves the motor
+0.7 N m of starting torque above friction and the scooping bucket stalls; docs/rig.md compares both.
 """
 
 from __future__ import annotations
@@ -42,9 +45,9 @@ def fmu_variable_map(center=(0.0, 0.0, 0.0)) -> dict:
                                               "angular_velocity_y": "omega"}}},
             "signals": ["motor_torque", "motor_speed", "power", "frequency"]}
 
-# Fitted with `fit_no_load_friction(RigDrive(coulomb_friction=0), 400 W)` on the default geometry
+# Fitted with `fit_no_load(RigDrive(), 400 W, parameter="ramp_rate")` on the default geometry and friction
 # (docs/rig.md shows the fit); a test re-fits and checks this value.
-FITTED_COULOMB_FRICTION = 9.865
+FITTED_RAMP_RATE = 180.72
 
 
 @dataclass(frozen=True)
@@ -60,13 +63,13 @@ class RigDrive:
 
     motor: MotorKloss = field(default_factory=MotorKloss)
     ratio: float = 4.8
-    cross_inertia: float = 0.0632
-    motor_pulley_inertia: float = 1.0e-4
-    cross_pulley_inertia: float = 1.44e-2
-    coulomb_friction: float = FITTED_COULOMB_FRICTION
+    cross_inertia: float = 0.0722   # RigGeometry().cross_inertia(): steel cross + 1 mm bucket (a test checks)
+    motor_pulley_inertia: float = 1.0e-4   # 50 mm, 0.3 kg pulley
+    cross_pulley_inertia: float = 1.44e-2  # 240 mm, 2 kg pulley: 0.5 m r^2
+    coulomb_friction: float = 1.0
     viscous_friction: float = 0.0
     friction_speed: float = 0.05
-    ramp_rate: float = 50.0
+    ramp_rate: float = FITTED_RAMP_RATE
     eccentric_mass: float = 0.0
     eccentric_radius: float = 0.129
     breakdown_scaling: str = "constant"
@@ -92,9 +95,9 @@ class RigDrive:
         reflected through the belt (i^2 J)."""
         return self.cross_inertia + self.cross_pulley_inertia + self.ratio ** 2 * self.motor_pulley_inertia
 
-    def ramp(self, frequency: float) -> FrequencyRamp:
-        """The inverter ramp 0 -> `frequency` [Hz] at `ramp_rate`."""
-        return FrequencyRamp(f_end=frequency, ramp_time=frequency / self.ramp_rate)
+    def ramp(self, frequency: float, t_start: float = 0.0) -> FrequencyRamp:
+        """The inverter ramp 0 -> `frequency` [Hz] at `ramp_rate`, starting at `t_start` [s]."""
+        return FrequencyRamp(f_end=frequency, ramp_time=frequency / self.ramp_rate, t_start=t_start)
 
     def synchronous_cross_speed(self, frequency: float) -> float:
         """Cross speed [rad/s] at the field speed: 2 pi f / (p i) (Eq. 133 through the belt)."""
@@ -141,14 +144,15 @@ def check_frequency(frequency: float, allow_above_rated: bool = False) -> float:
 
 
 def rig_machine(drive: RigDrive, frequency: float, kind: str = "builtin", center=(0.0, 0.0, 0.0),
-                fmu_dir: Path | str | None = None, eccentric_phase: float = 0.0, theta0: float = 0.0):
+                fmu_dir: Path | str | None = None, eccentric_phase: float = 0.0, theta0: float = 0.0,
+                t_start: float = 0.0):
     """The rig drive as a machine model for body `cross` turning about +y through `center` [m] from the
     angle `theta0` [rad]: `kind` 'builtin' (MachineMotorRotor) or 'fmu' (the motor_rotor FMU built from
     its C source into `fmu_dir`, co-simulation, same parameters). The eccentric mass hangs straight
-    down at theta = -eccentric_phase."""
+    down at theta = -eccentric_phase. The inverter ramp starts at `t_start` [s]."""
     if kind not in MACHINE_KINDS:
         raise ValueError(f"rig: machine = {kind!r} is unknown; allowed: {', '.join(MACHINE_KINDS)}")
-    ramp = drive.ramp(frequency)
+    ramp = drive.ramp(frequency, t_start)
     if kind == "builtin":
         return MachineMotorRotor(motor=drive.motor, ramp=ramp, ratio=drive.ratio, rotor_inertia=drive.rotor_inertia,
                                  viscous_friction=drive.viscous_friction, coulomb_friction=drive.coulomb_friction,
@@ -213,9 +217,9 @@ class DriveRun:
         """True when the cross made at least one full revolution."""
         return bool(np.max(np.abs(self.angle_rad)) >= 2.0 * math.pi)
 
-    def as_dict(self) -> dict:
-        """Plain lists for JSON."""
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+    def as_dict(self, stride: int = 1) -> dict:
+        """Plain lists for JSON (every `stride`-th sample)."""
+        return {k: (v[::stride].tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
 
 
 def run_drive(drive: RigDrive, frequency: float, duration: float, kind: str = "builtin", dt: float = 1e-3,
@@ -249,16 +253,20 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def fit_no_load_friction(drive: RigDrive, target_peak_power: float = 400.0, frequency: float = 50.0,
-                         duration: float | None = None) -> float:
-    """Coulomb friction [N m] at the cross that makes the no-load peak power at `frequency` [Hz] equal
-    `target_peak_power` [W] (series I: about 400 W at 50 Hz), by bisection on `run_drive`."""
-    duration = duration if duration is not None else frequency / drive.ramp_rate + 2.0
-    lo, hi = 0.0, drive.ratio * drive.motor.breakdown_torque * 0.95
+def fit_no_load(drive: RigDrive, target_peak_power: float = 400.0, frequency: float = 50.0,
+                parameter: str = "ramp_rate") -> float:
+    """Value of `parameter` ('ramp_rate' [Hz/s] or 'coulomb_friction' [N m]) that makes the no-load peak
+    power at `frequency` [Hz] equal `target_peak_power` [W] (series I: about 400 W at 50 Hz), by
+    bisection on `run_drive` (the peak power grows with either)."""
+    bounds = {"ramp_rate": (1.0, 2000.0), "coulomb_friction": (0.0, drive.ratio * drive.motor.breakdown_torque * 0.95)}
+    if parameter not in bounds:
+        raise ValueError(f"rig fit: parameter = {parameter!r} is unknown; allowed: {', '.join(bounds)}")
+    lo, hi = bounds[parameter]
     for _ in range(40):
         mid = 0.5 * (lo + hi)
+        d = replace(drive, **{parameter: mid})
         try:
-            p = run_drive(replace(drive, coulomb_friction=mid), frequency, duration, dt=2e-3).peak_power
+            p = run_drive(d, frequency, frequency / d.ramp_rate + 1.0, dt=1e-3).peak_power
         except FloatingPointError:
             p = math.inf
         if p > target_peak_power:

@@ -1,0 +1,250 @@
+"""The rig's test series (thesis section 4.4.3.3-4.4.3.5): runs, stored results, plots, tables.
+
+Series I: no load, 5 ... 50 Hz; series II: 4 kg at 0.129 m, 5 ... 35 Hz (5 Hz to show whether it
+starts); series III: the bucket scooping PVC (coupled DEM), 5, 10, 15 Hz. Each run lasts the ramp
+plus at least three revolutions.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from dembody.io.files import atomic_write_text
+from dembody.rig.drive import DriveRun, RigDrive, check_frequency, run_drive
+from dembody.rig.geometry import RigGeometry
+from dembody.rig.scoop import QUICK_SETTINGS, ScoopRun, ScoopSettings, make_bed, run_scoop
+
+SERIES = ("I", "II", "III")
+SERIES_FREQUENCIES = {"I": [5.0 * k for k in range(1, 11)], "II": [5.0 * k for k in range(1, 8)],
+                      "III": [5.0, 10.0, 15.0]}
+ECCENTRIC_MASS = 4.0  # kg, series II
+
+
+def check_series(series: str) -> str:
+    """'I', 'II' or 'III' (case-insensitive)."""
+    s = str(series).upper()
+    if s not in SERIES:
+        raise ValueError(f"rig: series = {series!r} is unknown; allowed: I, II, III")
+    return s
+
+
+def drive_for(series: str, drive: RigDrive | None = None) -> RigDrive:
+    """The drive of a series: series II adds the 4 kg eccentric mass."""
+    drive = drive or RigDrive()
+    return replace(drive, eccentric_mass=ECCENTRIC_MASS) if series == "II" else drive
+
+
+def drive_duration(drive: RigDrive, frequency: float, revolutions: float = 3.0) -> float:
+    """Ramp time plus `revolutions` at the steady no-load speed, plus 0.5 s [s]."""
+    return frequency / drive.ramp_rate + revolutions * 2.0 * math.pi / drive.steady_cross_speed(frequency) + 0.5
+
+
+def run_drive_series(series: str, frequency: float, drive: RigDrive | None = None, machine: str = "builtin",
+                     revolutions: float = 3.0, dt: float = 1e-3, allow_above_rated: bool = False) -> DriveRun:
+    """One run of series I or II at `frequency` [Hz]."""
+    series = check_series(series)
+    if series == "III":
+        raise ValueError("rig: series III is coupled with the bulk; use run_scoop")
+    frequency = check_frequency(frequency, allow_above_rated)
+    d = drive_for(series, drive)
+    return run_drive(d, frequency, drive_duration(d, frequency, revolutions), machine, dt=dt)
+
+
+def drive_summary(run: DriveRun, series: str) -> dict:
+    """Peak power [W], steady speed [rpm] (mean of the last revolution), and whether the cross turned."""
+    t = run.t
+    speed = run.cross_speed_rpm
+    w = float(np.mean(speed[t > t[-1] - 0.5])) if run.started else 0.0
+    period = 60.0 / w if w > 0 else math.nan
+    last = t > t[-1] - period if w > 0 else t > t[-1] - 0.5
+    return {"series": series, "frequency_Hz": run.frequency, "peak_power_W": run.peak_power,
+            "started": run.started, "steady_speed_rpm": float(np.mean(speed[last])),
+            "steady_power_W": float(np.mean(run.power_W[last])),
+            "power_swing_W": float(np.ptp(run.power_W[last])) if w > 0 else 0.0,
+            "revolutions": float(run.angle_rad[-1] / (2.0 * math.pi))}
+
+
+def _plot_curves(runs: list, title: str, path: Path, with_speed: bool = True) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2 if with_speed else 1, 1, figsize=(8, 6.5 if with_speed else 4), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    cmap = plt.get_cmap("viridis")
+    for k, r in enumerate(runs):
+        c = cmap(k / max(1, len(runs) - 1))
+        axes[0].plot(r.t, r.power_W, color=c, lw=1.0, label=f"{r.frequency:g} Hz")
+        if with_speed:
+            axes[1].plot(r.t, r.cross_speed_rpm, color=c, lw=1.0)
+    axes[0].set_ylabel("motor power M w [W]")
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=7, ncol=5)
+    axes[0].grid(alpha=0.3)
+    if with_speed:
+        axes[1].set_ylabel("cross speed [rpm]")
+        axes[1].grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_scoop(run: ScoopRun, path: Path) -> Path:
+    """Speed, power, bucket torque and bucket fill over time of one series-III run (Fig. 4-31/4-32)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    ax[0].plot(run.t, run.cross_speed_rpm, lw=1.0)
+    ax[0].set_ylabel("cross speed [rpm]")
+    ax[1].plot(run.t, run.power_W, lw=1.0, color="C3")
+    ax[1].set_ylabel("motor power [W]")
+    ax[2].plot(run.t, run.bucket_torque_N_m, lw=0.8, color="C2")
+    ax[2].set_ylabel("torque of the bulk\non the cross [N m]")
+    ax[3].plot(run.t, run.bucket_fill_kg, lw=1.0, color="C1")
+    ax[3].set_ylabel("bulk in the bucket [kg]")
+    ax[3].set_xlabel("time since drive start [s]")
+    for e in run.scoops:
+        for a in ax:
+            a.axvline(e["time_leaving_s"], color="0.6", lw=0.6, ls="--")
+    for a in ax:
+        a.grid(alpha=0.3)
+    ax[0].set_title(f"series III, {run.frequency:g} Hz ({run.machine} machine), {run.particles} particles "
+                    f"(PVC x {run.particle_scale:g}), {run.bed_mass:.1f} kg bed")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None) -> Path:
+    """Section views through the middle of the bin at the snapshot angles, particles colored by speed
+    0 ... 2 m/s (the thesis' Fig. 4-30)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    geometry = geometry or RigGeometry()
+    snaps = run.snapshots
+    n = max(1, len(snaps))
+    cols = min(3, n)
+    rows = int(math.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.9 * rows + 0.6), squeeze=False)
+    hw = 0.5 * geometry.bin_width
+    mappable = None
+    for k, s in enumerate(snaps):
+        a = axes[k // cols][k % cols]
+        circles = [Circle((x, z), r) for x, z, r in zip(s["x"], s["z"], s["r"])]
+        pc = PatchCollection(circles, cmap="jet", linewidths=0)
+        pc.set_array(np.asarray(s["speed"]))
+        pc.set_clim(0.0, 2.0)
+        a.add_collection(pc)
+        mappable = pc
+        a.plot(s["bucket_x"], s["bucket_z"], color="k", lw=1.5)
+        a.plot([-hw, -hw, hw, hw], [0.35, 0.0, 0.0, 0.35], color="0.3", lw=1.0)
+        a.set_xlim(-hw, hw)
+        a.set_ylim(-0.01, 0.35)
+        a.set_aspect("equal")
+        a.set_title(f"{s['angle_deg']:+.0f} deg from the bottom, t = {s['time']:.2f} s", fontsize=8)
+        a.tick_params(labelsize=7)
+    for k in range(len(snaps), rows * cols):
+        axes[k // cols][k % cols].axis("off")
+    if mappable is not None:
+        fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.8, label="particle speed [m/s]")
+    fig.suptitle(f"series III, {run.frequency:g} Hz: section |y| < 30 mm through the bucket", fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def peak_power_table(summaries: list[dict]) -> str:
+    """Markdown table of peak power per frequency for series I and II (Table 4-7's analogue)."""
+    freqs = sorted({s["frequency_Hz"] for s in summaries})
+    by = {(s["series"], s["frequency_Hz"]): s for s in summaries}
+    lines = ["| f [Hz] | series I peak [W] | series II peak [W] | series II starts |", "| --- | --- | --- | --- |"]
+    for f in freqs:
+        one, two = by.get(("I", f)), by.get(("II", f))
+        lines.append(f"| {f:g} | {one['peak_power_W']:.1f} | " if one else f"| {f:g} | - | ")
+        lines[-1] += (f"{two['peak_power_W']:.1f} | {'yes' if two['started'] else 'no'} |" if two else "- | - |")
+    return "\n".join(lines)
+
+
+def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: RigDrive | None = None,
+            geometry: RigGeometry | None = None, settings: ScoopSettings | None = None,
+            series: tuple[str, ...] = SERIES, frequencies: dict | None = None, progress=print) -> dict:
+    """Run the series of the dissertation into `out` (JSON per run, plots, the peak-power table,
+    summary.json). Series III shares one settled bed (`bed.npz`, made once and kept)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    freqs = dict(SERIES_FREQUENCIES)
+    freqs.update(frequencies or {})
+    geometry = geometry or RigGeometry()
+    settings = settings or (QUICK_SETTINGS if quick else ScoopSettings())
+    summaries: list[dict] = []
+    result: dict = {"machine": machine, "quick": quick, "drive": _drive_dict(drive or RigDrive()),
+                    "geometry": {"axis_height_m": geometry.resolved_axis_height(),
+                                 "bucket_outer_radius_m": geometry.outer_radius,
+                                 "bucket_water_fill_volume_dm3": geometry.water_fill_volume() * 1e3,
+                                 "bucket_mass_kg": geometry.bucket_mass(),
+                                 "cross_inertia_kg_m2": geometry.cross_inertia()}}
+    for s in series:
+        if s == "III":
+            continue
+        runs = []
+        for f in freqs[s]:
+            r = run_drive_series(s, f, drive, machine)
+            runs.append(r)
+            summaries.append(drive_summary(r, s))
+            progress(f"series {s} {f:g} Hz: peak {r.peak_power:.1f} W, started {r.started}")
+        atomic_write_text(out / f"series_{s}.json", json.dumps([r.as_dict(stride=10) for r in runs]))
+        _plot_curves(runs, f"series {s}: {'no load' if s == 'I' else '4 kg at 0.129 m'} ({machine} machine)",
+                     out / f"series_{s}.png")
+    if summaries:
+        result["drive_series"] = summaries
+        atomic_write_text(out / "peak_power.md", peak_power_table(summaries) + "\n")
+    if "III" in series:
+        bed_path = out / "bed.npz"
+        if bed_path.exists():
+            bed = dict(np.load(bed_path))
+            progress(f"series III: bed from {bed_path}")
+        else:
+            sim = make_bed(geometry, settings, progress)
+            bed = sim.state_dict()
+            tmp = bed_path.with_suffix(".partial.npz")
+            np.savez_compressed(tmp, **bed)
+            tmp.replace(bed_path)
+        scoops = []
+        for f in freqs["III"]:
+            r = run_scoop(f, geometry, drive, settings, machine, bed=bed, progress=progress)
+            atomic_write_text(out / f"series_III_{f:g}Hz.json", json.dumps(r.as_dict()))
+            plot_scoop(r, out / f"series_III_{f:g}Hz.png")
+            plot_sections(r, out / f"series_III_{f:g}Hz_sections.png", geometry)
+            scoops.append({"frequency_Hz": f, "particles": r.particles, "particle_scale": r.particle_scale,
+                           "bed_mass_kg": r.bed_mass, "scoops": r.scoops, "wall_seconds": r.wall_seconds,
+                           "peak_power_W": float(np.max(r.power_W)),
+                           "no_load_peak_power_W": run_drive_series("I", f, drive, machine).peak_power})
+            progress(f"series III {f:g} Hz: scoops {r.scoops}")
+        result["series_III"] = scoops
+    atomic_write_text(out / "summary.json", json.dumps(result, indent=1))
+    return result
+
+
+def _drive_dict(d: RigDrive) -> dict:
+    return {"ratio": d.ratio, "cross_inertia_kg_m2": d.cross_inertia, "rotor_inertia_kg_m2": d.rotor_inertia,
+            "coulomb_friction_N_m": d.coulomb_friction, "viscous_friction_N_m_s": d.viscous_friction,
+            "ramp_rate_Hz_per_s": d.ramp_rate, "breakdown_scaling": d.breakdown_scaling,
+            "breakdown_torque_N_m": d.motor.breakdown_torque}
