@@ -6,7 +6,10 @@ ten buckets. In one process, from the same start, for the dict path (`body_state
 `RigidBody.set_reference_state` per body, `_update_meshes` loop per body) and the array path
 (`body_state_arrays` -> `Simulation.set_body_states`, one compiled re-posing call):
 - door: us per coupling step of machine step + state transfer + mesh re-posing (no DEM kernels);
-- full: us per coupled DEM step (everything, including the triangle-grid rebuild).
+- full: us per coupled DEM step (everything, including the triangle-grid rebuild), for the dict path
+  with the grid over all triangles (the code before issue 5's door: "before"), the array path with
+  that grid, and the array path with the grid of only the triangles near the particles ("after",
+  the default; `simulation.SUBSET_GRID_FRACTION`).
 Usage: .venv/bin/python benchmarks/elevator_coupling.py [--steps N] [--repeat R] [--json]
 """
 
@@ -41,12 +44,21 @@ def door_us(use_arrays: bool, steps: int, repeat: int) -> tuple[float, np.ndarra
     return best, sim._tri_world.copy()
 
 
-def full_us(use_arrays: bool, steps: int) -> tuple[float, np.ndarray]:
-    cs, _ = belt_simulation(loaded_buckets=range(10, 20), use_arrays=use_arrays)
-    cs.step(2)                            # compile, first lists
-    t0 = time.perf_counter()
-    cs.step(steps)
-    return (time.perf_counter() - t0) / steps * 1e6, cs.sim.particles.position.copy()
+def full_us(use_arrays: bool, steps: int, subset_grid: bool = True) -> tuple[float, np.ndarray]:
+    import dembody.engine.simulation as simulation
+
+    saved = simulation.SUBSET_GRID_FRACTION
+    simulation.SUBSET_GRID_FRACTION = saved if subset_grid else 0.0
+    try:
+        cs, _ = belt_simulation(loaded_buckets=range(10, 20), use_arrays=use_arrays)
+        cs.step(2)                        # compile, first lists
+        t0 = time.perf_counter()
+        cs.step(steps)
+        wall = time.perf_counter() - t0
+    finally:
+        simulation.SUBSET_GRID_FRACTION = saved
+    order = np.argsort(cs.sim.particles.ids)
+    return wall / steps * 1e6, cs.sim.particles.position[order].copy()
 
 
 def main() -> None:
@@ -60,13 +72,15 @@ def main() -> None:
     door_us(True, 2, 1)                   # compile the pose kernel
     d_dict, tri_dict = door_us(False, a.steps, a.repeat)
     d_arr, tri_arr = door_us(True, a.steps, a.repeat)
-    f_dict, x_dict = full_us(False, a.full_steps)
+    f_dict, x_dict = full_us(False, a.full_steps, subset_grid=False)
+    f_arr_full, x_arr_full = full_us(True, a.full_steps, subset_grid=False)
     f_arr, x_arr = full_us(True, a.full_steps)
     r = {"bodies": 89, "triangles": int(tri_arr.shape[0]), "door_steps": a.steps, "full_steps": a.full_steps,
          "door_us_per_step": {"dict": d_dict, "arrays": d_arr, "speed_up": d_dict / d_arr},
-         "full_us_per_step": {"dict": f_dict, "arrays": f_arr, "speed_up": f_dict / f_arr},
+         "full_us_per_step": {"before_dict_full_grid": f_dict, "arrays_full_grid": f_arr_full,
+                              "after_arrays_subset_grid": f_arr, "speed_up": f_dict / f_arr},
          "max_triangle_difference_m": float(np.abs(tri_dict - tri_arr).max()),
-         "max_particle_difference_m": float(np.abs(x_dict - x_arr).max()),
+         "max_particle_difference_m": float(max(np.abs(x_dict - x_arr).max(), np.abs(x_dict - x_arr_full).max())),
          "machine": machine_info()}
     if a.json:
         print(json.dumps(r, indent=2))
@@ -75,8 +89,8 @@ def main() -> None:
     print(f"89 bucket bodies, {r['triangles']} triangles, 4.22 m/s, dt 5e-5 s")
     print(f"door (machine step + states + re-posing), best of {a.repeat} x {a.steps} steps: "
           f"dict {d_dict:.0f} us, arrays {d_arr:.0f} us per step ({d_dict / d_arr:.1f} x)")
-    print(f"full coupled DEM step ({a.full_steps} steps): dict {f_dict:.0f} us, arrays {f_arr:.0f} us "
-          f"({f_dict / f_arr:.2f} x)")
+    print(f"full coupled DEM step ({a.full_steps} steps): before (dict, full grid) {f_dict:.0f} us, arrays with "
+          f"the full grid {f_arr_full:.0f} us, after (arrays, subset grid) {f_arr:.0f} us ({f_dict / f_arr:.1f} x)")
     print(f"same results: triangles differ by {r['max_triangle_difference_m']:.2g} m, particles by "
           f"{r['max_particle_difference_m']:.2g} m")
 

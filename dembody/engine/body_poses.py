@@ -31,3 +31,19 @@ def warm_up() -> None:
     """Compile (or load) the kernel on a tiny input."""
     tri = np.zeros((1, 3, 3))
     pose_triangles(tri, np.zeros(1, np.int64), np.ones(1, np.bool_), np.eye(3)[None], np.zeros((1, 3)), tri.copy())
+
+
+@numba.njit(cache=True)
+def triangles_near_box(tri, lo, hi):
+    """Mask [T] of the triangles whose bounding box overlaps the box lo ... hi (m)."""
+    out = np.zeros(tri.shape[0], np.bool_)
+    for t in range(tri.shape[0]):
+        inside = True
+        for a in range(3):
+            t_lo = min(tri[t, 0, a], tri[t, 1, a], tri[t, 2, a])
+            t_hi = max(tri[t, 0, a], tri[t, 1, a], tri[t, 2, a])
+            if t_hi < lo[a] or t_lo > hi[a]:
+                inside = False
+                break
+        out[t] = inside
+    return out

@@ -34,6 +34,8 @@ from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_tim
 
 # Particles: below this a step runs on one thread (DEMBODY_SERIAL_BELOW=0 keeps all threads, for tests).
 SERIAL_BELOW = int(os.environ.get("DEMBODY_SERIAL_BELOW", "2000"))
+# Bin only the triangles near the particles when they are fewer than this share of all (0: never).
+SUBSET_GRID_FRACTION = 0.5
 
 
 @dataclass
@@ -245,6 +247,7 @@ class Simulation:
         self._body_load_steps = 0
         self._posed = None
         self._tri_grid = None
+        self._tri_grid_box = None    # particle-centre box a subset grid is valid for (None: full grid)
         self._array_pose = None      # (indices, positions, quaternions, velocities, omegas, rotations)
         self._body_reference_local = (np.array([b.reference_point for b in bodies]).reshape(-1, 3)
                                       if bodies else np.zeros((0, 3)))
@@ -350,12 +353,43 @@ class Simulation:
         self._tri_grid = None  # rebuilt lazily with the current largest radius
 
     def _ensure_triangle_grid(self) -> None:
-        if self._tri_grid is not None or not len(self._tri_local):
+        """Triangle grid for the mesh kernel. When the particles occupy a small part of the meshes'
+        extent (an elevator with bulk only in the boot), only the triangles that reach into the
+        particles' bounding box (grown by the largest radius and a margin of two cells) are binned,
+        and the grid is rebuilt once a particle centre leaves that box (grown by the margin)."""
+        if not len(self._tri_local):
             return
-        r_max = float(self.particles.radius.max(initial=0.0)) if self.particles.count else 1e-3
-        origin, cell, dims = mesh_contact.grid_for_triangles(self._tri_world, max(2.0 * r_max, 1e-6))
-        start, items = mesh_contact.bin_triangles(self._tri_world, origin, cell, dims)
+        p = self.particles
+        if self._tri_grid is not None:
+            box = self._tri_grid_box
+            if box is None or p.count == 0:
+                return
+            x = p.position
+            if np.all(x.min(axis=0) >= box[0]) and np.all(x.max(axis=0) <= box[1]):
+                return
+        r_max = float(p.radius.max(initial=0.0)) if p.count else 1e-3
+        cell_size = max(2.0 * r_max, 1e-6)
+        tri = self._tri_world
+        subset, box = None, None
+        if p.count:
+            margin = 2.0 * cell_size
+            lo, hi = p.position.min(axis=0) - margin, p.position.max(axis=0) + margin
+            near = body_poses.triangles_near_box(tri, lo - r_max, hi + r_max)
+            if near.sum() < SUBSET_GRID_FRACTION * len(tri):
+                subset, box = np.flatnonzero(near), (lo, hi)
+        if subset is None:
+            origin, cell, dims = mesh_contact.grid_for_triangles(tri, cell_size)
+            start, items = mesh_contact.bin_triangles(tri, origin, cell, dims)
+        elif len(subset):
+            part = tri[subset]
+            origin, cell, dims = mesh_contact.grid_for_triangles(part, cell_size)
+            start, local = mesh_contact.bin_triangles(part, origin, cell, dims)
+            items = subset[local]
+        else:  # no triangle within reach of any particle: one empty cell
+            origin, cell, dims = box[0], cell_size, np.ones(3, np.int64)
+            start, items = np.zeros(2, np.int64), np.zeros(0, np.int64)
         self._tri_grid = (origin, cell, dims, start, items)
+        self._tri_grid_box = box
 
     def attach_particles(self, ids, body_name: str) -> None:
         """Carry the particles with persistent `ids` rigidly with body `body_name`: each step their

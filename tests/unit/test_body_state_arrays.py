@@ -104,3 +104,52 @@ def test_coupled_elevator_array_path_equals_dict_path():
     assert np.allclose(ta, td, rtol=0, atol=1e-15)
     assert np.allclose(fa, fd, rtol=1e-9, atol=1e-12)
     assert np.allclose(tra, trd, rtol=0, atol=1e-13)
+
+
+def _plate_sim(moving: bool):
+    from dembody.bodies import MotionLinear
+    from dembody.geometry.mesh import plate
+
+    table = MaterialTable()
+    table.add(preset("steel"), "steel")
+    table.add(preset("pvc"), "pvc")
+    motion = MotionLinear(velocity=(0.05, 0.0, 0.0)) if moving else None
+    body = RigidBody("floor", meshes=[plate(1.0, 1.0, (60, 60))], motion=motion)
+    sim = Simulation(table, ContactSettings(), domain=((-1, -1, -0.5), (1, 1, 1)), bodies=[body])
+    sim.insert_spheres([[-0.40, -0.40, 0.0045], [-0.39, -0.40, 0.0049], [-0.40, -0.39, 0.006]],
+                       [0.01, 0.01, 0.012], "pvc", velocity=[[0.0, 0.0, -0.2], [3.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    return sim
+
+
+@pytest.mark.parametrize("moving", [False, True])
+def test_subset_triangle_grid_gives_the_full_grid_contacts(moving, monkeypatch):
+    """Particles in one corner of a 7,200-triangle plate: the grid of only the triangles near them
+    gives the same particle motion and body load as the full grid (to round-off), also when a
+    particle rolls away and forces a rebuild of the subset grid."""
+    import dembody.engine.simulation as simmod
+
+    runs, builds = [], []
+    real_bin = simmod.mesh_contact.bin_triangles
+
+    def counting_bin(*args):
+        builds[-1] += 1
+        return real_bin(*args)
+
+    monkeypatch.setattr(simmod.mesh_contact, "bin_triangles", counting_bin)
+    for fraction in (0.5, 0.0):
+        monkeypatch.setattr(simmod, "SUBSET_GRID_FRACTION", fraction)
+        builds.append(0)
+        sim = _plate_sim(moving)
+        sim.step(400)
+        used_subset = sim._tri_grid_box is not None
+        order = np.argsort(sim.particles.ids)
+        runs.append((sim.particles.position[order].copy(), sim.take_mean_body_loads()[0], used_subset,
+                     len(sim._tri_grid[4])))
+    (xa, fa, sub_a, items_a), (xb, fb, sub_b, items_b) = runs
+    assert sub_a and not sub_b and items_a < items_b / 10
+    assert np.allclose(xa, xb, rtol=0, atol=1e-12)
+    assert np.allclose(fa, fb, rtol=1e-9, atol=1e-12)
+    assert fa[2] < -1e-4                             # mean load: the spheres press on the plate
+    assert xa[1, 0] > -0.39 + 0.03    # the fast sphere left the first box (margin 0.024 m): a rebuild
+    if not moving:                    # static plate: the full grid is built once, the subset grid again
+        assert builds[1] == 1 and builds[0] > 1
