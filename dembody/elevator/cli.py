@@ -107,7 +107,17 @@ def kinematics(
     stiffness: float = typer.Option(4e5, "--stiffness", help="joint torsion stiffness k [N m/rad], > 0"),
     damping: float = typer.Option(2e2, "--damping", help="joint torsion damping d [N m s/rad], >= 0"),
     bucket_mass: Optional[float] = typer.Option(None, "--bucket-mass",
-                                                help="bucket mass m_B [kg], > 0 (default: sheet-box estimate)"),
+                                                help="bucket mass m_B [kg], > 0 (default: the parametric bucket's "
+                                                     "sheet, 0.361 kg)"),
+    bucket_inertia: Optional[float] = typer.Option(None, "--bucket-inertia",
+                                                   help="own inertia about the centre of mass [kg m^2], >= 0 "
+                                                        "(default: the parametric bucket's, scaled with m_B)"),
+    logger_x: float = typer.Option(0.0, "--logger-x", help="accelerometer along the belt travel from the joint [m]"),
+    logger_z: Optional[float] = typer.Option(None, "--logger-z",
+                                             help="accelerometer along the belt normal from the joint [m] "
+                                                  "(default r_B)"),
+    logger_plot: Optional[Path] = typer.Option(None, "--logger-plot",
+                                               help="write the logger's specific force over the lap (PNG)"),
     as_json: bool = typer.Option(False, "--json", help="print the summary as JSON"),
     plot: Optional[Path] = typer.Option(None, "--plot", help="write Figs. 5-20 to 5-23 for this run (PNG/PDF/SVG)"),
     out: Optional[Path] = typer.Option(None, "--out", help="directory for summary.json and timeseries.csv"),
@@ -128,20 +138,28 @@ def kinematics(
     check("--damping", damping, damping >= 0.0, "d >= 0 N m s/rad")
     if bucket_mass is not None:
         check("--bucket-mass", bucket_mass, 0.0 < bucket_mass <= 1000.0, "0 < m_B <= 1000 kg")
+    if bucket_inertia is not None:
+        check("--bucket-inertia", bucket_inertia, bucket_inertia >= 0.0, "I >= 0 kg m^2")
+    check("--logger-x", logger_x, abs(logger_x) <= 5.0, "|x| <= 5 m")
+    if logger_z is not None:
+        check("--logger-z", logger_z, abs(logger_z) <= 5.0, "|z| <= 5 m")
     if vtk is not None:
         if vtk_frames < 1:
             _fail(f"--vtk-frames = {vtk_frames!r} is not allowed (allowed: integer >= 1)")
         check("--vtk-dt", vtk_dt, vtk_dt > 0.0, "dt > 0 s")
 
-    from dembody.elevator.bucket_belt import BucketBeltParams
-    from dembody.elevator.kinematics_report import export_vtk, kinematics_summary, plot_kinematics
+    from dembody.elevator.bucket_belt import BucketBeltParams, logger_specific_force
+    from dembody.elevator.kinematics_report import export_vtk, kinematics_summary, plot_kinematics, plot_logger
 
     kw = dict(belt_speed_m_per_s=speed, stiffness_n_m_per_rad=stiffness, damping_n_m_s_per_rad=damping)
     if bucket_mass is not None:
         kw["bucket_mass_kg"] = bucket_mass
+    if bucket_inertia is not None:
+        kw["bucket_inertia_kg_m2"] = bucket_inertia
     try:
         params = BucketBeltParams(**kw)
-        summary, kin = kinematics_summary(params)
+        logger_pos = (logger_x, params.com_offset_m if logger_z is None else logger_z)
+        summary, kin = kinematics_summary(params, logger_position_body_m=logger_pos)
     except ValueError as exc:
         _fail(str(exc))
         return
@@ -157,11 +175,16 @@ def kinematics(
                 "bucket_angular_acceleration_rad_per_s2": kin.bucket_angular_acceleration_rad_per_s2,
                 "belt_angular_acceleration_rad_per_s2": kin.belt_angular_acceleration_rad_per_s2,
                 "com_speed_m_per_s": kin.com_speed_m_per_s}
+        f_log = logger_specific_force(kin, logger_pos)
+        cols["logger_y_m_per_s2"], cols["logger_z_m_per_s2"] = f_log[:, 1], f_log[:, 2]
         np.savetxt(out / "timeseries.csv", np.column_stack(list(cols.values())), delimiter=",",
                    header=",".join(cols), comments="", fmt="%.9g")
     if plot is not None:
         plot_kinematics(kin, plot, summary)
         typer.echo(f"figure written to {plot}", err=True)
+    if logger_plot is not None:
+        plot_logger([kin], logger_plot, logger_pos)
+        typer.echo(f"logger figure written to {logger_plot}", err=True)
     if vtk is not None:
         info = export_vtk(params, vtk, frames=vtk_frames, dt=vtk_dt)
         result["vtk"] = info

@@ -56,7 +56,23 @@ def test_text_summary_and_plot(tmp_path):
     data = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert data["belt_speed_m_per_s"] == 1.19 and data["bucket_mass_kg"] == 0.6
     ts = np.loadtxt(tmp_path / "out" / "timeseries.csv", delimiter=",", skiprows=1)
-    assert ts.shape[1] == 8 and ts.shape[0] == data["samples"]
+    assert ts.shape[1] == 10 and ts.shape[0] == data["samples"]     # with the logger's Y and Z
+
+
+def test_logger_options_and_plot(tmp_path):
+    """--logger-x/--logger-z place the accelerometer; on the drum Z reads -v^2 (r_T + z) / r_T^2 + g cos;
+    --bucket-inertia overrides the geometry's own inertia; --logger-plot writes the figure."""
+    png = tmp_path / "logger.png"
+    res = runner.invoke(app, ["elevator", "kinematics", "--speed", "2.12", "--logger-z", "0.08",
+                              "--bucket-inertia", "0", "--logger-plot", str(png), "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["logger_position_body_m"] == [0.0, 0.08]
+    assert d["logger_z_drum_centripetal_m_per_s2"] == pytest.approx(-2.12 ** 2 * (R_T + 0.08) / R_T ** 2, rel=1e-12)
+    # the most negative Z: on a drum, centripetal part minus at most g
+    assert d["logger_z_drum_centripetal_m_per_s2"] - G - 0.5 < d["logger_z_min_m_per_s2"] < \
+        d["logger_z_drum_centripetal_m_per_s2"]
+    assert png.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_vtk_export_reads_back(tmp_path):
@@ -110,6 +126,8 @@ def test_vtk_export_reads_back(tmp_path):
     (["--speed", "4.22", "--damping", "-1"], "--damping", "-1.0", "d >= 0"),
     (["--speed", "4.22", "--bucket-mass", "0"], "--bucket-mass", "0.0", "m_B"),
     (["--speed", "4.22", "--vtk", "x", "--vtk-frames", "0"], "--vtk-frames", "0", ">= 1"),
+    (["--speed", "4.22", "--bucket-inertia", "-1"], "--bucket-inertia", "-1.0", "I >= 0"),
+    (["--speed", "4.22", "--logger-z", "10"], "--logger-z", "10.0", "|z| <= 5"),
 ])
 def test_bad_input_exit_code_2(args, option, value, allowed):
     res = runner.invoke(app, ["elevator", "kinematics", *args])
