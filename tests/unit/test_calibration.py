@@ -184,3 +184,24 @@ def test_drawdown_and_trough_configs_refuse_bad_geometry():
         TroughConfig(width=0.02)
     with pytest.raises(ValueError, match=r"speeds = \[0.0\] rpm are invalid"):
         TroughConfig(speeds=(0.0,))
+
+
+def test_cli_bad_input_gives_clear_errors(tmp_path):
+    from typer.testing import CliRunner
+
+    from dembody.cli import app
+
+    runner = CliRunner()
+    r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "s"), "--study", "synthetic",
+                            "--friction", "0.1:1.6:0.1"])
+    assert r.exit_code == 2 and "friction range stop = 1.6 is invalid; allowed: 0 ... 1.5" in r.output
+    r = runner.invoke(app, ["calibrate", "aor", "--mode", "full", "--cylinder-diameter", "0.05"])
+    assert r.exit_code == 2 and "at least 10 particle diameters" in r.output
+    r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "s"), "--study", "synthetic", "--scheduler",
+                            "tcp://127.0.0.1:9", "--timeout", "1"])
+    assert r.exit_code == 2 and "did not answer within 1 s" in r.output
+    r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "ok"), "--study", "synthetic", "--serial", "-q",
+                            "--friction", "0.2:0.3:0.1", "--rolling-friction", "0.4"])
+    assert r.exit_code == 0 and "2 run now, 0 found done" in r.output
+    r = runner.invoke(app, ["calibrate", "report", str(tmp_path / "ok"), "-o", str(tmp_path / "rep")])
+    assert r.exit_code == 0 and "Chosen pair" in r.output
