@@ -21,7 +21,8 @@ def rig_command(
     frequency: Optional[float] = typer.Option(None, "--frequency", "-f", help="inverter frequency [Hz], 0 < f <= 50"),
     machine: str = typer.Option("builtin", "--machine", help="builtin | fmu (the motor_rotor FMU built from C)"),
     quick: bool = typer.Option(False, "--quick", help="series III: coarse particles, one revolution (a check, not a result)"),
-    all_series: bool = typer.Option(False, "--all", help="run the dissertation's series: I 5..50 Hz, II 5..35 Hz, III 5/10/15 Hz"),
+    all_series: bool = typer.Option(False, "--all", help="run the dissertation's series: I 5..50 Hz, II 5..35 Hz, III 5/10/15 Hz "
+                                    "(with --series / --frequency: only those; results merge into --out/summary.json)"),
     as_json: bool = typer.Option(False, "--json", help="print the result as JSON"),
     out: Path = typer.Option(Path("runs/rig"), "--out", "-o", help="output folder (JSON, plots)"),
     ratio: float = typer.Option(4.8, "--ratio", help="belt ratio w_motor / w_cross (the text 4.8; Simulink figure 4.48)"),
@@ -50,9 +51,15 @@ def rig_command(
         if revolutions is not None:
             settings = replace(settings, revolutions=revolutions)
         if all_series:
-            if series is not None or frequency is not None:
-                raise ValueError("--all runs every series and frequency; leave out --series and --frequency")
-            result = run_all(out, machine, quick, drive, geometry, settings, progress=lambda s: typer.echo(s, err=True))
+            from dembody.rig.series import SERIES, SERIES_FREQUENCIES
+
+            chosen = (check_series(series),) if series is not None else SERIES
+            freqs = None
+            if frequency is not None:
+                f = check_frequency(frequency, allow_above_rated)
+                freqs = {s: [f] for s in chosen}
+            result = run_all(out, machine, quick, drive, geometry, settings, series=chosen, frequencies=freqs,
+                             progress=lambda s: typer.echo(s, err=True))
         else:
             if series is None or frequency is None:
                 raise ValueError("give --series (I, II, III) and --frequency F [Hz], or --all")

@@ -215,7 +215,6 @@ def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: Rig
                      out / f"series_{s}.png")
     if summaries:
         result["drive_series"] = summaries
-        atomic_write_text(out / "peak_power.md", peak_power_table(summaries) + "\n")
     if "III" in series:
         bed_path = out / "bed.npz"
         if bed_path.exists():
@@ -239,8 +238,27 @@ def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: Rig
                            "no_load_peak_power_W": run_drive_series("I", f, drive, machine).peak_power})
             progress(f"series III {f:g} Hz: scoops {r.scoops}")
         result["series_III"] = scoops
-    atomic_write_text(out / "summary.json", json.dumps(result, indent=1))
+    merged = _merge_summary(out / "summary.json", result)
+    if merged.get("drive_series"):
+        atomic_write_text(out / "peak_power.md", peak_power_table(merged["drive_series"]) + "\n")
     return result
+
+
+def _merge_summary(path: Path, result: dict) -> dict:
+    """Write `result` into summary.json, keeping the runs of other series / frequencies stored there."""
+    old = json.loads(path.read_text()) if path.exists() else {}
+    merged = dict(old)
+    merged.update({k: v for k, v in result.items() if k not in ("drive_series", "series_III")})
+    runs = {(r["series"], r["frequency_Hz"]): r for r in old.get("drive_series", [])}
+    runs.update({(r["series"], r["frequency_Hz"]): r for r in result.get("drive_series", [])})
+    if runs:
+        merged["drive_series"] = [runs[k] for k in sorted(runs, key=lambda k: (SERIES.index(k[0]), k[1]))]
+    scoops = {r["frequency_Hz"]: r for r in old.get("series_III", [])}
+    scoops.update({r["frequency_Hz"]: r for r in result.get("series_III", [])})
+    if scoops:
+        merged["series_III"] = [scoops[f] for f in sorted(scoops)]
+    atomic_write_text(path, json.dumps(merged, indent=1))
+    return merged
 
 
 def _drive_dict(d: RigDrive) -> dict:
