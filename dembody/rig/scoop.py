@@ -42,7 +42,7 @@ class ScoopSettings:
     (REFERENCE.md section 5: 1e7 Pa read as Young's modulus).
     """
 
-    particle_scale: float = 3.0
+    particle_scale: float = 4.0
     min_diameter: float = 0.0025
     max_diameter: float = 0.006
     dt: float = 5e-5
@@ -254,7 +254,7 @@ def run_scoop(frequency: float, geometry: RigGeometry | None = None, drive: RigD
             run.bucket_fill_kg.append(float(sim.particles.mass[fill].sum()))
             run.angle_rad.append(unwrapped)
             while snaps and unwrapped >= snaps[0]:
-                run.snapshots.append(_snapshot(sim, geometry, unwrapped, snaps.pop(0)))
+                run.snapshots.append(_snapshot(sim, geometry, unwrapped, snaps.pop(0), t0))
             if sig["cross_speed_rpm"] < 0.02 * sync_rpm and sim.time - t0 > ramp_end:
                 stalled_since = stalled_since if stalled_since is not None else sim.time
                 if sim.time - stalled_since > STALL_TIME:
@@ -278,8 +278,10 @@ def run_scoop(frequency: float, geometry: RigGeometry | None = None, drive: RigD
     return run
 
 
-def _snapshot(sim: Simulation, geometry: RigGeometry, theta: float, target: float, half_thickness: float = 0.03) -> dict:
-    """Particles in the mid slice |y| < half_thickness [m]: x, z, radius, speed; and the bucket outline."""
+def _snapshot(sim: Simulation, geometry: RigGeometry, theta: float, target: float, t0: float,
+              half_thickness: float = 0.03) -> dict:
+    """Particles in the mid slice |y| < half_thickness [m]: x, z, radius, speed; and the bucket outline;
+    time [s] since the drive start (t0: DEM time of the start)."""
     p = sim.particles
     sl = np.abs(p.position[:, 1]) < half_thickness
     rot = rotation_about_y(theta)
@@ -287,7 +289,7 @@ def _snapshot(sim: Simulation, geometry: RigGeometry, theta: float, target: floa
     rot_b, shift = geometry.bucket_to_cross()
     pts = np.c_[outline[:, 0], np.zeros(len(outline)), outline[:, 1]] @ rot_b.T + shift
     world = pts @ rot.T + geometry.center
-    return {"time": sim.time, "angle_deg": math.degrees(theta - 2.0 * math.pi), "target_deg": math.degrees(target - 2.0 * math.pi),
+    return {"time": sim.time - t0, "angle_deg": math.degrees(theta - 2.0 * math.pi), "target_deg": math.degrees(target - 2.0 * math.pi),
             "x": p.position[sl, 0].tolist(), "z": p.position[sl, 2].tolist(), "r": p.radius[sl].tolist(),
             "speed": np.linalg.norm(p.velocity[sl], axis=1).tolist(),
             "bucket_x": world[:, 0].tolist(), "bucket_z": world[:, 2].tolist()}

@@ -143,7 +143,7 @@ def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None
     n = max(1, len(snaps))
     cols = min(3, n)
     rows = int(math.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.9 * rows + 0.6), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 1.9 * rows + 0.8), squeeze=False, layout="constrained")
     hw = 0.5 * geometry.bin_width
     mappable = None
     for k, s in enumerate(snaps):
@@ -159,14 +159,14 @@ def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None
         a.set_xlim(-hw, hw)
         a.set_ylim(-0.01, 0.35)
         a.set_aspect("equal")
-        a.set_title(f"{s['angle_deg']:+.0f} deg from the bottom, t = {s['time']:.2f} s", fontsize=8)
+        a.set_title(f"{s['angle_deg']:+.0f} deg from the bottom, t = {s['time']:.3f} s after the start", fontsize=8)
         a.tick_params(labelsize=7)
     for k in range(len(snaps), rows * cols):
         axes[k // cols][k % cols].axis("off")
     if mappable is not None:
-        fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.8, label="particle speed [m/s]")
+        fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.9, label="particle speed [m/s]")
     fig.suptitle(f"series III, {run.frequency:g} Hz: section |y| < 30 mm through the bucket", fontsize=10)
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
 
@@ -230,6 +230,7 @@ def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: Rig
         for f in freqs["III"]:
             r = run_scoop(f, geometry, drive, settings, machine, bed=bed, progress=progress)
             atomic_write_text(out / f"series_III_{f:g}Hz.json", json.dumps(r.as_dict()))
+            atomic_write_text(out / f"series_III_{f:g}Hz_sections.json", json.dumps(r.snapshots))
             plot_scoop(r, out / f"series_III_{f:g}Hz.png")
             plot_sections(r, out / f"series_III_{f:g}Hz_sections.png", geometry)
             scoops.append({"frequency_Hz": f, "particles": r.particles, "particle_scale": r.particle_scale,

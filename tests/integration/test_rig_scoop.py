@@ -62,3 +62,23 @@ def test_points_in_bucket_follow_the_cross():
         assert g.points_in_bucket(world[None, :], theta)[0]
         assert not g.points_in_bucket(world[None, :], theta + 0.5 * math.pi)[0]
     assert not g.points_in_bucket(g.center[None, :], 0.0)[0]
+
+
+def test_builtin_and_fmu_machines_agree_in_the_coupled_scoop(quick_bed):
+    """Series III for 0.2 revolutions at 15 Hz (drive start and entry into the bed) with the built-in drive and
+    with the motor_rotor FMU on the same bed: cross speed and power agree within 0.5 % of their
+    maxima (issue 4), and the bulk's torque on the cross was not zero (the bucket reached the bed)."""
+    from dataclasses import replace
+
+    g, sim = quick_bed
+    settings = replace(QUICK_SETTINGS, revolutions=0.2)
+    runs = [run_scoop(15.0, g, settings=settings, bed=sim.state_dict(), machine=m, snapshot_angles_deg=())
+            for m in ("builtin", "fmu")]
+    a, b = runs
+    n = min(len(a.t), len(b.t))
+    assert n > 100
+    speed_a, speed_b = np.asarray(a.cross_speed_rpm[:n]), np.asarray(b.cross_speed_rpm[:n])
+    power_a, power_b = np.asarray(a.power_W[:n]), np.asarray(b.power_W[:n])
+    assert np.max(np.abs(speed_a - speed_b)) <= 5e-3 * speed_a.max()
+    assert np.max(np.abs(power_a - power_b)) <= 5e-3 * power_a.max()
+    assert min(a.bucket_torque_N_m) < -1.0
