@@ -83,6 +83,22 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
 
 
 @app.command()
+def refit(folder: Path = typer.Argument(..., help="Folder of a stored cylinder-lift result (heap.npz, result.json)."),
+          low: float = typer.Option(0.15, "--low", help="Window start, fraction of the heap height."),
+          high: float = typer.Option(0.85, "--high", help="Window end, fraction of the heap height.")) -> None:
+    """Fit the heap angle of a stored cylinder-lift result again with the current method: refit.json, heap_refit.png."""
+    from dembody.calibration.cylinder_lift import refit_stored
+
+    try:
+        fit = refit_stored(folder, low=low, high=high, command=_command())
+    except (ValueError, OSError) as err:
+        _fail(str(err))
+    typer.echo(f"refit ({fit.summary()['method']}): {fit.angle:.2f} +- {fit.angle_std:.2f} deg over "
+               f"{len(fit.angles)} directions, window {fit.windows[0][0] * 1e3:.1f}-{fit.windows[0][1] * 1e3:.1f} mm, "
+               f"heap height {fit.heap_height * 1e3:.1f} mm; written to {folder / 'refit.json'}")
+
+
+@app.command()
 def drawdown(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = ROLLING,
              youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
              orifice: Optional[float] = typer.Option(None, "--orifice", help="Slot width [m] (mode default)."),

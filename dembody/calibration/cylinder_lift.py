@@ -222,3 +222,32 @@ def run_cylinder_lift(params: BulkParameters | None = None, mode: str = "quick",
         heap_foot_radius=float(np.percentile(rho, 99.0)), lift_time=lift_time, simulated_time=sim.time,
         wall_seconds=_time.perf_counter() - wall0, parameters=params.to_dict(), config=asdict(config),
         mode=mode, fit=fit, positions=x, radii=r)
+
+
+def refit_stored(folder: str | Path, low: float = 0.15, high: float = 0.85, command: str | None = None) -> HeapFit:
+    """Fit the heap of a stored result (`heap.npz`, `result.json` in `folder`) again with the current
+    method; writes `refit.json` and `heap_refit.png` there and returns the fit."""
+    from dembody.calibration.plots import plot_heap
+    from dembody.io.files import atomic_write_text
+
+    folder = Path(folder)
+    stored = json.loads((folder / "result.json").read_text())
+    data = np.load(folder / "heap.npz")
+    x, r = data["positions"], data["radii"]
+    cfg = stored["config"]
+    fit = heap_angle(x, r, directions=cfg["directions"], bin_width=cfg["min_diameter"] + cfg["max_diameter"],
+                     low=low, high=high)
+    out = {"fit": fit.summary(), "angle": fit.angle, "angle_std": fit.angle_std, "low": low, "high": high,
+           "stored_angle": stored["angle"], "stored_fit_method": stored["fit"].get("method", "per-direction-window")}
+    if command:
+        out["command"] = command
+    atomic_write_text(folder / "refit.json", json.dumps(out, indent=2) + "\n")
+
+    class _View:  # what plot_heap reads
+        pass
+
+    view = _View()
+    view.fit, view.positions, view.radii = fit, x, r
+    view.parameters, view.particles = stored["parameters"], len(r)
+    plot_heap(view, folder / "heap_refit.png")
+    return fit

@@ -6,10 +6,12 @@ Method (docs/calibration.md, "Heap angle"):
    the directions theta_k = 2 pi k / directions.
 2. In each sector the surface height h(r) is the top of the highest particle (z + radius) in radial
    bins of width `bin_width` (default one mean particle diameter).
-3. The fit window is given by heights: the bins whose surface lies between `low` and `high` times the
-   heap height H above the floor (default 0.15 ... 0.85: the rounded top and the toe are left out).
-   The radial bounds of the window are the first and last radius, going outwards, where the profile
-   crosses these heights; every bin in between is fitted.
+3. The fit window is one pair of radial bounds for all directions, chosen from the median profile
+   over the directions (median per radial bin): from the bin after the last one at or above `high`
+   x H to the last bin above `low` x H, H = the median profile's maximum (defaults 0.85 and 0.15:
+   the rounded top and the toe are left out). One window for all directions keeps a direction whose
+   own surface never reaches 0.85 H (a narrow sector near the axis often holds no top particle)
+   from fitting across the rounded top.
 4. A least-squares line h = a - b r through the window gives the angle atan(b) of that direction;
    the heap angle is the mean over the directions (their standard deviation is reported).
 The highest particle in a bin sits at the bin's inner edge on a straight slope, a constant offset of
@@ -24,6 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+# Version of the fit: "median-window" = one radial window for all directions from the median profile.
+FIT_METHOD = "median-window"
+
+
 @dataclass
 class HeapFit:
     """Angle of a heap: mean and spread over the directions [deg], per-direction angles [deg] and fit
@@ -33,7 +39,7 @@ class HeapFit:
     angle_std: float
     angles: list[float]
     windows: list[tuple[float, float]]
-    heap_height: float
+    heap_height: float  # maximum of the median profile
     directions: int
     bin_width: float
     radii: np.ndarray = field(repr=False)
@@ -42,7 +48,7 @@ class HeapFit:
 
     def summary(self) -> dict:
         """JSON-ready numbers."""
-        return {"angle_deg": self.angle, "angle_std_deg": self.angle_std, "angles_deg": self.angles,
+        return {"method": FIT_METHOD, "angle_deg": self.angle, "angle_std_deg": self.angle_std, "angles_deg": self.angles,
                 "windows_m": [list(w) for w in self.windows], "heap_height_m": self.heap_height,
                 "directions": self.directions, "bin_width_m": self.bin_width}
 
@@ -105,16 +111,32 @@ def heap_angle(positions: np.ndarray, radii: np.ndarray, center=(0.0, 0.0), floo
     if not (0.0 <= low < high <= 1.0):
         raise ValueError(f"fit window low = {low}, high = {high} is invalid; allowed: 0 <= low < high <= 1")
     radii_c, heights = surface_profiles(positions, radii, center, directions, bin_width, r_max, floor)
-    heap_h = float(np.nanmax(heights))
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            median = np.nanmedian(heights, axis=0)
+    ok = np.isfinite(median)
+    if ok.sum() < 3:
+        raise ValueError("heap: fewer than 3 radial bins hold particles")
+    heap_h = float(np.nanmax(median))
+    above = np.nonzero(ok & (median >= high * heap_h))[0]
+    start = int(above[-1]) + 1 if len(above) else 0
+    below = np.nonzero(ok & (median <= low * heap_h) & (np.arange(len(median)) >= start))[0]
+    end = int(below[0]) if len(below) else len(median)
     angles, windows, fits = [], [], []
     for k in range(directions):
-        res = fit_profile(radii_c, heights[k], heap_h, low, high)
-        if res is None:
+        h = heights[k, start:end]
+        r = radii_c[start:end]
+        good = np.isfinite(h)
+        if good.sum() < 3:
             continue
-        angle, a, r0, r1 = res
+        slope, intercept = np.polyfit(r[good], h[good], 1)
+        angle = float(math.degrees(math.atan(-slope)))
         angles.append(angle)
-        windows.append((r0, r1))
-        fits.append((a, math.tan(math.radians(angle))))
+        windows.append((float(r[good][0]), float(r[good][-1])))
+        fits.append((float(intercept), float(-slope)))
     if not angles:
         raise ValueError(f"heap: no direction has 3 or more surface bins between {low} and {high} of the "
                          f"heap height {heap_h:.4g} m (heap too small for bin width "

@@ -6,7 +6,8 @@ points are submitted to a Dask scheduler: by default a `LocalCluster` of worker 
 thread here; each worker's Numba runs on one thread, NUMBA_NUM_THREADS=1), or an existing scheduler
 given by address. The client writes each point's result as one JSON file in the sweep folder
 (through a temporary file and a rename) as soon as it finishes, so a broken sweep started again on the
-same folder runs only the points without a file. `sweep.json` in the folder holds the sweep's
+same folder runs only the points without a file (the final particle positions and radii of a study
+point go to `<point>.npz` next to it, so the angles can be refitted). `sweep.json` in the folder holds the sweep's
 definition; a folder holding a different sweep is refused.
 """
 
@@ -96,11 +97,15 @@ def run_point(study: str, mode: str, params: dict, config: dict) -> dict:
     if study == "aor":
         from dembody.calibration.cylinder_lift import config_for, run_cylinder_lift
 
-        out = run_cylinder_lift(p, mode=mode, config=config_for(mode, **config)).summary()
+        res = run_cylinder_lift(p, mode=mode, config=config_for(mode, **config))
+        out = res.summary()
+        out["_arrays"] = {"positions": res.positions, "radii": res.radii}
     elif study == "drawdown":
         from dembody.calibration.drawdown import config_for as dd_config, run_drawdown
 
-        out = run_drawdown(p, mode=mode, config=dd_config(mode, **config)).summary()
+        res = run_drawdown(p, mode=mode, config=dd_config(mode, **config))
+        out = res.summary()
+        out["_arrays"] = {"positions": res.positions, "radii": res.radii}
     elif study == "synthetic":
         out = synthetic_point(p, **config)
     else:
@@ -204,6 +209,15 @@ def run_sweep(spec: SweepSpec, folder: str | Path, scheduler: str | None = None,
         return dict(spec.base, friction=mu, rolling_friction=mur)
 
     def store(name: str, mu: float, mur: float, result: dict) -> None:
+        arrays = result.pop("_arrays", None)
+        if arrays is not None:  # final particle state, for refitting later: <point>.npz, before the JSON
+            import io
+
+            from dembody.io.files import atomic_write_bytes
+
+            buf = io.BytesIO()
+            np.savez_compressed(buf, **arrays)
+            atomic_write_bytes(folder / (name[:-5] + ".npz"), buf.getvalue())
         result = dict(result, point={"friction": mu, "rolling_friction": mur}, study=spec.study, mode=spec.mode,
                       finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
         atomic_write_text(folder / name, json.dumps(result, indent=2) + "\n")
