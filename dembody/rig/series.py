@@ -216,7 +216,7 @@ def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: Rig
     if summaries:
         result["drive_series"] = summaries
     if "III" in series:
-        bed_path = out / "bed.npz"
+        bed_path = out / bed_file_name(geometry, settings)
         if bed_path.exists():
             bed = dict(np.load(bed_path))
             progress(f"series III: bed from {bed_path}")
@@ -260,6 +260,17 @@ def _merge_summary(path: Path, result: dict) -> dict:
         merged["series_III"] = [scoops[f] for f in sorted(scoops)]
     atomic_write_text(path, json.dumps(merged, indent=1))
     return merged
+
+
+def bed_file_name(geometry: RigGeometry, settings: ScoopSettings) -> str:
+    """File name of a settled bed, keyed by what makes the bed (bin, fill, grains, seed, times), so a
+    quick-mode bed is never reused for a full run or the other way round."""
+    import hashlib
+
+    key = repr((geometry.bin_width, geometry.bin_depth, geometry.bin_height, geometry.fill_height,
+                settings.particle_scale, settings.min_diameter, settings.max_diameter, settings.dt, settings.overfill,
+                settings.settle_time, settings.resettle_time, settings.seed, settings.youngs_modulus))
+    return f"bed_x{settings.particle_scale:g}_{hashlib.sha1(key.encode()).hexdigest()[:8]}.npz"
 
 
 def _drive_dict(d: RigDrive) -> dict:
