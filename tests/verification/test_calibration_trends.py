@@ -2,10 +2,10 @@
 friction (issue 9; REFERENCE.md section 5, Fig. 4-16 shows both trends).
 
 Quick mode is small (about 1,070 spheres of 4 mm, 40 mm cylinder, lift at 0.1 m/s, ~7 s each), so its
-heap reads low and its direction-to-direction spread is 2-6 deg; steps of 0.3 in one coefficient
-near mu_r = 0.4...0.7 are within that noise (seed 1: mu_r 0.4 -> 17.4 deg, 0.7 -> 15.6 deg). The
-test therefore compares the ends of the sweep range (0.1 vs 0.7), where the difference measured
-here is 8-11 deg for two seeds, and asks for at least 3 deg.
+heap reads low and its direction-to-direction spread is 3-6 deg; steps of 0.3 in one coefficient
+near mu_r = 0.4...0.7 are within that noise (mu 0.3: mu_r 0.4 -> 21.3 deg, 0.7 -> 21.7 deg). The
+test therefore compares far-apart values (mu 0.1 vs 0.7 at mu_r 0.4: +6.8 / +9.4 deg for seeds 1 / 2;
+mu_r 0.1 vs 0.4 at mu 0.7: +13.3 / +15.0 deg) and asks for at least 3 deg (docs/calibration.md).
 """
 
 from __future__ import annotations
