@@ -111,7 +111,9 @@ def plot_report(grids, mus, murs, inside, chosen, path: str | Path) -> Path:
         sc = ax.scatter(M[~v.mask], R[~v.mask], c=v.compressed(), cmap="viridis", edgecolors="k", s=25)
         if not (len(g.frictions) >= 2 and len(g.rolling_frictions) >= 2 and v.count() >= 4):
             fig.colorbar(sc, ax=ax, label=f"{t.key} [deg]")
-        ax.set_title(f"{t.label}\nband {t.experiment} +- {t.scatter} deg", fontsize=9)
+        ax.set_title(f"{t.label}\nband {t.experiment} +- {t.scatter} deg ({v.count()} points)", fontsize=9)
+        ax.set_xlim(min(mus) - 0.05, max(mus) + 0.05)
+        ax.set_ylim(min(murs) - 0.05, max(murs) + 0.05)
         ax.set_xlabel("particle friction")
         ax.set_ylabel("rolling friction")
     ax = axes[-1]
