@@ -98,9 +98,11 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
             pair_loads[p, 4] = -lj * cy - my
             pair_loads[p, 5] = -lj * cz - mz
             contacts += 1
-            ratio = overlap / min(ri, rj)
-            if ratio > max_ratio:
-                max_ratio = ratio
+            r_min = min(ri, rj)
+            if overlap > max_ratio * r_min:  # divide only for a new largest ratio
+                ratio = overlap / r_min
+                if ratio > max_ratio:
+                    max_ratio = ratio
         owner_contacts[i] = contacts
         owner_max_overlap[i] = max_ratio
         force[i, 0] = sfx
@@ -115,9 +117,14 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
 def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pairs,
                   pair_loads, pair_active, wall_kind, wall_geometry, wall_motion,
                   wall_material, wall_hist, wall_active, table, dt, normal_model, rolling_model, limit_normal_force,
-                  epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap):
+                  epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
+                  finish, x_ref, displacement2):
     """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
-    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order."""
+    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order.
+
+    `finish` fuses the integration into this kernel (one launch less per step, see `finish_particle`):
+    FINISH_NONE, FINISH_KICK (second half kick), FINISH_KICK_DRIFT (second half kick, then the next
+    step's half kick and drift; `x_ref`, `displacement2` as in `kick_drift`)."""
     n = rev_offsets.shape[0] - 1
     n_walls = wall_kind.shape[0]
     wall_hist = wall_hist.reshape(-1, wall_hist.shape[2])  # row i * n_walls + k: particle i, wall k
@@ -175,6 +182,42 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
         torque[i, 2] = tz
         wall_contacts[i] = contacts
         wall_max_overlap[i] = max_ratio
+        if finish != FINISH_NONE:
+            finish_particle(i, x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2)
+
+
+FINISH_NONE = 0        # loads only
+FINISH_KICK = 1        # loads, then the second half kick (the end of a step)
+FINISH_KICK_DRIFT = 2  # loads, second half kick, then the next step's half kick and drift
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def finish_particle(i, x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2):
+    """Velocity Verlet for particle i once its loads are complete: the second half kick (Eq. 95-105)
+    and, for FINISH_KICK_DRIFT, the next step's first half kick and drift with the same loads. The
+    operations and their order are those of `kick` followed by `kick_drift`, so fusing them into a
+    load kernel gives the same numbers."""
+    a = 0.5 * dt / mass[i]
+    b = 0.5 * dt / inertia[i]
+    for k in range(3):
+        v[i, k] += a * force[i, k]
+        w[i, k] += b * torque[i, k]
+    if finish == FINISH_KICK_DRIFT:
+        d2 = 0.0
+        for k in range(3):
+            v[i, k] += a * force[i, k]
+            w[i, k] += b * torque[i, k]
+            x[i, k] += dt * v[i, k]
+            d = x[i, k] - x_ref[i, k]
+            d2 += d * d
+        displacement2[i] = d2
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def finish_step(x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2):
+    """`finish_particle` for all particles (used when mesh contacts come after `gather_forces`)."""
+    for i in prange(x.shape[0]):
+        finish_particle(i, x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -96,13 +96,13 @@ def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
                 last = cell_start[row + min(cx + CELL_REACH + 1, dims[0])]
                 # Cells along x are contiguous in the sorted order: one run of particles.
                 for j in range(first, last):
-                    if ids[j] <= idi:
-                        continue
                     ddx = x[j, 0] - xi0
                     ddy = x[j, 1] - xi1
                     ddz = x[j, 2] - xi2
                     cut = ri + radius[j]
-                    if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
+                    # Distance first: it rejects most candidates and is well predicted, the id
+                    # test (half of the candidates either way) is not.
+                    if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut and ids[j] > idi:
                         if k < width:
                             buffer[i, k] = j
                         k += 1
@@ -111,12 +111,18 @@ def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
 
 @njit(cache=True, parallel=True)
 def _compact(buffer, counts, offsets, partners):
+    """Rows of the buffer into the compressed list, each row sorted by partner row (a deterministic
+    order; insertion sort: rows hold a handful of partners)."""
     n = counts.shape[0]
     for i in prange(n):
-        row = partners[offsets[i]:offsets[i + 1]]
+        o = offsets[i]
         for k in range(counts[i]):
-            row[k] = buffer[i, k]
-        row.sort()  # a deterministic order within the row
+            value = buffer[i, k]
+            pos = o + k
+            while pos > o and partners[pos - 1] > value:
+                partners[pos] = partners[pos - 1]
+                pos -= 1
+            partners[pos] = value
 
 
 _buffer_width = [32]

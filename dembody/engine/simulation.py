@@ -475,10 +475,13 @@ class Simulation:
         return False
 
     # ------------------------------------------------------------------ loads and step
-    def compute_forces(self) -> None:
-        """Loads on all particles at the current positions and velocities."""
+    def compute_forces(self, finish: int = kernels.FINISH_NONE) -> None:
+        """Loads on all particles at the current positions and velocities. `finish` (used by the
+        step loop) also integrates once the loads are complete: kernels.FINISH_KICK gives the second
+        half kick, kernels.FINISH_KICK_DRIFT also the next step's half kick and drift."""
         p = self.particles
         c = self.contact
+        meshes = len(self._tri_local) > 0
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
                             self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
@@ -490,8 +493,9 @@ class Simulation:
                               w.kind, w.geometry, w.motion, w.material, self._wall_hist, self._wall_active,
                               self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
-                              p.force, p.torque, self._wall_contacts, self._wall_max_overlap)
-        if len(self._tri_local):
+                              p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
+                              kernels.FINISH_NONE if meshes else finish, self._x_ref, self._displacement2)
+        if meshes:
             self._ensure_triangle_grid()
             origin, cell, dims, start, items = self._tri_grid
             ms = self._mesh_slots
@@ -508,6 +512,9 @@ class Simulation:
                 raise RuntimeError("a particle touches more mesh features than the engine holds "
                                    f"({mesh_contact.MESH_SLOTS} contacts, {mesh_contact.MAX_CANDIDATES} "
                                    "candidate triangles): coarsen the mesh near the particles")
+            if finish != kernels.FINISH_NONE:
+                kernels.finish_step(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
+                                    p.inertia, self.dt, finish, self._x_ref, self._displacement2)
         if self.bodies:
             mesh_contact.body_loads(self._mesh_slots.body, self._mesh_slots.force, self._mesh_slots.point,
                                     p.count, self._body_arrays[3], self._body_force, self._body_torque)
@@ -547,9 +554,11 @@ class Simulation:
     def _step(self, steps: int) -> None:
         self.prepare()
         p = self.particles
-        for _ in range(steps):
-            kernels.kick_drift(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
-                               p.inertia, self.dt, self._x_ref, self._displacement2)
+        drifted = False  # the previous step's load kernel did this step's half kick and drift
+        for s in range(steps):
+            if not drifted:
+                kernels.kick_drift(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
+                                   p.inertia, self.dt, self._x_ref, self._displacement2)
             self.step_count += 1
             self.time = self.step_count * self.dt
             self.walls.update(self.time)
@@ -566,8 +575,12 @@ class Simulation:
             if self._needs_rebuild():
                 self.rebuild()
                 p = self.particles
-            self.compute_forces()
-            kernels.kick(p.velocity, p.angular_velocity, p.force, p.torque, p.mass, p.inertia, self.dt)
+            # The second half kick is fused into the load kernels; so is the next step's half kick and
+            # drift unless this is the last step of the call (the state must then be at a step
+            # boundary) or particles are carried by bodies (their loads and velocities are set after
+            # the kick, from positions at this step).
+            drifted = s < steps - 1 and not len(self._attached_ids)
+            self.compute_forces(kernels.FINISH_KICK_DRIFT if drifted else kernels.FINISH_KICK)
             if len(self._attached_ids):
                 self._move_attached()  # carried particles keep the body's velocity
 

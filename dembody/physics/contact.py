@@ -41,7 +41,9 @@ COL_COHESION = 5     # k_coh [J/m^3]
 COL_KN_HOOKE = 6     # k_n [N/m] (Hooke)
 COL_KT_HOOKE = 7     # k_t [N/m] (Hooke)
 COL_RESTITUTION = 8  # e (kept for reports)
-PAIR_COLUMNS = 9
+COL_GAMMA_N = 9      # -2 sqrt(5/6) beta sqrt(2 Y*): Hertz gamma_n = this x sqrt(m* sqrt(R* delta)) (Eq. 119)
+COL_GAMMA_T = 10     # -2 sqrt(5/6) beta sqrt(8 G*): Hertz gamma_t = this x sqrt(m* sqrt(R* delta)) (Eq. 120)
+PAIR_COLUMNS = 11
 
 HISTORY_SLOTS = 6  # tangential spring displacement (3), elastic rolling torque (3)
 
@@ -75,6 +77,11 @@ def pair_table(materials, hooke_normal_stiffness: float = 0.0, hooke_tangential_
             table[i, j, COL_KN_HOOKE] = hooke_normal_stiffness
             table[i, j, COL_KT_HOOKE] = hooke_tangential_stiffness
             table[i, j, COL_RESTITUTION] = p.restitution
+            # Eq. 119-120 with s_n = 2 Y* sqrt(R* delta), k_t = 8 G* sqrt(R* delta): one square root
+            # per contact, sqrt(m* sqrt(R* delta)), instead of two.
+            beta = table[i, j, COL_BETA]
+            table[i, j, COL_GAMMA_N] = -2.0 * SQRT_5_6 * beta * math.sqrt(2.0 * p.effective_young)
+            table[i, j, COL_GAMMA_T] = -2.0 * SQRT_5_6 * beta * math.sqrt(8.0 * p.effective_shear)
     return table
 
 
@@ -134,10 +141,11 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
     if normal_model == NORMAL_HERTZ:
         root = math.sqrt(r_eff * overlap)
         k_n = 4.0 / 3.0 * table[mi, mj, COL_YOUNG] * root
-        s_n = 2.0 * table[mi, mj, COL_YOUNG] * root
         k_t = 8.0 * table[mi, mj, COL_SHEAR] * root
-        gamma_n = -2.0 * SQRT_5_6 * beta * math.sqrt(s_n * m_eff)  # Eq. 119
-        gamma_t = -2.0 * SQRT_5_6 * beta * math.sqrt(k_t * m_eff)  # Eq. 120
+        # Eq. 119-120: gamma = -2 sqrt(5/6) beta sqrt(S m*) with S_n = 2 Y* root, S_t = k_t = 8 G* root.
+        damp = math.sqrt(m_eff * root)
+        gamma_n = table[mi, mj, COL_GAMMA_N] * damp
+        gamma_t = table[mi, mj, COL_GAMMA_T] * damp
     else:
         k_n = table[mi, mj, COL_KN_HOOKE]
         k_t = table[mi, mj, COL_KT_HOOKE]
@@ -159,10 +167,10 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
     ftx = -k_t * sx - gamma_t * vtx
     fty = -k_t * sy - gamma_t * vty
     ftz = -k_t * sz - gamma_t * vtz
-    ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
     ft_max = table[mi, mj, COL_FRICTION] * f_press
-    if ft > ft_max:
-        scale = ft_max / ft if ft > 0.0 else 0.0
+    if ft2 > ft_max * ft_max:  # |F_t| > mu F_n, compared squared: the root only when sliding
+        scale = ft_max / math.sqrt(ft2)
         ftx *= scale
         fty *= scale
         ftz *= scale
@@ -197,10 +205,10 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
             rx = hist[h, 3] - k_r * wtx * dt  # Eq. 125
             ry = hist[h, 4] - k_r * wty * dt
             rz = hist[h, 5] - k_r * wtz * dt
-            rm = math.sqrt(rx * rx + ry * ry + rz * rz)
-            at_limit = rm > m_max
+            rm2 = rx * rx + ry * ry + rz * rz
+            at_limit = rm2 > m_max * m_max  # compared squared: the root only at the limit
             if at_limit:
-                scale = m_max / rm
+                scale = m_max / math.sqrt(rm2)
                 rx *= scale
                 ry *= scale
                 rz *= scale
