@@ -140,7 +140,7 @@ def peak_rss_bytes() -> int:
 
 def simulation_arrays(sim) -> dict[str, np.ndarray]:
     """Every numpy array the simulation holds: particle fields (at their capacity), neighbour lists,
-    pair loads and histories, wall arrays, the pair table."""
+    pair loads and histories, wall arrays, mesh-contact slots, the pair table."""
     found: dict[str, np.ndarray] = {}
     for name, arr in sim.particles.arrays.items():
         found[f"particles.{name}"] = arr
@@ -150,6 +150,10 @@ def simulation_arrays(sim) -> dict[str, np.ndarray]:
     for name, value in vars(sim.walls).items():
         if isinstance(value, np.ndarray):
             found[f"walls.{name}"] = value
+    slots = getattr(sim, "_mesh_slots", None)
+    if slots is not None:  # per-particle mesh-contact slots (empty without bodies)
+        for name, arr in slots.arrays().items():
+            found[f"mesh_slots.{name}"] = arr
     return found
 
 

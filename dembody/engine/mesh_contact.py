@@ -36,7 +36,10 @@ VERTEX = 2
 class MeshContactState:
     """Per-particle mesh-contact slots (permuted with the particles)."""
 
-    def __init__(self, capacity: int) -> None:
+    def __init__(self, capacity: int, enabled: bool = True) -> None:
+        # Without bodies nothing uses the slots: they stay empty (no memory) and do not grow.
+        self.enabled = bool(enabled)
+        capacity = capacity if self.enabled else 0
         self.body = -np.ones((capacity, MESH_SLOTS), np.int64)
         self.normal = np.zeros((capacity, MESH_SLOTS, 3))
         self.history = np.zeros((capacity, MESH_SLOTS, HISTORY_SLOTS))
@@ -50,6 +53,8 @@ class MeshContactState:
 
     def grow(self, capacity: int) -> None:
         """Make room for `capacity` particles."""
+        if not self.enabled:
+            return
         for name, arr in self.arrays().items():
             if arr.shape[0] < capacity:
                 grown = np.full((capacity,) + arr.shape[1:], -1 if name == "body" else 0, arr.dtype)
@@ -58,6 +63,8 @@ class MeshContactState:
 
     def permute(self, order: np.ndarray) -> None:
         """Reorder the first len(order) rows as `order`."""
+        if not self.enabled:
+            return
         k = len(order)
         for arr in self.arrays().values():
             arr[:k] = arr[order]

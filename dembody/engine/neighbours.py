@@ -12,6 +12,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+# Particle rows in the Verlet list and the reverse index (int32: half the bytes of int64 per pair;
+# limits a simulation to 2^31 - 1 particles and pairs).
+INDEX = np.int32
+
 MAX_CELLS_PER_PARTICLE = 16  # the grid grows coarser rather than exceed this many cells per particle
 
 
@@ -135,7 +139,7 @@ def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.nd
     n = len(radius)
     counts = np.zeros(n, np.int64)
     while True:
-        buffer = np.empty((n, _buffer_width[0]), np.int64)
+        buffer = np.empty((n, _buffer_width[0]), INDEX)
         _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts)
         needed = int(counts.max(initial=0))
         if needed <= _buffer_width[0]:
@@ -143,7 +147,10 @@ def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.nd
         _buffer_width[0] = needed + 8
     offsets = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=offsets[1:])
-    partners = np.empty(offsets[-1], np.int64)
+    if n >= np.iinfo(INDEX).max or offsets[-1] >= np.iinfo(INDEX).max:
+        raise ValueError(f"neighbour list: {n} particles with {offsets[-1]} pairs exceed the int32 index "
+                         "(2^31 - 1); allowed: fewer particles per simulation")
+    partners = np.empty(offsets[-1], INDEX)
     _compact(buffer, counts, offsets, partners)
     return offsets, partners
 
@@ -157,7 +164,7 @@ def reverse_index(offsets, partners, n):
     for i in range(n):
         rev_offsets[i + 1] += rev_offsets[i]
     fill = rev_offsets[:-1].copy()
-    rev_pairs = np.empty(partners.shape[0], np.int64)
+    rev_pairs = np.empty(partners.shape[0], np.int32)
     for i in range(n):
         for p in range(offsets[i], offsets[i + 1]):
             j = partners[p]

@@ -135,7 +135,7 @@ class Simulation:
         for ins in self.insertions:
             materials.index(ins.material)
         self.bodies: list[RigidBody] = []
-        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity)
+        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=bool(bodies))
         self._mesh_contacts = np.zeros(0, np.int64)
         self._mesh_max_overlap = np.zeros(0)
         # Called as hook(sim, t) after the drift to set body states for the new time t (machine models).
@@ -668,7 +668,7 @@ class Simulation:
         self._wall_hist[:n] = d["walls/history"]
         self._wall_active = np.ones((self.particles.capacity, self.walls.count), np.uint8)
         self._offsets = d["lists/offsets"].copy()
-        self._partners = d["lists/partners"].copy()
+        self._partners = d["lists/partners"].astype(neighbours.INDEX, copy=True)
         self._pair_hist = d["lists/pair_hist"].copy()
         self._x_ref = d["lists/x_ref"].copy()
         self._displacement2 = d["lists/displacement2"].copy()
@@ -685,9 +685,10 @@ class Simulation:
         self._wall_max_overlap = d["diag/wall_max_overlap"].copy()
         self._mesh_contacts = d["diag/mesh_contacts"].copy()
         self._mesh_max_overlap = d["diag/mesh_max_overlap"].copy()
-        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity)
-        for name, arr in self._mesh_slots.arrays().items():
-            arr[:n] = d[f"mesh_slots/{name}"]
+        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=bool(self.bodies))
+        if self._mesh_slots.enabled:
+            for name, arr in self._mesh_slots.arrays().items():
+                arr[:n] = d[f"mesh_slots/{name}"]
         for k, b in enumerate(self.bodies):
             st = d[f"bodies/{k}/state"]
             b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
