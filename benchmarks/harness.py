@@ -472,8 +472,9 @@ def _liggghts_motion(body, t: float) -> str | None:
 
 def _liggghts_meshes(sim, models: str, mesh_dir: Path | None) -> list[str]:
     """The bodies' meshes as ASCII STL files (world frame, current pose) in `mesh_dir`, one
-    `fix mesh/surface/stress` each (type = body material + 1), one `fix wall/gran ... mesh` for all
-    of them, and a `fix move/mesh` per mesh of a moving body."""
+    `fix mesh/surface/stress` each (type = body material + 1; torque about the body's reference
+    point, `reference_point`), one `fix wall/gran ... mesh` for all of them, and a `fix move/mesh` per
+    mesh of a moving body."""
     if not sim.bodies:
         return []
     if getattr(sim, "body_state_hook", None) is not None:
@@ -493,7 +494,9 @@ def _liggghts_meshes(sim, models: str, mesh_dir: Path | None) -> list[str]:
             ident = f"mesh{len(ids) + 1}"
             world.save_stl(mesh_dir / f"{ident}.stl", binary=False)  # LIGGGHTS 3.x reads ASCII STL
             ids.append(ident)
-            mesh_lines.append(f"fix {ident} all mesh/surface/stress file {ident}.stl type {material}")
+            ref = " ".join(f"{c:.10g}" for c in body.reference_point_world())
+            mesh_lines.append(f"fix {ident} all mesh/surface/stress file {ident}.stl type {material} "
+                              f"reference_point {ref}")
             if motion:
                 move_lines.append(f"fix move_{ident} all move/mesh mesh {ident} {motion}")
     return (mesh_lines + [f"fix mesh_walls all wall/gran {models} mesh n_meshes {len(ids)} meshes {' '.join(ids)}"]
@@ -504,16 +507,19 @@ def write_liggghts_data(sim, path: Path) -> None:
     """LIGGGHTS data file (atom_style granular): id type diameter density x y z, then velocities and
     angular velocities. Atom type = material index + 1."""
     p = sim.particles
-    n = p.count
     lo, hi = sim.domain
-    density = np.array([m.density for m in sim.materials.materials])[p.material]
+    # Particles that left the domain since the last neighbour build are still listed by dembody
+    # (deleted at the next rebuild); LIGGGHTS refuses atoms outside its box: they are left out.
+    inside = np.flatnonzero(np.all((p.position >= lo) & (p.position <= hi), axis=1))
+    n = len(inside)
+    density = np.array([m.density for m in sim.materials.materials])[p.material[inside]]
     head = [f"LIGGGHTS data written by dembody benchmarks ({n} spheres)", "",
             f"{n} atoms", f"{_types_used(sim)} atom types", "",
             f"{lo[0]:.10g} {hi[0]:.10g} xlo xhi", f"{lo[1]:.10g} {hi[1]:.10g} ylo yhi",
             f"{lo[2]:.10g} {hi[2]:.10g} zlo zhi", "", "Atoms", ""]
     ids = np.arange(1, n + 1)
-    atoms = np.column_stack([ids, p.material + 1, 2.0 * p.radius, density, p.position])
-    vel = np.column_stack([ids, p.velocity, p.angular_velocity])
+    atoms = np.column_stack([ids, p.material[inside] + 1, 2.0 * p.radius[inside], density, p.position[inside]])
+    vel = np.column_stack([ids, p.velocity[inside], p.angular_velocity[inside]])
     with open(path, "w") as f:
         f.write("\n".join(head) + "\n")
         np.savetxt(f, atoms, fmt=["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
@@ -521,10 +527,13 @@ def write_liggghts_data(sim, path: Path) -> None:
         np.savetxt(f, vel, fmt=["%d"] + ["%.17g"] * 6)
 
 
-def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path | None = None) -> str:
+def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path | None = None,
+                  mesh_loads_every: int = 0) -> str:
     """Input deck for the simulation's current state: same materials, contact model, walls, the
     bodies' meshes (written as STL files into `mesh_dir`) and their motions, gravity, time step and
-    neighbour skin; `run warmup` (history builds up from zero) then `run steps` (timed)."""
+    neighbour skin; `run warmup` (history builds up from zero) then `run steps` (timed). With
+    `mesh_loads_every` > 0 the thermo output gives every that many steps each mesh's force [N] and
+    torque [N m] about its body's reference point (`run_liggghts` averages them over the timed run)."""
     models = _liggghts_models(sim)
     mats = sim.materials.materials
     g = np.asarray(sim.gravity, float)
@@ -559,10 +568,14 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
         lines.append(f"fix grav all gravity {g_mag:.10g} vector {d[0]:.10g} {d[1]:.10g} {d[2]:.10g}")
     lines += _liggghts_walls(sim, models)
     lines += _liggghts_meshes(sim, models, mesh_dir)
+    mesh_columns = ""
+    if mesh_loads_every > 0 and sim.bodies:
+        n_meshes = sum(len(b.meshes) for b in sim.bodies)
+        mesh_columns = "".join(f" f_mesh{k + 1}[{c}]" for k in range(n_meshes) for c in range(1, 7))
     lines += [
         "fix integr all nve/sphere",
-        "thermo_style custom step atoms ke",
-        f"thermo {max(warmup, steps, 1) * 10}",
+        "thermo_style custom step atoms ke" + mesh_columns,
+        f"thermo {mesh_loads_every if mesh_columns else max(warmup, steps, 1) * 10}",
         "thermo_modify lost ignore norm no",
         f"run {warmup}" if warmup > 0 else "",
         f"run {steps}",
@@ -571,16 +584,35 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
     return "\n".join(line for line in lines if line is not None)
 
 
+def _thermo_rows(text: str) -> list[list[float]]:
+    """The thermo rows (numbers) of the last run in a LIGGGHTS log."""
+    heads = list(re.finditer(r"^\s*Step\s+Atoms", text, re.MULTILINE))
+    if not heads:
+        return []
+    head = heads[-1].start()
+    end = text.find("Loop time", head)
+    rows = []
+    for line in text[head:end].splitlines()[1:]:
+        try:
+            rows.append([float(v) for v in line.split()])
+        except ValueError:
+            continue
+    return rows
+
+
 def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir: Path | None = None,
-                 timeout: float = 3600.0) -> dict:
-    """Run the simulation's current state in LIGGGHTS on `ranks` MPI ranks and time the last run."""
+                 timeout: float = 3600.0, mesh_loads_every: int = 0) -> dict:
+    """Run the simulation's current state in LIGGGHTS on `ranks` MPI ranks and time the last run.
+    With `mesh_loads_every` > 0 also the mean force and torque on each mesh over the timed run
+    (`mesh_loads`: [force x, y, z, torque x, y, z] per mesh, torque about the body's reference point)."""
     mpirun = shutil.which("mpirun")
     others_busy = others_busy_cores()
     work = Path(tempfile.mkdtemp(prefix="dembody_liggghts_")) if keep_dir is None else keep_dir
     work.mkdir(parents=True, exist_ok=True)
     try:
         write_liggghts_data(sim, work / "bed.data")
-        (work / "in.bench").write_text(liggghts_deck(sim, "bed.data", warmup, steps, mesh_dir=work))
+        (work / "in.bench").write_text(liggghts_deck(sim, "bed.data", warmup, steps, mesh_dir=work,
+                                                     mesh_loads_every=mesh_loads_every))
         if mpirun:
             cmd = [mpirun, "--oversubscribe", "-np", str(ranks)]
             if hasattr(os, "geteuid") and os.geteuid() == 0:
@@ -614,6 +646,12 @@ def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir
                   "atoms_at_start": sim.particles.count, "others_busy_cores": others_busy}
         if breakdown:
             result["breakdown"] = breakdown  # seconds by LIGGGHTS' own loop categories (pair, modify, ...)
+        if mesh_loads_every > 0 and sim.bodies:
+            rows = np.array([r for r in _thermo_rows(text) if len(r) > 3][1:])  # the first: the run's start
+            if len(rows):
+                loads = rows[:, 3:].mean(axis=0).reshape(-1, 6)
+                result["mesh_loads"] = loads.tolist()
+                result["mesh_loads_samples"] = len(rows)
         if "not located in any whitelist" in text:
             result["unoptimized_contact_model"] = True  # LIGGGHTS runs a generic, slower template
         if atoms != sim.particles.count:

@@ -46,13 +46,13 @@ from dembody.bodies import MotionRotation, MotionSinusoid, RigidBody  # noqa: E4
 from dembody.engine import mesh_contact  # noqa: E402
 from dembody.engine.simulation import ContactSettings, Simulation  # noqa: E402
 from dembody.engine.walls import WallBox, WallPlane  # noqa: E402
-from dembody.geometry.mesh import box, plate  # noqa: E402
+from dembody.geometry.mesh import box, cylinder, plate  # noqa: E402
 from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
 from dembody.materials import MaterialTable, preset  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402
 
 BENCHMARK = "mesh_cases"
-CASES = ("mesh_floor", "moving_bodies")
+CASES = ("mesh_floor", "moving_bodies", "drum")
 CACHE_DIR = HERE / ".cache"
 
 REFERENCE_PARTICLES = 100_000  # the issue's case: 100,000 spheres, 50,000 triangles, 100 bodies
@@ -70,6 +70,15 @@ FREEBOARD = 0.010              # m
 SPIN = 4.0 * math.pi           # rad/s (120 rpm), even paddles, alternating sense
 WIGGLE_AMPLITUDE = 0.10        # x P, odd paddles, across the blade (y)
 WIGGLE_FREQUENCY = 4.0         # Hz
+
+# Drum (issue 7): a closed steel cylinder mesh (48 segments, end caps) with its axis along x, DRUM_LENGTH
+# x the box side long, radius DRUM_RADIUS x the bed height, its axis DRUM_DEPTH x its radius below the bed
+# surface, turning at DRUM_SPEED about its axis.
+DRUM_RADIUS = 0.25
+DRUM_LENGTH = 0.80
+DRUM_DEPTH = 0.50
+DRUM_SEGMENTS = 48
+DRUM_SPEED = 2.0 * math.pi     # rad/s (60 rpm)
 
 # After the settled bed is moved into a case (re-inserted: contact history starts at zero) it relaxes
 # RELAX_TIME, then CHUNK_TIME more at a time (at most EXTRA_TIME) until the rms speed < QUIET_SPEED.
@@ -166,6 +175,40 @@ def build_moving_bodies(geometry: dict, moving: bool = True) -> Simulation:
                       bodies=bodies)
 
 
+def drum_layout(geometry: dict) -> dict:
+    """Centre [m], radius [m] and length [m] of the drum in the bed."""
+    side, h = geometry["side"], geometry["bed_height"]
+    radius = DRUM_RADIUS * h
+    return {"centre": (0.5 * side, 0.5 * side, h - DRUM_DEPTH * radius), "radius": radius,
+            "length": DRUM_LENGTH * side}
+
+
+def build_drum(geometry: dict, moving: bool = True) -> Simulation:
+    """The settled bed's steel box (analytic, open top) with a closed cylinder mesh turning about its
+    axis (along x) in the bed; the torque about the axis is the drum's reference-point torque."""
+    side, top = geometry["side"], geometry["top"]
+    d = drum_layout(geometry)
+    to_x = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # mesh z axis -> world x
+    mesh = cylinder(d["radius"], d["length"], segments=DRUM_SEGMENTS, caps=True, name="drum").transformed(to_x)
+    motion = MotionRotation(axis=(1.0, 0.0, 0.0), point=d["centre"], angular_speed=DRUM_SPEED) if moving else None
+    body = RigidBody("drum", meshes=[mesh], material="steel", position=d["centre"], motion=motion)
+    return Simulation(materials(), ContactSettings(rolling="epsd2"), dt=bed.BED["dt"], gravity=(0.0, 0.0, -9.81),
+                      domain=_domain(side, top),
+                      walls=[WallBox((0.0, 0.0, 0.0), (side, side, top), "steel", open_top=True, name="box")],
+                      bodies=[body])
+
+
+def outside_drum(x: np.ndarray, r: np.ndarray, geometry: dict) -> np.ndarray:
+    """Mask of spheres that do not overlap the drum (a solid cylinder along x)."""
+    d = drum_layout(geometry)
+    c = np.asarray(d["centre"])
+    radial = np.hypot(x[:, 1] - c[1], x[:, 2] - c[2])
+    axial = np.abs(x[:, 0] - c[0])
+    gap_r = np.maximum(radial - d["radius"], 0.0)
+    gap_a = np.maximum(axial - 0.5 * d["length"], 0.0)
+    return gap_r * gap_r + gap_a * gap_a >= r * r
+
+
 def outside_paddles(x: np.ndarray, r: np.ndarray, geometry: dict) -> np.ndarray:
     """Mask of spheres that do not overlap any paddle (paddles axis-aligned at rest)."""
     keep = np.ones(len(r), bool)
@@ -180,12 +223,18 @@ def case_geometry(case: str, settled_sim, count: int, divisions: int, bodies: in
     top = float(settled_sim.domain[1][2])
     if case == "mesh_floor":
         return {"side": side, "top": top, "divisions": divisions, "triangles": 2 * divisions ** 2}
+    if case == "drum":
+        geometry = {"side": side, "bed_height": bed_height}
+        d = drum_layout(geometry)
+        return {**geometry, "top": max(top, d["centre"][2] + d["radius"] + MARGIN)}
     geometry = {"side": side, "bed_height": bed_height, "bodies": bodies}
     top = max(top, max(p["centre"][2] + 0.5 * p["size"][2] for p in paddle_layout({**geometry, "top": top})))
     return {**geometry, "top": top}
 
 
 def build_case(case: str, geometry: dict, moving: bool = True) -> Simulation:
+    if case == "drum":
+        return build_drum(geometry, moving)
     return build_mesh_floor(geometry) if case == "mesh_floor" else build_moving_bodies(geometry, moving)
 
 
@@ -214,6 +263,9 @@ def case_parameters(case: str, count: int, size: int) -> dict:
                  "quiet_speed": QUIET_SPEED, "case_rule": CASE_RULE}
     if case == "mesh_floor":
         constants["divisions"] = size
+    elif case == "drum":
+        constants.update(drum_radius=DRUM_RADIUS, drum_length=DRUM_LENGTH, drum_depth=DRUM_DEPTH,
+                         drum_segments=DRUM_SEGMENTS)
     else:
         constants.update(bodies=size, blade_length=BLADE_LENGTH, blade_thickness=BLADE_THICKNESS,
                          immersion=IMMERSION, freeboard=FREEBOARD)
@@ -223,7 +275,7 @@ def case_parameters(case: str, count: int, size: int) -> dict:
 def case_state(case: str, count: int, size: int, args, threads: int, log):
     """(simulation, state dict, record) of a case; from the cache when it matches, else made from the
     settled bed of `settled_bed.py` (itself cached) and cached."""
-    tag = f"{case}_{count}_{2 * size ** 2 if case == 'mesh_floor' else size}"
+    tag = f"{case}_{count}" if case == "drum" else f"{case}_{count}_{2 * size ** 2 if case == 'mesh_floor' else size}"
     npz, meta_path = args.cache_dir / f"{tag}.npz", args.cache_dir / f"{tag}.json"
     params = case_parameters(case, count, size)
     if not args.resettle and npz.exists() and meta_path.exists():
@@ -246,11 +298,15 @@ def case_state(case: str, count: int, size: int, args, threads: int, log):
     geometry = case_geometry(case, settled, count, size, size, height)
     x, r = p.position.copy(), p.radius.copy()
     del settled
-    keep = np.ones(len(r), bool) if case == "mesh_floor" else outside_paddles(x, r, geometry)
+    if case == "drum":
+        keep = outside_drum(x, r, geometry)
+    else:
+        keep = np.ones(len(r), bool) if case == "mesh_floor" else outside_paddles(x, r, geometry)
     numba.set_num_threads(threads)
     sim = build_case(case, geometry, moving=False)
     sim.insert_spheres(x[keep], 2.0 * r[keep], "pvc", np.zeros((int(keep.sum()), 3)))
     what = (f"onto a floor of {geometry['triangles']:,} triangles" if case == "mesh_floor"
+            else f"around the drum ({int((~keep).sum()):,} spheres in its way removed)" if case == "drum"
             else f"around {size} paddles ({int((~keep).sum()):,} spheres in their way removed)")
     log(f"  {int(keep.sum()):,} spheres of the settled bed moved {what}; relaxing ...")
     info = relax(sim, log)
@@ -343,6 +399,12 @@ def describe_case(case: str, sim, meta: dict) -> list[str]:
         return [f"{n:,} spheres in a {g['side'] * 1e3:.0f} mm square box on a floor mesh of {g['triangles']:,} "
                 f"triangles ({g['divisions']} x {g['divisions']} squares of {g['side'] / g['divisions'] * 1e3:.2f} mm); "
                 "sides: analytic planes"]
+    if case == "drum":
+        d = drum_layout(g)
+        return [f"{n:,} spheres in a {g['side'] * 1e3:.0f} mm square box (bed {g['bed_height'] * 1e3:.0f} mm deep) "
+                f"with a closed drum mesh ({DRUM_SEGMENTS} segments, {4 * DRUM_SEGMENTS} triangles), radius "
+                f"{d['radius'] * 1e3:.1f} mm, length {d['length'] * 1e3:.0f} mm, axis along x "
+                f"{DRUM_DEPTH * d['radius'] * 1e3:.1f} mm below the surface, turning at {DRUM_SPEED * 30 / math.pi:.0f} rpm"]
     layout = paddle_layout(g)
     size = layout[0]["size"]
     m = math.ceil(math.sqrt(len(layout)))
