@@ -10,7 +10,7 @@ import math
 
 from numba import njit, prange
 
-from dembody.engine.walls import wall_contact_geometry
+from dembody.engine.walls import MAX_FILTERED_WALLS, wall_contact_geometry
 from dembody.physics.contact import ROLLING_EPSD, contact_response, surface_contact
 
 
@@ -47,6 +47,8 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
                     pair_active[p] = 0
                     for s in range(hist.shape[1]):
                         hist[p, s] = 0.0
+                    for s in range(6):  # a pair out of contact carries zero loads (gathered unflagged)
+                        pair_loads[p, s] = 0.0
                 continue
             pair_active[p] = 1
             dist = math.sqrt(dist2)
@@ -118,9 +120,10 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
                   pair_loads, pair_active, wall_kind, wall_geometry, wall_motion,
                   wall_material, wall_hist, wall_active, table, dt, normal_model, rolling_model, limit_normal_force,
                   epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
-                  finish, x_ref, displacement2):
+                  finish, x_ref, displacement2, wall_near):
     """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
-    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order.
+    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order; only the
+    walls in each particle's `wall_near` mask (`walls.near_wall_masks`) are tested.
 
     `finish` fuses the integration into this kernel (one launch less per step, see `finish_particle`):
     FINISH_NONE, FINISH_KICK (second half kick), FINISH_KICK_DRIFT (second half kick, then the next
@@ -135,19 +138,23 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
         tx = torque[i, 0]
         ty = torque[i, 1]
         tz = torque[i, 2]
+        # Pairs out of contact hold zero loads (pair_forces clears them when a contact ends): no
+        # test of the flag, adding zero changes nothing.
         for q in range(rev_offsets[i], rev_offsets[i + 1]):
             p = rev_pairs[q]
-            if pair_active[p]:
-                fx -= pair_loads[p, 0]
-                fy -= pair_loads[p, 1]
-                fz -= pair_loads[p, 2]
-                tx += pair_loads[p, 3]
-                ty += pair_loads[p, 4]
-                tz += pair_loads[p, 5]
+            fx -= pair_loads[p, 0]
+            fy -= pair_loads[p, 1]
+            fz -= pair_loads[p, 2]
+            tx += pair_loads[p, 3]
+            ty += pair_loads[p, 4]
+            tz += pair_loads[p, 5]
         contacts = 0
         max_ratio = 0.0
         ri = radius[i]
-        for k in range(n_walls):
+        near = wall_near[i]
+        for k in range(n_walls if near != 0 or n_walls > MAX_FILTERED_WALLS else 0):
+            if k < MAX_FILTERED_WALLS and not (near >> k) & 1:
+                continue  # a fixed plane out of reach until the next rebuild (near_wall_masks)
             overlap, nx, ny, nz = wall_contact_geometry(wall_kind[k], wall_geometry, k, x[i, 0], x[i, 1],
                                                         x[i, 2], ri)
             if overlap <= 0.0:

@@ -21,7 +21,7 @@ import numpy as np
 
 from dembody.bodies import RigidBody
 from dembody.engine import kernels, mesh_contact, neighbours
-from dembody.engine.walls import Wall, WallArrays, build_wall_arrays
+from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_masks
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
@@ -188,6 +188,8 @@ class Simulation:
         active = np.ones((cap, self.walls.count), np.uint8)
         active[:, :old_count] = self._wall_active
         self._wall_hist, self._wall_active = hist, active
+        if self._lists_valid:
+            self._update_wall_near()
         self._forces_valid = False
 
     def _grow_wall_history(self) -> None:
@@ -207,6 +209,8 @@ class Simulation:
         if len(set(names)) != len(names):
             raise ValueError(f"bodies: names must be unique, got {names}")
         self.bodies = bodies
+        if bodies and not self._mesh_slots.enabled:  # the slots exist only while there are bodies
+            self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=True)
         local, tri_body, tri_edges, tri_vertices, edge_vertices = [], [], [], [], []
         v_off = e_off = 0
         for b_index, body in enumerate(bodies):
@@ -459,10 +463,19 @@ class Simulation:
         self._wall_max_overlap = np.zeros(n_keep)
         self._mesh_contacts = np.zeros(n_keep, np.int64)
         self._mesh_max_overlap = np.zeros(n_keep)
+        self._update_wall_near()
         self._lists_valid = True
         self._rebuild_due = False
         self._tri_grid = None if r_max * 2.0 > (self._tri_grid[1] if self._tri_grid else np.inf) else self._tri_grid
         self.rebuilds += 1
+
+    def _update_wall_near(self) -> None:
+        """Walls each particle may touch before the next rebuild, from the positions of the last
+        build (every particle stays within skin/2 of them)."""
+        w = self.walls
+        self._wall_near = np.zeros(len(self._x_ref), np.int64)
+        near_wall_masks(self._x_ref, self.particles.radius, w.kind, w.geometry, w.translating(),
+                              float(self.skin or 0.0), self._wall_near)
 
     def _needs_rebuild(self) -> bool:
         if not self._lists_valid or self._rebuild_due:
@@ -494,7 +507,8 @@ class Simulation:
                               self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
                               p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
-                              kernels.FINISH_NONE if meshes else finish, self._x_ref, self._displacement2)
+                              kernels.FINISH_NONE if meshes else finish, self._x_ref, self._displacement2,
+                              self._wall_near)
         if meshes:
             self._ensure_triangle_grid()
             origin, cell, dims, start, items = self._tri_grid
@@ -703,6 +717,7 @@ class Simulation:
             ins.inserted_mass, ins.inserted_count, ins.batches = float(row[0]), int(row[1]), int(row[2])
         self._posed = None
         self._update_meshes()
+        self._update_wall_near()
         self._lists_valid = True
         self._rebuild_due = False
         self.walls.update(self.time)

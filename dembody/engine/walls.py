@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 WALL_PLANE = 0        # infinite, acts on the side its normal points to
 WALL_RECTANGLE = 1    # finite plate, both sides, edges and corners included
@@ -134,9 +134,22 @@ class WallArrays:
         """Number of wall primitives."""
         return len(self.kind)
 
+    def moving(self) -> list[int]:
+        """Rows of the walls with a motion (translation or spin); the others never change."""
+        return [k for k, m in enumerate(self.motions) if np.any(np.asarray(m.velocity, float) != 0.0)
+                or m.angular_velocity != 0.0]
+
+    def translating(self) -> np.ndarray:
+        """Per row, 1 where the wall's position changes with time (a translation), else 0 [W] uint8."""
+        return np.array([np.any(np.asarray(m.velocity, float) != 0.0) for m in self.motions], np.uint8)
+
     def update(self, t: float) -> None:
-        """Move the walls to time t [s]."""
-        for k, m in enumerate(self.motions):
+        """Move the walls to time t [s] (walls without a motion keep their rows as built)."""
+        moving = self.__dict__.get("_moving_rows")
+        if moving is None:  # motions are fixed when the arrays are built
+            moving = self._moving_rows = self.moving()
+        for k in moving:
+            m = self.motions[k]
             self.geometry[k, G_POINT:G_POINT + 3] = self.geometry0[k, G_POINT:G_POINT + 3] + m.displacement(t)
             self.motion[k, 0:3] = m.current_velocity(t)
             spin = m.angular_velocity if m.start <= t < m.end else 0.0
@@ -214,6 +227,30 @@ def build_wall_arrays(walls: list[Wall], material_index) -> WallArrays:
                         motions=motions, names=names)
     arrays.update(0.0)
     return arrays
+
+
+MAX_FILTERED_WALLS = 64  # walls beyond this many are tested every step (the near-wall mask has 64 bits)
+
+
+@njit(cache=True, parallel=True)
+def near_wall_masks(x, radius, kind, geometry, translating, skin, out):
+    """Per particle a bit mask of the walls it may touch before the next neighbour rebuild (a
+    particle moves less than skin/2 meanwhile): bit k is set for a fixed plane k within
+    radius + skin of x (on either side), and for every other wall (rectangles, cylinders and
+    translating walls are tested every step)."""
+    n_walls = kind.shape[0]
+    for i in prange(x.shape[0]):
+        mask = np.int64(0)
+        reach = radius[i] + skin
+        for k in range(min(n_walls, MAX_FILTERED_WALLS)):
+            if kind[k] == WALL_PLANE and not translating[k]:
+                d = ((x[i, 0] - geometry[k, 0]) * geometry[k, G_NORMAL]
+                     + (x[i, 1] - geometry[k, 1]) * geometry[k, G_NORMAL + 1]
+                     + (x[i, 2] - geometry[k, 2]) * geometry[k, G_NORMAL + 2])
+                if abs(d) > reach:
+                    continue
+            mask |= np.int64(1) << np.int64(k)
+        out[i] = mask
 
 
 @njit(cache=True, inline="always", error_model="numpy")
