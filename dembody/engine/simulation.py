@@ -136,7 +136,7 @@ class Simulation:
             materials.index(ins.material)
         self.bodies: list[RigidBody] = []
         self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=bool(bodies))
-        self._mesh_contacts = np.zeros(0, np.int64)
+        self._mesh_contacts = np.zeros(0, np.int32)
         self._mesh_max_overlap = np.zeros(0)
         # Called as hook(sim, t) after the drift to set body states for the new time t (machine models).
         self.body_state_hook = None
@@ -457,11 +457,11 @@ class Simulation:
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._x_ref = p.position.copy()
         self._displacement2 = np.zeros(n_keep)
-        self._owner_contacts = np.zeros(n_keep, np.int64)
+        self._owner_contacts = np.zeros(n_keep, np.int32)
         self._owner_max_overlap = np.zeros(n_keep)
-        self._wall_contacts = np.zeros(n_keep, np.int64)
+        self._wall_contacts = np.zeros(n_keep, np.int32)
         self._wall_max_overlap = np.zeros(n_keep)
-        self._mesh_contacts = np.zeros(n_keep, np.int64)
+        self._mesh_contacts = np.zeros(n_keep, np.int32)
         self._mesh_max_overlap = np.zeros(n_keep)
         self._update_wall_near()
         self._lists_valid = True
@@ -473,7 +473,7 @@ class Simulation:
         """Walls each particle may touch before the next rebuild, from the positions of the last
         build (every particle stays within skin/2 of them)."""
         w = self.walls
-        self._wall_near = np.zeros(len(self._x_ref), np.int64)
+        self._wall_near = np.zeros(len(self._x_ref), np.int32)
         near_wall_masks(self._x_ref, self.particles.radius, w.kind, w.geometry, w.translating(),
                               float(self.skin or 0.0), self._wall_near)
 
@@ -693,11 +693,11 @@ class Simulation:
         n_pairs = len(self._partners)
         self._pair_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
-        self._owner_contacts = d["diag/owner_contacts"].copy()
+        self._owner_contacts = d["diag/owner_contacts"].astype(np.int32)
         self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
-        self._wall_contacts = d["diag/wall_contacts"].copy()
+        self._wall_contacts = d["diag/wall_contacts"].astype(np.int32)
         self._wall_max_overlap = d["diag/wall_max_overlap"].copy()
-        self._mesh_contacts = d["diag/mesh_contacts"].copy()
+        self._mesh_contacts = d["diag/mesh_contacts"].astype(np.int32)
         self._mesh_max_overlap = d["diag/mesh_max_overlap"].copy()
         self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=bool(self.bodies))
         if self._mesh_slots.enabled:

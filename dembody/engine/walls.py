@@ -229,7 +229,7 @@ def build_wall_arrays(walls: list[Wall], material_index) -> WallArrays:
     return arrays
 
 
-MAX_FILTERED_WALLS = 64  # walls beyond this many are tested every step (the near-wall mask has 64 bits)
+MAX_FILTERED_WALLS = 31  # walls beyond this many are tested every step (the near-wall mask is an int32)
 
 
 @njit(cache=True, parallel=True)
@@ -240,7 +240,7 @@ def near_wall_masks(x, radius, kind, geometry, translating, skin, out):
     translating walls are tested every step)."""
     n_walls = kind.shape[0]
     for i in prange(x.shape[0]):
-        mask = np.int64(0)
+        mask = np.int32(0)
         reach = radius[i] + skin
         for k in range(min(n_walls, MAX_FILTERED_WALLS)):
             if kind[k] == WALL_PLANE and not translating[k]:
@@ -249,7 +249,7 @@ def near_wall_masks(x, radius, kind, geometry, translating, skin, out):
                      + (x[i, 2] - geometry[k, 2]) * geometry[k, G_NORMAL + 2])
                 if abs(d) > reach:
                     continue
-            mask |= np.int64(1) << np.int64(k)
+            mask |= np.int32(1) << np.int32(k)
         out[i] = mask
 
 
