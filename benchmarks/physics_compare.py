@@ -1,5 +1,7 @@
-"""Physics check against LIGGGHTS 3.8 (issue 7): the packing fraction of the settled bed.
+"""Physics checks against LIGGGHTS 3.8 (issue 7): the packing fraction of the settled bed and the
+torque on the drum turning in the bed.
 
+Packing fraction:
 The unsettled bed of `settled_bed.py` (same builder, seed and insertion fraction: PVC spheres 2.5-6 mm
 in an open steel box, Hertz-Mindlin + tangential history + EPSD2, dt 5e-5 s) settles for the same
 simulated time in both engines: the free-fall time of the top of the packing plus `--extra` seconds.
@@ -8,7 +10,12 @@ final positions; both final states are measured by `dembody.studies.settled_bed.
 (point sampling in the interior, away from walls and surface by 4 largest radii) with the same
 samples, and the bed heights (99th percentile of the sphere tops) are compared.
 
-    .venv/bin/python benchmarks/packing_compare.py --particles 20000 --json docs/results/benchmarks_issue7/packing.json
+Drum torque (`--drum-steps` > 0): the drum case of `run_all.py` (`mesh_cases.py`, 20,000 spheres)
+continues in both engines for `--drum-warmup` steps (LIGGGHTS builds its contact history from zero
+there), then the force and torque on the drum about its axis are averaged over `--drum-steps` steps
+(LIGGGHTS: every 10th step from `fix mesh/surface/stress`; dembody: every step).
+
+    .venv/bin/python benchmarks/physics_compare.py --particles 20000 --json docs/results/benchmarks_issue7/physics.json
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ import harness  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
+import mesh_cases  # noqa: E402
 import settled_bed as bed  # noqa: E402
 from dembody.studies.settled_bed import measure_bed, settle  # noqa: E402
 
@@ -50,6 +58,9 @@ def main(argv=None) -> int:
     ap.add_argument("--extra", type=float, default=0.25, help="s of settling after the free-fall time (default 0.25)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--drum-steps", type=int, default=4000, help="steps averaged for the drum torque (0: skip)")
+    ap.add_argument("--drum-warmup", type=int, default=1000)
+    ap.add_argument("--drum-particles", type=int, default=20000)
     ap.add_argument("--json", default=None, metavar="PATH")
     args = ap.parse_args(argv)
     binary = harness.liggghts_binary()
@@ -60,7 +71,7 @@ def main(argv=None) -> int:
     top = float(np.max(p.position[:, 2] + p.radius))
     duration = math.sqrt(2.0 * top / float(np.linalg.norm(sim.gravity))) + args.extra
     steps = int(math.ceil(duration / sim.dt))
-    out = {"benchmark": "packing_compare", "particles": p.count, "steps": steps, "simulated_s": steps * sim.dt,
+    out = {"benchmark": "physics_compare", "particles": p.count, "steps": steps, "simulated_s": steps * sim.dt,
            "machine": harness.machine_info()}
     work = Path(tempfile.mkdtemp(prefix="dembody_packing_"))
     try:
@@ -101,6 +112,24 @@ def main(argv=None) -> int:
           f"({100 * out['difference']['packing_fraction_relative']:+.2f} %); bed height dembody "
           f"{ours.bed_height * 1e3:.2f} mm, LIGGGHTS {theirs.bed_height * 1e3:.2f} mm "
           f"({100 * out['difference']['bed_height_relative']:+.2f} %)")
+    if args.drum_steps > 0:
+        ns = argparse.Namespace(cache_dir=bed.CACHE_DIR, resettle=False)
+        drum, state, _ = mesh_cases.case_state("drum", args.drum_particles, 0, ns, args.threads, print)
+        lig = harness.run_liggghts(drum, args.ranks, args.drum_steps, args.drum_warmup, binary, mesh_loads_every=10)
+        drum.load_state_dict(state)
+        drum.step(args.drum_warmup)
+        drum.take_mean_body_loads()
+        drum.step(args.drum_steps)
+        ours_loads = drum.take_mean_body_loads()[0]
+        theirs_loads = np.asarray(lig["mesh_loads"][0])
+        out["drum"] = {"particles": drum.particles.count, "warmup_steps": args.drum_warmup, "steps": args.drum_steps,
+                       "dembody_loads": ours_loads.tolist(), "liggghts_loads": theirs_loads.tolist(),
+                       "liggghts_samples": lig.get("mesh_loads_samples"),
+                       "torque_axis_relative": float(ours_loads[3] / theirs_loads[3] - 1.0)}
+        print(f"drum ({drum.particles.count:,} spheres), mean over {args.drum_steps} steps after {args.drum_warmup}: "
+              f"torque about the axis dembody {ours_loads[3]:.5f} N m, LIGGGHTS {theirs_loads[3]:.5f} N m "
+              f"({100 * out['drum']['torque_axis_relative']:+.1f} %); vertical force dembody {ours_loads[2]:.4f} N, "
+              f"LIGGGHTS {theirs_loads[2]:.4f} N")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
