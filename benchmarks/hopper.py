@@ -29,12 +29,12 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 import settled_bed as bed  # noqa: E402  (the bed's dt and cache folder)
+from mesh_cases import materials  # noqa: E402  (PVC and steel, as the other mesh cases)
 from dembody.bodies import RigidBody  # noqa: E402
 from dembody.engine.simulation import ContactSettings, Simulation  # noqa: E402
 from dembody.engine.walls import WallPlane  # noqa: E402
 from dembody.geometry.mesh import TriangleMesh  # noqa: E402
 from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
-from dembody.materials import MaterialTable, preset  # noqa: E402
 from dembody.particles.distributions import SizeUniform  # noqa: E402
 from dembody.particles.insertion import RegionBox, diameters_for_target, pack_region  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402
@@ -49,13 +49,6 @@ DROP = 0.05                    # m below the outlet: spheres are deleted there
 FLOW_TIME = 0.15               # s of discharge after the fall before the state is taken
 MARGIN = 0.01                  # m beyond the bin (LIGGGHTS wants meshes strictly inside its box)
 CASE_RULE = 2                  # bump when the construction changes (invalidates the cache)
-
-
-def materials() -> MaterialTable:
-    table = MaterialTable()
-    table.add(preset("pvc"), "pvc")
-    table.add(preset("steel"), "steel")
-    return table
 
 
 def geometry_for(count: int) -> dict:
