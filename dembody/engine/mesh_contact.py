@@ -62,12 +62,49 @@ class MeshContactState:
                 setattr(self, name, grown)
 
     def permute(self, order: np.ndarray) -> None:
-        """Reorder the first len(order) rows as `order`."""
+        """Reorder the first len(order) rows as `order`. Only the rows holding a contact (a slot with
+        body >= 0) carry their normals, histories, forces and points along; the others keep
+        whatever their new row held, which nothing reads (a slot counts only through its body)."""
         if not self.enabled:
             return
-        k = len(order)
-        for arr in self.arrays().values():
-            arr[:k] = arr[order]
+        _permute_slots(np.ascontiguousarray(order, np.int64), self.body, self.normal, self.history,
+                       self.force, self.point)
+
+
+@njit(cache=True, parallel=True)
+def _permute_slots(order, body, normal, history, force, point):
+    """MeshContactState.permute: rows k < len(order) take row order[k]; see there."""
+    k_rows = order.shape[0]
+    slots = body.shape[1]
+    new_body = np.empty((k_rows, slots), body.dtype)
+    active = np.zeros(k_rows, np.uint8)
+    for k in prange(k_rows):
+        o = order[k]
+        for s in range(slots):
+            new_body[k, s] = body[o, s]
+            if body[o, s] >= 0:
+                active[k] = 1
+    rows = np.flatnonzero(active)
+    m = rows.shape[0]
+    n_tmp = np.empty((m,) + normal.shape[1:])
+    h_tmp = np.empty((m,) + history.shape[1:])
+    f_tmp = np.empty((m,) + force.shape[1:])
+    p_tmp = np.empty((m,) + point.shape[1:])
+    for q in prange(m):
+        o = order[rows[q]]
+        n_tmp[q] = normal[o]
+        h_tmp[q] = history[o]
+        f_tmp[q] = force[o]
+        p_tmp[q] = point[o]
+    for k in prange(k_rows):
+        for s in range(slots):
+            body[k, s] = new_body[k, s]
+    for q in prange(m):
+        k = rows[q]
+        normal[k] = n_tmp[q]
+        history[k] = h_tmp[q]
+        force[k] = f_tmp[q]
+        point[k] = p_tmp[q]
 
 
 @njit(cache=True, inline="always")
@@ -401,12 +438,15 @@ def c_body_eq(tri_body, c_tri, a, b):
 
 
 @njit(cache=True)
-def body_loads(slot_body, slot_force, slot_point, n, reference_points, body_force, body_torque):
+def body_loads(slot_body, slot_force, slot_point, n, reference_points, body_force, body_torque, contacts):
     """Force [N] on each body (minus the particles' contact forces) and torque [N m] about its
-    reference point, summed over particles in a fixed order."""
+    reference point, summed over particles in a fixed order; particles without mesh contacts
+    (`contacts[i]` == 0, as counted by `mesh_forces`) are skipped."""
     body_force[:] = 0.0
     body_torque[:] = 0.0
     for i in range(n):
+        if contacts[i] == 0:
+            continue
         for s in range(slot_body.shape[1]):
             b = slot_body[i, s]
             if b < 0:

@@ -531,7 +531,8 @@ class Simulation:
                                     p.inertia, self.dt, finish, self._x_ref, self._displacement2)
         if self.bodies:
             mesh_contact.body_loads(self._mesh_slots.body, self._mesh_slots.force, self._mesh_slots.point,
-                                    p.count, self._body_arrays[3], self._body_force, self._body_torque)
+                                    p.count, self._body_arrays[3], self._body_force, self._body_torque,
+                                    self._mesh_contacts)
             for k, b in enumerate(self.bodies):
                 b.force = self._body_force[k].copy()
                 b.torque = self._body_torque[k].copy()
