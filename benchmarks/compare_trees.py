@@ -7,6 +7,8 @@ are this tree's for both, so only the engine differs.
 
     .venv/bin/python benchmarks/compare_trees.py /work/main /work/perf --case settled_bed,hopper \\
         --rounds 2 --json docs/results/benchmarks_issue7/before_after.json
+    .venv/bin/python benchmarks/compare_trees.py /work/main /work/perf --cpu --case settled_bed,drum,hopper \
+        --json docs/results/benchmarks_issue7/before_after_cpu.json      # one-thread CPU time instead
 """
 
 from __future__ import annotations
@@ -27,6 +29,9 @@ def main(argv=None) -> int:
     ap.add_argument("before", type=Path, help="source tree A (its dembody package is imported)")
     ap.add_argument("after", type=Path, help="source tree B")
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--cpu", action="store_true",
+                    help="compare one-thread CPU time (`cpu_time_compare.py --no-liggghts`) instead of wall-clock "
+                         "particle-steps per second: robust while other jobs share the cores")
     ap.add_argument("--json", default=None, metavar="PATH")
     args, rest = ap.parse_known_args(argv)
     best: dict[tuple, dict] = {}
@@ -36,13 +41,22 @@ def main(argv=None) -> int:
             with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as tmp:
                 out = tmp.name
             env = dict(os.environ, PYTHONPATH=str(tree.resolve()))
-            cmd = [sys.executable, str(HERE / "run_all.py"), "--no-liggghts", "--repeat", "1", "--json", out, *rest]
+            if args.cpu:
+                cmd = [sys.executable, str(HERE / "cpu_time_compare.py"), "--no-liggghts", "--repeat", "1",
+                       "--json", out, *rest]
+            else:
+                cmd = [sys.executable, str(HERE / "run_all.py"), "--no-liggghts", "--repeat", "1", "--json", out, *rest]
             proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
             if proc.returncode != 0:
                 print(proc.stdout[-3000:], proc.stderr[-3000:])
                 raise SystemExit(f"run_all.py failed for {tree}")
             report = json.loads(Path(out).read_text())
             Path(out).unlink()
+            if args.cpu:  # the same shape as run_all's results: one row per case at 1 thread
+                report = {"results": [{"case": r["case"], "case_particles": r["particles"], "threads": 1,
+                                       "particle_steps_per_s": r["dembody_particle_steps_per_cpu_s"],
+                                       "cpu_s": r["dembody_cpu_s"]} for r in report["rows"]],
+                          "cases": [], "machine": {"load_at_start": {"load_average": list(os.getloadavg())}}}
             runs.append({"round": round_, "tree": str(tree), "label": label, "results": report["results"],
                          "memory": {f"{c['case']}_{c['particles_at_start']}": c["memory"]["bytes_per_particle"]
                                     for c in report["cases"] if "memory" in c},

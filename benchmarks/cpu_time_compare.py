@@ -72,10 +72,11 @@ def main(argv=None) -> int:
     ap.add_argument("--warmup", type=int, default=50)
     ap.add_argument("--liggghts-warmup", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--no-liggghts", action="store_true", help="dembody only (for before/after comparisons)")
     ap.add_argument("--json", default=None, metavar="PATH")
     args = ap.parse_args(argv)
-    binary = harness.liggghts_binary()
-    if not binary:
+    binary = None if args.no_liggghts else harness.liggghts_binary()
+    if not binary and not args.no_liggghts:
         raise SystemExit("LIGGGHTS is not installed")
     cases = [c.strip() for c in args.case.split(",") if c.strip()]
     ns = argparse.Namespace(cache_dir=bed.CACHE_DIR, rebuild=False)
@@ -87,9 +88,19 @@ def main(argv=None) -> int:
             ours, theirs = [], []
             for _ in range(args.repeat):
                 ours.append(dembody_cpu(sim, state, args.steps, args.warmup))
-                sim.load_state_dict(state)
-                theirs.append(liggghts_cpu(sim, args.steps, args.liggghts_warmup, binary))
-            a, b = min(ours), min(theirs)
+                if binary:
+                    sim.load_state_dict(state)
+                    theirs.append(liggghts_cpu(sim, args.steps, args.liggghts_warmup, binary))
+            a = min(ours)
+            if not binary:
+                row = {"case": case, "particles": n, "steps": args.steps, "dembody_cpu_s": a,
+                       "dembody_particle_steps_per_cpu_s": n * args.steps / a, "all_dembody_cpu_s": ours}
+                out["rows"].append(row)
+                print(f"{case} {n:,} spheres, {args.steps} steps on one core: dembody {a:.2f} CPU s "
+                      f"({row['dembody_particle_steps_per_cpu_s'] / 1e6:.2f} M particle-steps per CPU second)")
+                del sim, state
+                continue
+            b = min(theirs)
             row = {"case": case, "particles": n, "steps": args.steps, "dembody_cpu_s": a, "liggghts_cpu_s": b,
                    "dembody_particle_steps_per_cpu_s": n * args.steps / a,
                    "liggghts_particle_steps_per_cpu_s": n * args.steps / b, "ratio": b / a,

@@ -45,8 +45,9 @@ FLOPS_PER_WALL = 6
 
 
 def step_model(sim) -> dict:
-    """Counts of the current state and the bytes and flops of one step."""
-    sim.prepare()
+    """Counts of the current state and the bytes and flops of one step (one step is run first: a
+    restored state flags every listed pair until its first load evaluation)."""
+    sim.step(1)
     n = sim.particles.count
     pairs = len(sim._partners)
     contacts = int(sim._pair_active.sum())
