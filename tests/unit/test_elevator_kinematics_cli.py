@@ -31,7 +31,9 @@ def test_json_fields_and_physics(summary_422):
     # lag entering a drum, lead leaving it, both small and of equal size (section 5.2.2.3)
     assert d["max_lag_entering_drum_deg"] < 0.0 < d["max_lead_leaving_drum_deg"]
     assert d["max_lead_leaving_drum_deg"] == pytest.approx(-d["max_lag_entering_drum_deg"], rel=0.05)
-    assert d["max_abs_deviation_deg"] == pytest.approx(0.0077, rel=0.05)
+    # closed-form overdamped peak after theta'(0) = -v / r_T at J = 1.7705e-3 kg m^2 (default bucket):
+    # 1.7221e-4 rad = 0.00987 deg (see test_elevator_bucket_belt.py); gravity adds a little
+    assert d["max_abs_deviation_deg"] == pytest.approx(0.00987, rel=0.05)
     # belt direction on the drum: v / r_T; the bucket overshoots it only slightly
     assert d["max_belt_angular_velocity_rad_per_s"] == pytest.approx(V / R_T, rel=1e-9)
     assert d["belt_angular_velocity_jump_rad_per_s"] == pytest.approx(V / R_T, rel=1e-9)
@@ -54,7 +56,23 @@ def test_text_summary_and_plot(tmp_path):
     data = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert data["belt_speed_m_per_s"] == 1.19 and data["bucket_mass_kg"] == 0.6
     ts = np.loadtxt(tmp_path / "out" / "timeseries.csv", delimiter=",", skiprows=1)
-    assert ts.shape[1] == 8 and ts.shape[0] == data["samples"]
+    assert ts.shape[1] == 10 and ts.shape[0] == data["samples"]     # with the logger's Y and Z
+
+
+def test_logger_options_and_plot(tmp_path):
+    """--logger-x/--logger-z place the accelerometer; on the drum Z reads -v^2 (r_T + z) / r_T^2 + g cos;
+    --bucket-inertia overrides the geometry's own inertia; --logger-plot writes the figure."""
+    png = tmp_path / "logger.png"
+    res = runner.invoke(app, ["elevator", "kinematics", "--speed", "2.12", "--logger-z", "0.08",
+                              "--bucket-inertia", "0", "--logger-plot", str(png), "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["logger_position_body_m"] == [0.0, 0.08]
+    assert d["logger_z_drum_centripetal_m_per_s2"] == pytest.approx(-2.12 ** 2 * (R_T + 0.08) / R_T ** 2, rel=1e-12)
+    # the most negative Z: on a drum, centripetal part minus at most g
+    assert d["logger_z_drum_centripetal_m_per_s2"] - G - 0.5 < d["logger_z_min_m_per_s2"] < \
+        d["logger_z_drum_centripetal_m_per_s2"]
+    assert png.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_vtk_export_reads_back(tmp_path):
@@ -83,6 +101,21 @@ def test_vtk_export_reads_back(tmp_path):
     # the buckets move: the joint positions of two frames differ
     a, b = (meshio.read(out / entries[i][1]).points for i in (0, 1))
     assert np.linalg.norm(a - b, axis=1).min() > 0.1
+    # bucket meshes: 89 copies of the (coarse) parametric bucket, each touching the belt at its
+    # joint (back plate on the belt) and reaching e1 = 0.106 m out from it
+    mesh_files = [e.get("file") for e in ET.parse(out / "meshes.pvd").iter("DataSet")]
+    assert len(mesh_files) == 5
+    mm = meshio.read(out / mesh_files[-1])
+    ids = mm.cell_data["bucket_id"][0]
+    assert set(np.unique(ids)) == set(range(89))
+    last = meshio.read(out / entries[-1][1])
+    joints, normal = last.points, last.point_data["orientation"]   # joint -> centre of mass = belt normal
+    tri = mm.cells_dict["triangle"]
+    for k in (0, 30, 60):
+        pts = mm.points[np.unique(tri[ids == k])]
+        along = (pts - joints[k]) @ normal[k]
+        assert along.min() == pytest.approx(0.0, abs=1e-9) and along.max() == pytest.approx(0.106, abs=1e-9)
+        assert np.linalg.norm(pts - joints[k], axis=1).max() < 0.16
 
 
 @pytest.mark.parametrize("args, option, value, allowed", [
@@ -93,6 +126,8 @@ def test_vtk_export_reads_back(tmp_path):
     (["--speed", "4.22", "--damping", "-1"], "--damping", "-1.0", "d >= 0"),
     (["--speed", "4.22", "--bucket-mass", "0"], "--bucket-mass", "0.0", "m_B"),
     (["--speed", "4.22", "--vtk", "x", "--vtk-frames", "0"], "--vtk-frames", "0", ">= 1"),
+    (["--speed", "4.22", "--bucket-inertia", "-1"], "--bucket-inertia", "-1.0", "I >= 0"),
+    (["--speed", "4.22", "--logger-z", "10"], "--logger-z", "10.0", "|z| <= 5"),
 ])
 def test_bad_input_exit_code_2(args, option, value, allowed):
     res = runner.invoke(app, ["elevator", "kinematics", *args])
