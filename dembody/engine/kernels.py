@@ -10,7 +10,7 @@ import math
 
 from numba import njit, prange
 
-from dembody.engine.walls import wall_contact_geometry
+from dembody.engine.walls import MAX_FILTERED_WALLS, wall_contact_geometry
 from dembody.physics.contact import ROLLING_EPSD, contact_response, surface_contact
 
 
@@ -47,6 +47,8 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
                     pair_active[p] = 0
                     for s in range(hist.shape[1]):
                         hist[p, s] = 0.0
+                    for s in range(6):  # a pair out of contact carries zero loads (gathered unflagged)
+                        pair_loads[p, s] = 0.0
                 continue
             pair_active[p] = 1
             dist = math.sqrt(dist2)
@@ -98,9 +100,11 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
             pair_loads[p, 4] = -lj * cy - my
             pair_loads[p, 5] = -lj * cz - mz
             contacts += 1
-            ratio = overlap / min(ri, rj)
-            if ratio > max_ratio:
-                max_ratio = ratio
+            r_min = min(ri, rj)
+            if overlap > max_ratio * r_min:  # divide only for a new largest ratio
+                ratio = overlap / r_min
+                if ratio > max_ratio:
+                    max_ratio = ratio
         owner_contacts[i] = contacts
         owner_max_overlap[i] = max_ratio
         force[i, 0] = sfx
@@ -115,9 +119,15 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
 def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pairs,
                   pair_loads, pair_active, wall_kind, wall_geometry, wall_motion,
                   wall_material, wall_hist, wall_active, table, dt, normal_model, rolling_model, limit_normal_force,
-                  epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap):
+                  epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
+                  finish, x_ref, displacement2, wall_near):
     """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
-    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order."""
+    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order; only the
+    walls in each particle's `wall_near` mask (`walls.near_wall_masks`) are tested.
+
+    `finish` fuses the integration into this kernel (one launch less per step, see `finish_particle`):
+    FINISH_NONE, FINISH_KICK (second half kick), FINISH_KICK_DRIFT (second half kick, then the next
+    step's half kick and drift; `x_ref`, `displacement2` as in `kick_drift`)."""
     n = rev_offsets.shape[0] - 1
     n_walls = wall_kind.shape[0]
     wall_hist = wall_hist.reshape(-1, wall_hist.shape[2])  # row i * n_walls + k: particle i, wall k
@@ -128,19 +138,23 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
         tx = torque[i, 0]
         ty = torque[i, 1]
         tz = torque[i, 2]
+        # Pairs out of contact hold zero loads (pair_forces clears them when a contact ends): no
+        # test of the flag, adding zero changes nothing.
         for q in range(rev_offsets[i], rev_offsets[i + 1]):
             p = rev_pairs[q]
-            if pair_active[p]:
-                fx -= pair_loads[p, 0]
-                fy -= pair_loads[p, 1]
-                fz -= pair_loads[p, 2]
-                tx += pair_loads[p, 3]
-                ty += pair_loads[p, 4]
-                tz += pair_loads[p, 5]
+            fx -= pair_loads[p, 0]
+            fy -= pair_loads[p, 1]
+            fz -= pair_loads[p, 2]
+            tx += pair_loads[p, 3]
+            ty += pair_loads[p, 4]
+            tz += pair_loads[p, 5]
         contacts = 0
         max_ratio = 0.0
         ri = radius[i]
-        for k in range(n_walls):
+        near = wall_near[i]
+        for k in range(n_walls if near != 0 or n_walls > MAX_FILTERED_WALLS else 0):
+            if k < MAX_FILTERED_WALLS and not (near >> k) & 1:
+                continue  # a fixed plane out of reach until the next rebuild (near_wall_masks)
             overlap, nx, ny, nz = wall_contact_geometry(wall_kind[k], wall_geometry, k, x[i, 0], x[i, 1],
                                                         x[i, 2], ri)
             if overlap <= 0.0:
@@ -175,6 +189,42 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
         torque[i, 2] = tz
         wall_contacts[i] = contacts
         wall_max_overlap[i] = max_ratio
+        if finish != FINISH_NONE:
+            finish_particle(i, x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2)
+
+
+FINISH_NONE = 0        # loads only
+FINISH_KICK = 1        # loads, then the second half kick (the end of a step)
+FINISH_KICK_DRIFT = 2  # loads, second half kick, then the next step's half kick and drift
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def finish_particle(i, x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2):
+    """Velocity Verlet for particle i once its loads are complete: the second half kick (Eq. 95-105)
+    and, for FINISH_KICK_DRIFT, the next step's first half kick and drift with the same loads. The
+    operations and their order are those of `kick` followed by `kick_drift`, so fusing them into a
+    load kernel gives the same numbers."""
+    a = 0.5 * dt / mass[i]
+    b = 0.5 * dt / inertia[i]
+    for k in range(3):
+        v[i, k] += a * force[i, k]
+        w[i, k] += b * torque[i, k]
+    if finish == FINISH_KICK_DRIFT:
+        d2 = 0.0
+        for k in range(3):
+            v[i, k] += a * force[i, k]
+            w[i, k] += b * torque[i, k]
+            x[i, k] += dt * v[i, k]
+            d = x[i, k] - x_ref[i, k]
+            d2 += d * d
+        displacement2[i] = d2
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def finish_step(x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2):
+    """`finish_particle` for all particles (used when mesh contacts come after `gather_forces`)."""
+    for i in prange(x.shape[0]):
+        finish_particle(i, x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -12,6 +12,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+# Particle rows in the Verlet list and the reverse index (int32: half the bytes of int64 per pair;
+# limits a simulation to 2^31 - 1 particles and pairs).
+INDEX = np.int32
+
 MAX_CELLS_PER_PARTICLE = 16  # the grid grows coarser rather than exceed this many cells per particle
 
 
@@ -96,13 +100,13 @@ def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
                 last = cell_start[row + min(cx + CELL_REACH + 1, dims[0])]
                 # Cells along x are contiguous in the sorted order: one run of particles.
                 for j in range(first, last):
-                    if ids[j] <= idi:
-                        continue
                     ddx = x[j, 0] - xi0
                     ddy = x[j, 1] - xi1
                     ddz = x[j, 2] - xi2
                     cut = ri + radius[j]
-                    if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
+                    # Distance first: it rejects most candidates and is well predicted, the id
+                    # test (half of the candidates either way) is not.
+                    if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut and ids[j] > idi:
                         if k < width:
                             buffer[i, k] = j
                         k += 1
@@ -111,12 +115,18 @@ def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
 
 @njit(cache=True, parallel=True)
 def _compact(buffer, counts, offsets, partners):
+    """Rows of the buffer into the compressed list, each row sorted by partner row (a deterministic
+    order; insertion sort: rows hold a handful of partners)."""
     n = counts.shape[0]
     for i in prange(n):
-        row = partners[offsets[i]:offsets[i + 1]]
+        o = offsets[i]
         for k in range(counts[i]):
-            row[k] = buffer[i, k]
-        row.sort()  # a deterministic order within the row
+            value = buffer[i, k]
+            pos = o + k
+            while pos > o and partners[pos - 1] > value:
+                partners[pos] = partners[pos - 1]
+                pos -= 1
+            partners[pos] = value
 
 
 _buffer_width = [32]
@@ -129,7 +139,7 @@ def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.nd
     n = len(radius)
     counts = np.zeros(n, np.int64)
     while True:
-        buffer = np.empty((n, _buffer_width[0]), np.int64)
+        buffer = np.empty((n, _buffer_width[0]), INDEX)
         _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts)
         needed = int(counts.max(initial=0))
         if needed <= _buffer_width[0]:
@@ -137,7 +147,10 @@ def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.nd
         _buffer_width[0] = needed + 8
     offsets = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=offsets[1:])
-    partners = np.empty(offsets[-1], np.int64)
+    if n >= np.iinfo(INDEX).max or offsets[-1] >= np.iinfo(INDEX).max:
+        raise ValueError(f"neighbour list: {n} particles with {offsets[-1]} pairs exceed the int32 index "
+                         "(2^31 - 1); allowed: fewer particles per simulation")
+    partners = np.empty(offsets[-1], INDEX)
     _compact(buffer, counts, offsets, partners)
     return offsets, partners
 
@@ -151,7 +164,7 @@ def reverse_index(offsets, partners, n):
     for i in range(n):
         rev_offsets[i + 1] += rev_offsets[i]
     fill = rev_offsets[:-1].copy()
-    rev_pairs = np.empty(partners.shape[0], np.int64)
+    rev_pairs = np.empty(partners.shape[0], np.int32)
     for i in range(n):
         for p in range(offsets[i], offsets[i + 1]):
             j = partners[p]

@@ -21,7 +21,7 @@ import numpy as np
 
 from dembody.bodies import RigidBody
 from dembody.engine import body_poses, kernels, mesh_contact, neighbours
-from dembody.engine.walls import Wall, WallArrays, build_wall_arrays
+from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_masks
 from dembody.geometry.rotation import quaternions_to_matrices
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
@@ -138,8 +138,8 @@ class Simulation:
         for ins in self.insertions:
             materials.index(ins.material)
         self.bodies: list[RigidBody] = []
-        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity)
-        self._mesh_contacts = np.zeros(0, np.int64)
+        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=bool(bodies))
+        self._mesh_contacts = np.zeros(0, np.int32)
         self._mesh_max_overlap = np.zeros(0)
         # Called as hook(sim, t) after the drift to set body states for the new time t (machine models).
         self.body_state_hook = None
@@ -192,6 +192,8 @@ class Simulation:
         active = np.ones((cap, self.walls.count), np.uint8)
         active[:, :old_count] = self._wall_active
         self._wall_hist, self._wall_active = hist, active
+        if self._lists_valid:
+            self._update_wall_near()
         self._forces_valid = False
 
     def _grow_wall_history(self) -> None:
@@ -211,6 +213,8 @@ class Simulation:
         if len(set(names)) != len(names):
             raise ValueError(f"bodies: names must be unique, got {names}")
         self.bodies = bodies
+        if bodies and not self._mesh_slots.enabled:  # the slots exist only while there are bodies
+            self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=True)
         local, tri_body, tri_edges, tri_vertices, edge_vertices = [], [], [], [], []
         v_off = e_off = 0
         for b_index, body in enumerate(bodies):
@@ -574,16 +578,25 @@ class Simulation:
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._x_ref = p.position.copy()
         self._displacement2 = np.zeros(n_keep)
-        self._owner_contacts = np.zeros(n_keep, np.int64)
+        self._owner_contacts = np.zeros(n_keep, np.int32)
         self._owner_max_overlap = np.zeros(n_keep)
-        self._wall_contacts = np.zeros(n_keep, np.int64)
+        self._wall_contacts = np.zeros(n_keep, np.int32)
         self._wall_max_overlap = np.zeros(n_keep)
-        self._mesh_contacts = np.zeros(n_keep, np.int64)
+        self._mesh_contacts = np.zeros(n_keep, np.int32)
         self._mesh_max_overlap = np.zeros(n_keep)
+        self._update_wall_near()
         self._lists_valid = True
         self._rebuild_due = False
         self._tri_grid = None if r_max * 2.0 > (self._tri_grid[1] if self._tri_grid else np.inf) else self._tri_grid
         self.rebuilds += 1
+
+    def _update_wall_near(self) -> None:
+        """Walls each particle may touch before the next rebuild, from the positions of the last
+        build (every particle stays within skin/2 of them)."""
+        w = self.walls
+        self._wall_near = np.zeros(len(self._x_ref), np.int32)
+        near_wall_masks(self._x_ref, self.particles.radius, w.kind, w.geometry, w.translating(),
+                              float(self.skin or 0.0), self._wall_near)
 
     def _needs_rebuild(self) -> bool:
         if not self._lists_valid or self._rebuild_due:
@@ -596,10 +609,13 @@ class Simulation:
         return False
 
     # ------------------------------------------------------------------ loads and step
-    def compute_forces(self) -> None:
-        """Loads on all particles at the current positions and velocities."""
+    def compute_forces(self, finish: int = kernels.FINISH_NONE) -> None:
+        """Loads on all particles at the current positions and velocities. `finish` (used by the
+        step loop) also integrates once the loads are complete: kernels.FINISH_KICK gives the second
+        half kick, kernels.FINISH_KICK_DRIFT also the next step's half kick and drift."""
         p = self.particles
         c = self.contact
+        meshes = len(self._tri_local) > 0
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
                             self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
@@ -611,8 +627,10 @@ class Simulation:
                               w.kind, w.geometry, w.motion, w.material, self._wall_hist, self._wall_active,
                               self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
-                              p.force, p.torque, self._wall_contacts, self._wall_max_overlap)
-        if len(self._tri_local):
+                              p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
+                              kernels.FINISH_NONE if meshes else finish, self._x_ref, self._displacement2,
+                              self._wall_near)
+        if meshes:
             self._ensure_triangle_grid()
             origin, cell, dims, start, items = self._tri_grid
             ms = self._mesh_slots
@@ -629,9 +647,13 @@ class Simulation:
                 raise RuntimeError("a particle touches more mesh features than the engine holds "
                                    f"({mesh_contact.MESH_SLOTS} contacts, {mesh_contact.MAX_CANDIDATES} "
                                    "candidate triangles): coarsen the mesh near the particles")
+            if finish != kernels.FINISH_NONE:
+                kernels.finish_step(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
+                                    p.inertia, self.dt, finish, self._x_ref, self._displacement2)
         if self.bodies:
             mesh_contact.body_loads(self._mesh_slots.body, self._mesh_slots.force, self._mesh_slots.point,
-                                    p.count, self._body_arrays[3], self._body_force, self._body_torque)
+                                    p.count, self._body_arrays[3], self._body_force, self._body_torque,
+                                    self._mesh_contacts)
             for k, b in enumerate(self.bodies):
                 b.force = self._body_force[k].copy()
                 b.torque = self._body_torque[k].copy()
@@ -668,9 +690,11 @@ class Simulation:
     def _step(self, steps: int) -> None:
         self.prepare()
         p = self.particles
-        for _ in range(steps):
-            kernels.kick_drift(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
-                               p.inertia, self.dt, self._x_ref, self._displacement2)
+        drifted = False  # the previous step's load kernel did this step's half kick and drift
+        for s in range(steps):
+            if not drifted:
+                kernels.kick_drift(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
+                                   p.inertia, self.dt, self._x_ref, self._displacement2)
             self.step_count += 1
             self.time = self.step_count * self.dt
             self.walls.update(self.time)
@@ -691,8 +715,12 @@ class Simulation:
             if self._needs_rebuild():
                 self.rebuild()
                 p = self.particles
-            self.compute_forces()
-            kernels.kick(p.velocity, p.angular_velocity, p.force, p.torque, p.mass, p.inertia, self.dt)
+            # The second half kick is fused into the load kernels; so is the next step's half kick and
+            # drift unless this is the last step of the call (the state must then be at a step
+            # boundary) or particles are carried by bodies (their loads and velocities are set after
+            # the kick, from positions at this step).
+            drifted = s < steps - 1 and not len(self._attached_ids)
+            self.compute_forces(kernels.FINISH_KICK_DRIFT if drifted else kernels.FINISH_KICK)
             if len(self._attached_ids):
                 self._move_attached()  # carried particles keep the body's velocity
 
@@ -780,7 +808,7 @@ class Simulation:
         self._wall_hist[:n] = d["walls/history"]
         self._wall_active = np.ones((self.particles.capacity, self.walls.count), np.uint8)
         self._offsets = d["lists/offsets"].copy()
-        self._partners = d["lists/partners"].copy()
+        self._partners = d["lists/partners"].astype(neighbours.INDEX, copy=True)
         self._pair_hist = d["lists/pair_hist"].copy()
         self._x_ref = d["lists/x_ref"].copy()
         self._displacement2 = d["lists/displacement2"].copy()
@@ -791,15 +819,16 @@ class Simulation:
         n_pairs = len(self._partners)
         self._pair_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
-        self._owner_contacts = d["diag/owner_contacts"].copy()
+        self._owner_contacts = d["diag/owner_contacts"].astype(np.int32)
         self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
-        self._wall_contacts = d["diag/wall_contacts"].copy()
+        self._wall_contacts = d["diag/wall_contacts"].astype(np.int32)
         self._wall_max_overlap = d["diag/wall_max_overlap"].copy()
-        self._mesh_contacts = d["diag/mesh_contacts"].copy()
+        self._mesh_contacts = d["diag/mesh_contacts"].astype(np.int32)
         self._mesh_max_overlap = d["diag/mesh_max_overlap"].copy()
-        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity)
-        for name, arr in self._mesh_slots.arrays().items():
-            arr[:n] = d[f"mesh_slots/{name}"]
+        self._mesh_slots = mesh_contact.MeshContactState(self.particles.capacity, enabled=bool(self.bodies))
+        if self._mesh_slots.enabled:
+            for name, arr in self._mesh_slots.arrays().items():
+                arr[:n] = d[f"mesh_slots/{name}"]
         for k, b in enumerate(self.bodies):
             st = d[f"bodies/{k}/state"]
             b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
@@ -814,6 +843,7 @@ class Simulation:
             ins.inserted_mass, ins.inserted_count, ins.batches = float(row[0]), int(row[1]), int(row[2])
         self._posed = None
         self._update_meshes()
+        self._update_wall_near()
         self._lists_valid = True
         self._rebuild_due = False
         self.walls.update(self.time)
