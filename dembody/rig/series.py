@@ -130,7 +130,8 @@ def plot_scoop(run: ScoopRun, path: Path) -> Path:
 
 def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None) -> Path:
     """Section views through the middle of the bin at the snapshot angles, particles colored by speed
-    0 ... 2 m/s (the thesis' Fig. 4-30)."""
+    0 ... 2 m/s (the thesis' Fig. 4-30). `run` needs only `.snapshots` and `.frequency`; a stored
+    `series_III_<f>Hz_sections.json` can be re-plotted with `replot_sections`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -143,8 +144,9 @@ def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None
     n = max(1, len(snaps))
     cols = min(3, n)
     rows = int(math.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 1.9 * rows + 0.8), squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 2.9 * rows + 0.8), squeeze=False, layout="constrained")
     hw = 0.5 * geometry.bin_width
+    top = geometry.resolved_axis_height() + geometry.outer_radius + 0.01   # the bucket's highest point
     mappable = None
     for k, s in enumerate(snaps):
         a = axes[k // cols][k % cols]
@@ -155,9 +157,9 @@ def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None
         a.add_collection(pc)
         mappable = pc
         a.plot(s["bucket_x"], s["bucket_z"], color="k", lw=1.5)
-        a.plot([-hw, -hw, hw, hw], [0.35, 0.0, 0.0, 0.35], color="0.3", lw=1.0)
+        a.plot([-hw, -hw, hw, hw], [top, 0.0, 0.0, top], color="0.3", lw=1.0)
         a.set_xlim(-hw, hw)
-        a.set_ylim(-0.01, 0.35)
+        a.set_ylim(-0.01, top)
         a.set_aspect("equal")
         a.set_title(f"{s['angle_deg']:+.0f} deg from the bottom, t = {s['time']:.3f} s after the start", fontsize=8)
         a.tick_params(labelsize=7)
@@ -169,6 +171,16 @@ def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def replot_sections(sections_json: Path, frequency: float, path: Path | None = None) -> Path:
+    """Re-draw the section views from a stored `series_III_<f>Hz_sections.json`."""
+    from types import SimpleNamespace
+
+    sections_json = Path(sections_json)
+    snaps = json.loads(sections_json.read_text())
+    target = path or sections_json.with_suffix(".png")
+    return plot_sections(SimpleNamespace(snapshots=snaps, frequency=frequency), Path(target))
 
 
 def peak_power_table(summaries: list[dict]) -> str:
