@@ -199,6 +199,24 @@ def others_busy_cores(interval: float = 0.3) -> float | None:
     return max(0.0, busy) * (os.cpu_count() or 1)
 
 
+def begin(args):
+    """Shared start of a benchmark's `main`: (log, machine, liggghts binary, usable threads, refused
+    threads). `log(line)` prints to stdout, or to stderr when `--json -` puts the JSON on stdout; the
+    machine description includes the LIGGGHTS versions; the binary is None with `--no-liggghts` or
+    when LIGGGHTS is not installed."""
+    text_out = sys.stderr if args.json == "-" else sys.stdout
+
+    def log(line: str = "") -> None:
+        print(line, file=text_out, flush=True)
+
+    machine = machine_info()
+    binary = None if args.no_liggghts else liggghts_binary(args.liggghts)
+    if binary:
+        machine.update(liggghts_versions(binary))
+    threads, refused = usable_threads(args.threads)
+    return log, machine, binary, threads, refused
+
+
 def usable_threads(requested: list[int]) -> tuple[list[int], list[int]]:
     """(thread counts numba can run, those it cannot: above NUMBA_NUM_THREADS)."""
     limit = numba.config.NUMBA_NUM_THREADS

@@ -177,16 +177,7 @@ def parse_args(argv):
 
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
-    text_out = sys.stderr if args.json == "-" else sys.stdout
-
-    def log(line: str = "") -> None:
-        print(line, file=text_out, flush=True)
-
-    machine = harness.machine_info()
-    binary = None if args.no_liggghts else harness.liggghts_binary(args.liggghts)
-    if binary:
-        machine.update(harness.liggghts_versions(binary))
-    threads, refused = harness.usable_threads(args.threads)
+    log, machine, binary, threads, refused = harness.begin(args)
     report = {"benchmark": CASE, "machine": machine,
               "settings": {"particles": args.particles, "steps": args.steps, "warmup": args.warmup,
                            "liggghts_warmup": args.liggghts_warmup, "threads": threads, "ranks": args.ranks,
