@@ -264,6 +264,15 @@ def _closing_term(p_from: np.ndarray, p_to: np.ndarray) -> float:
     return 0.5 * (p_from[0] * p_to[1] - p_from[1] * p_to[0])
 
 
+def inner_section_polygon(g: BucketGeometry, arc_segments: int = 32) -> np.ndarray:
+    """The cavity's cross-section (x, z) [m] in the bucket frame (z from the mounting point), from the
+    back rim along the inner skin to the front rim; closing it along the rim gives the region that
+    holds bulk. `arc_segments` per bottom fillet."""
+    pts = _skin_points(g, outer=False, arc_segments=arc_segments, element=1e9).copy()
+    pts[:, 1] -= g.resolved_mount_height()
+    return pts
+
+
 def inner_section_area(g: BucketGeometry) -> float:
     """Exact area of the cavity's cross-section below the rim z = h [m^2] (arcs as arcs)."""
     skin = _exact_skin_area_term(g, outer=False)

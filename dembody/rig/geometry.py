@@ -182,12 +182,7 @@ class RigGeometry:
         return inside & (np.abs(xb[:, 1]) < 0.5 * g.inner_width)
 
     def _inner_polygon(self) -> np.ndarray:
-        g = self.bucket
-        # The inner skin back rim -> front rim; closed along the rim. Profile z is from the bottom.
-        pts = bucket_shapes._skin_points(g, outer=False, arc_segments=32, element=1e9)
-        pts = pts.copy()
-        pts[:, 1] -= g.resolved_mount_height()
-        return pts
+        return bucket_shapes.inner_section_polygon(self.bucket)
 
     def water_fill_volume(self) -> float:
         """The bucket's water-fill volume [m^3] (upright, to the rim)."""

@@ -29,6 +29,7 @@ from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
 from dembody.rig.drive import RIG_BODY, RigDrive, check_frequency, machine_signals, rig_machine
 from dembody.rig.geometry import RigGeometry, rotation_about_y
+from dembody.studies.settled_bed import settle
 
 
 @dataclass(frozen=True)
@@ -114,7 +115,7 @@ def make_bed(geometry: RigGeometry, settings: ScoopSettings, progress=None) -> S
     count = sim.insert_packed(region, dist, "pvc", seed=settings.seed, fill_height=target, packing_fraction=0.6)
     if progress:
         progress(f"bed: {count} particles of {dist.min_diameter * 1e3:.2f}-{dist.max_diameter * 1e3:.2f} mm generated")
-    _run(sim, settings.settle_time)
+    settle(sim, settings.settle_time)
     cut = DeletionRegion(RegionBox((-hw - 1.0, -hd - 1.0, geometry.fill_height), (hw + 1.0, hd + 1.0, 10.0)), name="cut")
     sim.deletion_regions.append(cut)
     sim.force_rebuild()
@@ -124,16 +125,8 @@ def make_bed(geometry: RigGeometry, settings: ScoopSettings, progress=None) -> S
     if progress:
         progress(f"bed: cut at {geometry.fill_height * 1e3:.0f} mm, {cut.deleted_count} particles removed, "
                  f"{sim.particles.count} left ({sim.particles.mass.sum():.2f} kg)")
-    _run(sim, settings.resettle_time)
+    settle(sim, settings.resettle_time)
     return sim
-
-
-def _run(sim: Simulation, duration: float) -> None:
-    steps = int(math.ceil(duration / sim.dt))
-    while steps > 0:
-        k = min(2000, steps)
-        sim.step(k)
-        steps -= k
 
 
 def bed_surface_height(sim: Simulation, geometry: RigGeometry) -> float:
