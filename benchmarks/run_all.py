@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
-import math
 import subprocess
 import sys
 import time
@@ -40,7 +38,6 @@ sys.path.insert(0, str(HERE))
 
 import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
 import numba  # noqa: E402
-import numpy as np  # noqa: E402
 
 import hopper  # noqa: E402
 import mesh_cases  # noqa: E402

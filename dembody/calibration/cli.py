@@ -207,7 +207,7 @@ def report(folders: list[Path] = typer.Argument(..., help="Sweep folders (aor an
     from dembody.calibration.sweep import SweepError
 
     try:
-        summary = build_report(folders, out)
+        build_report(folders, out)
     except (ValueError, SweepError) as err:
         _fail(str(err))
     typer.echo((Path(out) / "report.md").read_text())

@@ -76,7 +76,7 @@ def plot_trough(result, path: str | Path) -> Path:
     a2.set_xlabel("trough speed [rpm]")
     a2.set_ylabel("dynamic angle of repose [deg]")
     if result.positions is not None:
-        x, r = result.positions, result.radii
+        x = result.positions
         theta = np.arctan2(x[:, 1], x[:, 0])
         rho = np.hypot(x[:, 0], x[:, 1])
         a3.scatter(rho * theta * 1e3, x[:, 2] * 1e3, s=2, c=rho * 1e3, cmap="viridis")

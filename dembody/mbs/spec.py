@@ -207,4 +207,4 @@ def build_machine(spec, base_dir: Path | str = "."):
 
 
 __all__ = ["FmuMachineSpec", "IntegratorSpec", "MachineSpec", "MachineSpecError", "MotorRotorSpec", "MotorSpec",
-           "PendulumSpec", "RampSpec", "build_machine", "format_validation_error", "parse_machine", "METHODS"]
+           "PendulumSpec", "RampSpec", "build_machine", "format_validation_error", "parse_machine"]

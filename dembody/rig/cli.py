@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Optional
@@ -51,7 +50,7 @@ def rig_command(
         if revolutions is not None:
             settings = replace(settings, revolutions=revolutions)
         if all_series:
-            from dembody.rig.series import SERIES, SERIES_FREQUENCIES
+            from dembody.rig.series import SERIES
 
             chosen = (check_series(series),) if series is not None else SERIES
             freqs = None

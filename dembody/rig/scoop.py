@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 import time as _time
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 

@@ -1,7 +1,5 @@
 """Meshes and bodies from case files: a rotating drum's torque, rate insertion, STL input, bad input."""
 
-import copy
-import math
 
 import numpy as np
 import pytest

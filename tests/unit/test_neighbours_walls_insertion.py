@@ -38,7 +38,6 @@ def test_verlet_list_equals_brute_force(rng):
 
 def test_rectangle_face_edge_and_corner_distances():
     w = build_wall_arrays([WallRectangle((0, 0, 0), (0, 0, 1), (1, 0, 0), 2.0, 1.0, "m")], lambda name: 0)
-    g = w.geometry[0]
     # Face: straight above.
     ov, nx, ny, nz = wall_contact_geometry(WALL_RECTANGLE, w.geometry, 0, 0.3, 0.2, 0.05, 0.1)
     assert ov == pytest.approx(0.05) and (nx, ny, nz) == pytest.approx((0, 0, 1))

@@ -1,7 +1,6 @@
 """Rolling resistance (section 3.2.3.2, Eq. 125-126): a sphere rolling on a plane under EPSD2 stops
 after the distance a constant resisting torque mu_r R* F_n predicts; CDT oscillates at rest."""
 
-import math
 
 import numpy as np
 import pytest
