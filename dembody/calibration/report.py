@@ -52,9 +52,19 @@ class QuantityGrid:
     source: str
 
 
+LOST_LIMIT = 0.01  # a run that lost more than this fraction of its particles blew up: no measurement
+
+
+def failed(result: dict) -> bool:
+    """True for a run whose particles blew out of the test (lost fraction above LOST_LIMIT)."""
+    lost, kept = result.get("particles_lost", 0) or 0, result.get("particles", 0) or 0
+    return lost > LOST_LIMIT * max(1, lost + kept)
+
+
 def grids_of(folder: str | Path) -> list[QuantityGrid]:
-    """The quantity grids of one sweep folder."""
+    """The quantity grids of one sweep folder; failed runs (`failed`) stay NaN."""
     spec, results = load_results(folder)
+    results = {k: r for k, r in results.items() if not failed(r)}
     mus = sorted(set(spec["frictions"]))
     murs = sorted(set(spec["rolling_frictions"]))
     out = []

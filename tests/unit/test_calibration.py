@@ -205,3 +205,13 @@ def test_cli_bad_input_gives_clear_errors(tmp_path):
     assert r.exit_code == 0 and "2 run now, 0 found done" in r.output
     r = runner.invoke(app, ["calibrate", "report", str(tmp_path / "ok"), "-o", str(tmp_path / "rep")])
     assert r.exit_code == 0 and "Chosen pair" in r.output
+
+
+def test_report_drops_runs_that_blew_up():
+    """A sweep point that lost more than 1 % of its particles (the engine blew up at mu >= 0.5 with the
+    dissertation's dt in the reduced cylinder lift) is no measurement: `failed` marks it."""
+    from dembody.calibration.report import failed
+
+    assert failed({"particles": 1331, "particles_lost": 2970})
+    assert not failed({"particles": 4300, "particles_lost": 1})
+    assert not failed({"particles": 4301})
