@@ -8,6 +8,10 @@ from dembody.materials import MaterialTable, PairOverride, preset
 
 # Sweep and parameter limits of the calibration (friction coefficients).
 PARAMETER_MAX = 1.5
+# A run that lost more than this fraction of its grains out of the domain blew up: no measurement.
+LOST_FRACTION_LIMIT = 0.01
+# How often a study that blew up is started again at half the time step before it gives up.
+DT_HALVINGS = 2
 
 
 @dataclass(frozen=True)
@@ -82,3 +86,37 @@ def max_speed(sim) -> float:
 
     v = sim.particles.velocity[: sim.particles.count]
     return float(np.sqrt((v * v).sum(axis=1)).max(initial=0.0))
+
+
+class StudyUnstable(RuntimeError):
+    """A study run lost more than LOST_FRACTION_LIMIT of its grains: its time step is too large for
+    the stiffest contacts it met (the stuck tangential and rolling springs of the smallest grains)."""
+
+
+def check_stable(sim, grains: int) -> None:
+    """Raise StudyUnstable when `sim` has lost more than LOST_FRACTION_LIMIT of its `grains`."""
+    if sim.lost_count > LOST_FRACTION_LIMIT * max(1, grains):
+        raise StudyUnstable(f"{sim.lost_count} of {grains} grains left the domain by t = {sim.time:.3f} s "
+                            f"at dt = {sim.dt:g} s (limit {LOST_FRACTION_LIMIT:.0%})")
+
+
+def run_with_time_step_fallback(run_once, config, halvings: int = DT_HALVINGS):
+    """`run_once(config)`, started again with `config.dt` halved (up to `halvings` times) while it
+    raises StudyUnstable. The result gets `dt_attempts`: [{"dt": s, "unstable": reason or None}, ...];
+    when every attempt blew up, StudyUnstable names them all."""
+    from dataclasses import replace
+
+    if halvings < 0:
+        raise ValueError(f"dt_halvings = {halvings} is invalid; allowed: >= 0")
+    attempts = []
+    for _ in range(halvings + 1):
+        try:
+            result = run_once(config)
+        except StudyUnstable as err:
+            attempts.append({"dt": config.dt, "unstable": str(err)})
+            config = replace(config, dt=0.5 * config.dt)
+            continue
+        attempts.append({"dt": config.dt, "unstable": None})
+        result.dt_attempts = attempts
+        return result
+    raise StudyUnstable("every time step blew up: " + "; ".join(a["unstable"] for a in attempts))

@@ -22,7 +22,8 @@ from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import BulkParameters, check_diameters, max_speed, mode_config
+from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diameters, check_stable, max_speed,
+                                        mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import HeapFit, heap_angle
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
@@ -111,6 +112,7 @@ class CylinderLiftResult:
     fit: HeapFit = field(repr=False)
     positions: np.ndarray = field(repr=False)
     radii: np.ndarray = field(repr=False)
+    dt_attempts: list = field(default_factory=list)  # [{"dt": s, "unstable": reason or None}], the last one ran
 
     def summary(self) -> dict:
         """JSON-ready result (without the particle arrays)."""
@@ -162,11 +164,12 @@ def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> t
 
 
 def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: float, chunk: float,
-                    progress: Callable[[str, float], None] | None, phase: str) -> None:
+                    progress: Callable[[str, float], None] | None, phase: str, grains: int) -> None:
     t0 = sim.time
     steps = max(1, int(round(chunk / sim.dt)))
     while sim.time - t0 < maximum:
         sim.step(steps)
+        check_stable(sim, grains)
         if progress:
             progress(phase, sim.time)
         if sim.time - t0 >= minimum and max_speed(sim) < speed:
@@ -183,16 +186,30 @@ def column_measures(sim: Simulation, radius: float) -> tuple[float, float]:
 
 def run_cylinder_lift(params: BulkParameters | None = None, mode: str = "quick",
                       config: CylinderLiftConfig | None = None,
-                      progress: Callable[[str, float], None] | None = None) -> CylinderLiftResult:
+                      progress: Callable[[str, float], None] | None = None,
+                      dt_halvings: int = DT_HALVINGS) -> CylinderLiftResult:
     """Run the cylinder-lift test with `params` (default: the calibrated PVC set) in `mode` (or with an
-    explicit `config`); `progress(phase, t)` is called every few hundred steps."""
+    explicit `config`); `progress(phase, t)` is called every few hundred steps. A run that blows up
+    (loses more than 1 % of its grains) starts again at half the time step, up to `dt_halvings`
+    times; `result.dt_attempts` lists the steps tried."""
     params = params or BulkParameters()
     config = config or config_for(mode)
     wall0 = _time.perf_counter()
+    result = run_with_time_step_fallback(lambda cfg: _run_cylinder_lift_once(params, mode, cfg, progress),
+                                         config, dt_halvings)
+    result.wall_seconds = _time.perf_counter() - wall0
+    return result
+
+
+def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderLiftConfig,
+                            progress: Callable[[str, float], None] | None) -> CylinderLiftResult:
+    wall0 = _time.perf_counter()
     sim, motion = build_cylinder_lift(params, config)
+    grains = int(sim.particles.count)
     radius = 0.5 * config.cylinder_diameter
     # 1. Settle the filled column.
-    _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, 0.02, progress, "settle")
+    _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, 0.02, progress, "settle",
+                    grains)
     column_height, column_packing = column_measures(sim, radius)
     # 2. Lift until no particle is inside the cylinder any more (centres below its lower edge are out).
     motion.start = sim.time
@@ -201,6 +218,7 @@ def run_cylinder_lift(params: BulkParameters | None = None, mode: str = "quick",
     max_lift = (column_height + 4 * config.max_diameter) / config.lift_speed
     while sim.time - lift_start < max_lift:
         sim.step(chunk)
+        check_stable(sim, grains)
         if progress:
             progress("lift", sim.time)
         bottom = config.lift_speed * (sim.time - lift_start)
@@ -211,7 +229,7 @@ def run_cylinder_lift(params: BulkParameters | None = None, mode: str = "quick",
     # Park the cylinder where it is (no further motion) and let the heap come to rest.
     motion.end = sim.time
     lift_time = sim.time - lift_start
-    _run_until_rest(sim, config.rest_min, config.rest_max, config.rest_speed, 0.02, progress, "rest")
+    _run_until_rest(sim, config.rest_min, config.rest_max, config.rest_speed, 0.02, progress, "rest", grains)
     p = sim.particles
     x, r = p.position[: p.count].copy(), p.radius[: p.count].copy()
     fit = heap_angle(x, r, directions=config.directions, bin_width=config.min_diameter + config.max_diameter)

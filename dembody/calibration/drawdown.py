@@ -26,7 +26,8 @@ from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import BulkParameters, check_diameters, max_speed, mode_config
+from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diameters, check_stable, max_speed,
+                                        mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.engine.walls import WallMotion, WallPlane, WallRectangle
@@ -112,6 +113,7 @@ class DrawdownResult:
     history: list[tuple[float, float]] = field(repr=False)
     positions: np.ndarray = field(repr=False)
     radii: np.ndarray = field(repr=False)
+    dt_attempts: list = field(default_factory=list)  # [{"dt": s, "unstable": reason or None}], the last one ran
 
     def summary(self) -> dict:
         """JSON-ready result (without the particle arrays)."""
@@ -203,16 +205,30 @@ def _two_sided(x: np.ndarray, top: np.ndarray, center: float, half: float, bin_w
 
 
 def run_drawdown(params: BulkParameters | None = None, mode: str = "quick", config: DrawdownConfig | None = None,
-                 progress: Callable[[str, float], None] | None = None) -> DrawdownResult:
-    """Run the draw-down test (module doc) with `params` (default: the calibrated PVC set)."""
+                 progress: Callable[[str, float], None] | None = None,
+                 dt_halvings: int = DT_HALVINGS) -> DrawdownResult:
+    """Run the draw-down test (module doc) with `params` (default: the calibrated PVC set). A run
+    that blows up (loses more than 1 % of its grains) starts again at half the time step, up to
+    `dt_halvings` times; `result.dt_attempts` lists the steps tried."""
     params = params or BulkParameters()
     c = config or config_for(mode)
     wall0 = _time.perf_counter()
+    result = run_with_time_step_fallback(lambda cfg: _run_drawdown_once(params, mode, cfg, progress), c,
+                                         dt_halvings)
+    result.wall_seconds = _time.perf_counter() - wall0
+    return result
+
+
+def _run_drawdown_once(params: BulkParameters, mode: str, c: DrawdownConfig,
+                       progress: Callable[[str, float], None] | None) -> DrawdownResult:
+    wall0 = _time.perf_counter()
     sim, shutter, z_u = build_drawdown(params, c)
+    grains = int(sim.particles.count)
     chunk = max(1, int(round(0.02 / sim.dt)))
     t0 = sim.time
     while sim.time - t0 < c.settle_max:
         sim.step(chunk)
+        check_stable(sim, grains)
         if progress:
             progress("settle", sim.time)
         if sim.time - t0 >= c.settle_min and max_speed(sim) < c.rest_speed:
@@ -226,6 +242,7 @@ def run_drawdown(params: BulkParameters | None = None, mode: str = "quick", conf
     still = 0.0
     while sim.time - t_open < c.flow_max:
         sim.step(sample)
+        check_stable(sim, grains)
         history.append((sim.time - t_open, _upper_mass(sim, z_u)))
         if progress and len(history) % 10 == 0:
             progress("flow", sim.time)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dembody.calibration.common import LOST_FRACTION_LIMIT
 from dembody.calibration.sweep import load_results
 from dembody.io.files import atomic_write_text, ensure_writable_folder
 
@@ -52,13 +53,12 @@ class QuantityGrid:
     source: str
 
 
-LOST_LIMIT = 0.01  # a run that lost more than this fraction of its particles blew up: no measurement
 
 
 def failed(result: dict) -> bool:
-    """True for a run whose particles blew out of the test (lost fraction above LOST_LIMIT)."""
+    """True for a run whose particles blew out of the test (lost fraction above LOST_FRACTION_LIMIT)."""
     lost, kept = result.get("particles_lost", 0) or 0, result.get("particles", 0) or 0
-    return lost > LOST_LIMIT * max(1, lost + kept)
+    return lost > LOST_FRACTION_LIMIT * max(1, lost + kept)
 
 
 def grids_of(folder: str | Path) -> list[QuantityGrid]:

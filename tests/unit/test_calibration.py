@@ -215,3 +215,47 @@ def test_report_drops_runs_that_blew_up():
     assert failed({"particles": 1331, "particles_lost": 2970})
     assert not failed({"particles": 4300, "particles_lost": 1})
     assert not failed({"particles": 4301})
+
+
+def test_blown_up_run_restarts_at_half_the_time_step():
+    """A study attempt that raises StudyUnstable runs again at dt/2, up to DT_HALVINGS times; the
+    result lists the steps tried, and a run unstable at every step names each attempt."""
+    from dataclasses import dataclass as _dc
+
+    from dembody.calibration.common import StudyUnstable, run_with_time_step_fallback
+
+    @_dc(frozen=True)
+    class Cfg:
+        dt: float
+
+    class Res:
+        pass
+
+    tried = []
+
+    def run_once(cfg):
+        tried.append(cfg.dt)
+        if cfg.dt > 2e-5:  # stable only below 2e-5 s
+            raise StudyUnstable(f"lost grains at dt = {cfg.dt:g} s")
+        return Res()
+
+    res = run_with_time_step_fallback(run_once, Cfg(dt=5e-5), halvings=2)
+    assert tried == [5e-5, 2.5e-5, 1.25e-5]
+    assert [a["dt"] for a in res.dt_attempts] == tried
+    assert res.dt_attempts[-1]["unstable"] is None and "2.5e-05" in res.dt_attempts[1]["unstable"]
+    with pytest.raises(StudyUnstable, match="5e-05.*2.5e-05"):
+        run_with_time_step_fallback(run_once, Cfg(dt=5e-5), halvings=1)
+    with pytest.raises(ValueError, match="dt_halvings = -1"):
+        run_with_time_step_fallback(run_once, Cfg(dt=5e-5), halvings=-1)
+
+
+def test_check_stable_trips_above_one_percent_lost():
+    """check_stable lets a run lose up to 1 % of its grains (a few escape the open heap domain in a
+    normal run) and stops it beyond that."""
+    from types import SimpleNamespace
+
+    from dembody.calibration.common import StudyUnstable, check_stable
+
+    check_stable(SimpleNamespace(lost_count=43, time=0.1, dt=5e-5), 4301)
+    with pytest.raises(StudyUnstable, match="44 of 4301 grains .* dt = 5e-05 s"):
+        check_stable(SimpleNamespace(lost_count=44, time=0.1, dt=5e-5), 4301)
