@@ -109,6 +109,17 @@ def plot_report(grids, mus, murs, inside, chosen, path: str | Path) -> Path:
             ax.contour(M, R, v, levels=[t.experiment - t.scatter, t.experiment, t.experiment + t.scatter],
                        colors=["w", "r", "w"], linewidths=[1, 1.5, 1])
         sc = ax.scatter(M[~v.mask], R[~v.mask], c=v.compressed(), cmap="viridis", edgecolors="k", s=25)
+        for a, b in zip(*np.nonzero(~v.mask)):
+            ax.annotate(f"{g.values[a, b]:.1f}", (g.frictions[a], g.rolling_frictions[b]), fontsize=6,
+                        xytext=(3, 3), textcoords="offset points")
+        if g.time_steps is not None and np.isfinite(g.time_steps).any():
+            # Points measured at a smaller time step (the larger one blew up) get a square.
+            dt0 = np.nanmax(g.time_steps)
+            small = np.isfinite(g.time_steps) & (g.time_steps < dt0 * (1 - 1e-9))
+            if small.any():
+                ax.scatter(M[small], R[small], marker="s", facecolors="none", edgecolors="r", s=70,
+                           label=f"dt < {dt0:g} s")
+                ax.legend(fontsize=7, loc="lower right")
         if not (len(g.frictions) >= 2 and len(g.rolling_frictions) >= 2 and v.count() >= 4):
             fig.colorbar(sc, ax=ax, label=f"{t.key} [deg]")
         ax.set_title(f"{t.label}\nband {t.experiment} +- {t.scatter} deg ({v.count()} points)", fontsize=9)

@@ -51,6 +51,7 @@ class QuantityGrid:
     rolling_frictions: list[float]
     values: np.ndarray  # [len(frictions), len(rolling_frictions)]
     source: str
+    time_steps: np.ndarray | None = None  # dt [s] each value was measured with (NaN: not run)
 
 
 
@@ -70,11 +71,29 @@ def grids_of(folder: str | Path) -> list[QuantityGrid]:
     out = []
     for t in TARGETS[spec["study"]]:
         v = np.full((len(mus), len(murs)), np.nan)
+        dts = np.full((len(mus), len(murs)), np.nan)
         for (mu, mur), r in results.items():
             if mu in mus and mur in murs and t.key in r and r[t.key] is not None:
                 v[mus.index(mu), murs.index(mur)] = float(r[t.key])
-        out.append(QuantityGrid(t, mus, murs, v, f"{spec['study']} ({spec['mode']}) in {folder}"))
+                dts[mus.index(mu), murs.index(mur)] = float(r.get("config", {}).get("dt", np.nan))
+        out.append(QuantityGrid(t, mus, murs, v, f"{spec['study']} ({spec['mode']}) in {folder}", dts))
     return out
+
+
+def point_table(folder: str | Path) -> list[dict]:
+    """One row per stored point of a sweep folder: friction, rolling friction, the measured values,
+    the time step used [s] and the ones that blew up before it, grains lost, wall time [s], failed."""
+    spec, results = load_results(folder)
+    rows = []
+    for (mu, mur), r in sorted(results.items()):
+        attempts = r.get("dt_attempts") or []
+        rows.append({"friction": mu, "rolling_friction": mur,
+                     **{t.key: r.get(t.key) for t in TARGETS[spec["study"]]},
+                     "dt": r.get("config", {}).get("dt"),
+                     "dt_blown_up": [a["dt"] for a in attempts if a.get("unstable")],
+                     "particles_lost": r.get("particles_lost"), "wall_seconds": r.get("wall_seconds"),
+                     "failed": failed(r)})
+    return rows
 
 
 def build_report(folders: list[str | Path], out: str | Path) -> dict:
@@ -119,6 +138,7 @@ def build_report(folders: list[str | Path], out: str | Path) -> dict:
         "intersection_contains_0.3_0.4": bool(0.3 in mus and 0.4 in murs and inside[mus.index(0.3), murs.index(0.4)]),
         "chosen": chosen,
         "dissertation_choice": {"friction": 0.3, "rolling_friction": 0.4},
+        "points": {str(f): point_table(f) for f in folders},
     }
     out = ensure_writable_folder(out)
     plot_report(grids, mus, murs, inside, chosen, out / "report.png")
@@ -153,4 +173,20 @@ def _markdown(s: dict) -> str:
         flag = "" if c["in_intersection"] else " (no intersection: nearest point)"
         lines.append(f"Chosen pair: friction {c['friction']:g}, rolling friction {c['rolling_friction']:g}{flag}; "
                      + ", ".join(f"{k} {v:.2f} deg" for k, v in c["angles"].items() if v is not None) + ".")
+    for folder, rows in s.get("points", {}).items():
+        if not rows:
+            continue
+        keys = [k for k in rows[0] if k not in ("friction", "rolling_friction", "dt", "dt_blown_up", "particles_lost",
+                                               "wall_seconds", "failed")]
+        lines += ["", f"## Points of {folder}", "",
+                  "| friction | rolling friction | " + " | ".join(f"{k} [deg]" for k in keys)
+                  + " | dt [s] | blew up at dt [s] | grains lost | wall [s] |",
+                  "| --- | --- | " + " | ".join("---" for _ in keys) + " | --- | --- | --- | --- |"]
+        for r in rows:
+            vals = " | ".join("failed" if r["failed"] else ("" if r[k] is None else f"{r[k]:.2f}") for k in keys)
+            blown = ", ".join(f"{d:g}" for d in r["dt_blown_up"]) or "-"
+            wall = "" if r["wall_seconds"] is None else f"{r['wall_seconds']:.0f}"
+            dt = "" if r["dt"] is None else f"{r['dt']:g}"
+            lines.append(f"| {r['friction']:g} | {r['rolling_friction']:g} | {vals} | {dt} | {blown} | "
+                         f"{r['particles_lost']} | {wall} |")
     return "\n".join(lines) + "\n"
