@@ -683,6 +683,32 @@ def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir
 # ---------------------------------------------------------------------------------------------- output
 
 
+def time_liggghts_ranks(sim, state: dict, case: str, count: int, args, binary: str, rows: list, report: dict,
+                        log, annotate=None) -> None:
+    """Run the state `state` of `sim` in LIGGGHTS on each of `args.ranks` MPI ranks (`args.steps`
+    after `args.liggghts_warmup` steps; decks kept under `args.liggghts_dir` when given), append each
+    timing to `rows` and `report["results"]` and log it; `annotate(row)` may add fields. A failed
+    run is logged and recorded with its error, the other rank counts go on."""
+    n = int(sim.particles.count)
+    sim.load_state_dict(state)
+    for ranks in args.ranks:
+        keep = None
+        if args.liggghts_dir is not None:
+            keep = args.liggghts_dir / f"{case}_{count}_np{ranks}"
+        try:
+            r = {"case": case, **run_liggghts(sim, ranks, args.steps, args.liggghts_warmup, binary, keep_dir=keep)}
+        except Exception as err:  # noqa: BLE001 - one failed rank count must not end the benchmark
+            log(f"  liggghts  {ranks} rank(s): failed: {err}")
+            report["results"].append({"case": case, "engine": "liggghts", "particles": n, "ranks": ranks,
+                                      "error": str(err)})
+            continue
+        if annotate is not None:
+            annotate(r)
+        rows.append(r)
+        report["results"].append(r)
+        log(result_table([r])[1] if len(rows) > 1 else "\n".join(result_table([r])))
+
+
 def format_rate(x: float) -> str:
     return f"{x:,.0f}"
 

@@ -544,27 +544,14 @@ def main(argv=None) -> int:
                 timer.remove()
             record["broad_phase"] = broad_phase(sim)
             if binary:
-                sim.load_state_dict(state)
-                for ranks in args.ranks:
-                    keep = None
-                    if args.liggghts_dir is not None:
-                        keep = args.liggghts_dir / f"{case}_{count}_np{ranks}"
-                    try:
-                        r = {"case": case, **harness.run_liggghts(sim, ranks, args.steps, args.liggghts_warmup,
-                                                                  binary, keep_dir=keep)}
-                    except Exception as err:  # noqa: BLE001
-                        log(f"  liggghts  {ranks} rank(s): failed: {err}")
-                        report["results"].append({"case": case, "engine": "liggghts", "particles": n,
-                                                  "ranks": ranks, "error": str(err)})
-                        continue
+                def fix_share(r):
+                    # LIGGGHTS 3.8 books its fixes (walls, meshes and their motion, integration,
+                    # gravity) under "Other" (older versions: "Modify"): an upper bound of its mesh work.
                     if r.get("breakdown"):
-                        # LIGGGHTS 3.8 books its fixes (walls, meshes and their motion, integration,
-                        # gravity) under "Other" (older versions: "Modify"): an upper bound of its mesh work.
                         b = r["breakdown"]
                         r["fix_share"] = (b.get("modify", 0.0) + b.get("other", 0.0)) / r["seconds"]
-                    rows.append(r)
-                    report["results"].append(r)
-                    log(harness.result_table([r])[1] if len(rows) > 1 else "\n".join(harness.result_table([r])))
+
+                harness.time_liggghts_ranks(sim, state, case, count, args, binary, rows, report, log, fix_share)
             bp = record["broad_phase"]
             if bp:
                 log(f"  mesh broad phase: {bp['particles_scanning']:,} of {n:,} particles scan triangles "

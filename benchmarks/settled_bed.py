@@ -237,22 +237,7 @@ def main(argv=None) -> int:
         case["rss_growth_bytes_per_particle"] = max(0, harness.rss_bytes() - rss0) / n
         case["peak_rss_bytes"] = harness.peak_rss_bytes()
         if binary:
-            sim.load_state_dict(state)
-            for ranks in args.ranks:
-                keep = None
-                if args.liggghts_dir is not None:
-                    keep = args.liggghts_dir / f"{CASE}_{count}_np{ranks}"
-                try:
-                    r = {"case": CASE, **harness.run_liggghts(sim, ranks, args.steps, args.liggghts_warmup,
-                                                              binary, keep_dir=keep)}
-                except Exception as err:  # noqa: BLE001
-                    log(f"  liggghts  {ranks} rank(s): failed: {err}")
-                    report["results"].append({"case": CASE, "engine": "liggghts", "particles": n,
-                                              "ranks": ranks, "error": str(err)})
-                    continue
-                rows.append(r)
-                report["results"].append(r)
-                log(harness.result_table([r])[1] if len(rows) > 1 else "\n".join(harness.result_table([r])))
+            harness.time_liggghts_ranks(sim, state, CASE, count, args, binary, rows, report, log)
         log(f"  memory: {mem['bytes_per_particle']:,.0f} B/particle in the simulation's arrays "
             f"({mem['particle_field_bytes_per_particle']:,.0f} particle fields + "
             f"{mem['pair_bytes_per_particle']:,.0f} neighbour lists, pair loads and histories); "
