@@ -168,6 +168,25 @@ def _markdown(s: dict) -> str:
     lines.append(f"Intersection of the bands: {len(inter)} grid points"
                  + (": " + ", ".join(f"({p['friction']:g}, {p['rolling_friction']:g})" for p in inter) if inter else "."))
     lines.append(f"Contains (0.3, 0.4): {s['intersection_contains_0.3_0.4']}.")
+    if not s["intersection_contains_0.3_0.4"]:
+        lines.append("")
+        lines.append("Why (0.3, 0.4) is not in the intersection:")
+        for q in s["quantities"]:
+            here = q["at_calibrated_point_0.3_0.4"]
+            if here is None:
+                lines.append(f"- {q['label']}: not measured at (0.3, 0.4).")
+                continue
+            low, high = q["experiment"] - q["scatter"], q["experiment"] + q["scatter"]
+            where = ("inside" if low <= here <= high else
+                     f"{here - high:.2f} deg above" if here > high else f"{low - here:.2f} deg below")
+            lines.append(f"- {q['label']}: {here:.2f} deg, {where} the band {low:.2f} ... {high:.2f} deg "
+                         f"(the dissertation's simulation: {q['dissertation_simulation']} deg).")
+        missing = sorted({k for k in ("aor", "drawdown") if not any(q["key"] in {t.key for t in TARGETS[k]}
+                                                                      for q in s["quantities"])})
+        for k in missing:
+            lines.append(f"- {', '.join(t.label for t in TARGETS[k])}: no sweep given, so the intersection "
+                         "is not narrowed by it.")
+        lines.append("")
     c = s["chosen"]
     if c:
         flag = "" if c["in_intersection"] else " (no intersection: nearest point)"
@@ -188,5 +207,5 @@ def _markdown(s: dict) -> str:
             wall = "" if r["wall_seconds"] is None else f"{r['wall_seconds']:.0f}"
             dt = "" if r["dt"] is None else f"{r['dt']:g}"
             lines.append(f"| {r['friction']:g} | {r['rolling_friction']:g} | {vals} | {dt} | {blown} | "
-                         f"{r['particles_lost']} | {wall} |")
+                         f"{'' if r['particles_lost'] is None else r['particles_lost']} | {wall} |")
     return "\n".join(lines) + "\n"

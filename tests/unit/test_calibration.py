@@ -155,6 +155,11 @@ def test_report_bands_and_intersection(tmp_path):
     best = min(expect, key=lambda k: abs(results[k]["angle"] - 20.0))
     assert (c["friction"], c["rolling_friction"]) == best
     assert (tmp_path / "r" / "report.png").stat().st_size > 10000
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert len(s["points"][str(tmp_path / "s")]) == 12 and "| 0.7 | 0.7 |" in md
+    here = results[(0.3, 0.4)]["angle"]
+    assert not s["intersection_contains_0.3_0.4"] and here < 18.0  # below the band: the report says by how much
+    assert "Why (0.3, 0.4) is not in the intersection" in md and f"{18.0 - here:.2f} deg below the band" in md
 
 
 def test_spinning_plane_drags_a_resting_sphere_along_its_surface_velocity():
