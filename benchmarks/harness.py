@@ -546,7 +546,7 @@ def write_liggghts_data(sim, path: Path) -> None:
 
 
 def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path | None = None,
-                  mesh_loads_every: int = 0) -> str:
+                  mesh_loads_every: int = 0, wall_lines: list[str] | None = None, thermo_every: int = 0) -> str:
     """Input deck for the simulation's current state: same materials, contact model, walls, the
     bodies' meshes (written as STL files into `mesh_dir`) and their motions, gravity, time step and
     neighbour skin; `run warmup` (history builds up from zero) then `run steps` (timed). With
@@ -584,7 +584,7 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
     if g_mag > 0:
         d = g / g_mag
         lines.append(f"fix grav all gravity {g_mag:.10g} vector {d[0]:.10g} {d[1]:.10g} {d[2]:.10g}")
-    lines += _liggghts_walls(sim, models)
+    lines += _liggghts_walls(sim, models) if wall_lines is None else [w.replace("{models}", models) for w in wall_lines]
     lines += _liggghts_meshes(sim, models, mesh_dir)
     mesh_columns = ""
     if mesh_loads_every > 0 and sim.bodies:
@@ -593,7 +593,7 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
     lines += [
         "fix integr all nve/sphere",
         "thermo_style custom step atoms ke" + mesh_columns,
-        f"thermo {mesh_loads_every if mesh_columns else max(warmup, steps, 1) * 10}",
+        f"thermo {mesh_loads_every if mesh_columns else thermo_every or max(warmup, steps, 1) * 10}",
         "thermo_modify lost ignore norm no",
         f"run {warmup}" if warmup > 0 else "",
         f"run {steps}",

@@ -52,6 +52,8 @@ WALL = typer.Option(0.377, "--wall-friction", help="PVC-steel sliding friction."
 MODE = typer.Option("quick", "--mode", help="quick | reduced | full (see docs/calibration.md).")
 OUT = typer.Option(None, "--out", "-o", help="Folder for result.json and plots.")
 QUIET = typer.Option(False, "--quiet", "-q", help="No progress lines.")
+DT = typer.Option(None, "--dt", help="Time step [s] (mode default 5e-5).")
+HALVINGS = typer.Option(2, "--dt-halvings", help="Restarts at half the step when a run blows up (> 1 % of grains lost).")
 
 
 @app.command()
@@ -61,25 +63,32 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
         fill_ratio: Optional[float] = typer.Option(None, "--fill-ratio", help="Fill height / cylinder diameter."),
         lift_speed: Optional[float] = typer.Option(None, "--lift-speed", help="[m/s] (mode default)."),
         seed: int = typer.Option(1, "--seed", help="Packing seed."),
+        dt: Optional[float] = DT, dt_halvings: int = HALVINGS,
         out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
     """Cylinder-lift test: heap angle over 32 directions."""
     from dembody.calibration.cylinder_lift import config_for, run_cylinder_lift
 
     warnings.simplefilter("ignore")
     changes = {k: v for k, v in (("cylinder_diameter", cylinder_diameter), ("fill_ratio", fill_ratio),
-                                 ("lift_speed", lift_speed)) if v is not None}
+                                 ("lift_speed", lift_speed), ("dt", dt)) if v is not None}
     try:
         params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
         config = config_for(mode, seed=seed, **changes)
+        _check_halvings(dt_halvings)
     except ValueError as err:
         _fail(str(err))
-    result = run_cylinder_lift(params, mode=mode, config=config, progress=_Progress(quiet))
+    result = run_cylinder_lift(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)
     typer.echo(f"cylinder lift ({mode}): angle {result.angle:.2f} +- {result.angle_std:.2f} deg over "
                f"{len(result.fit.angles)} directions; {result.particles} particles, heap {result.heap_height * 1e3:.1f} mm "
                f"high, column packing {result.column_packing:.3f}; {result.simulated_time:.2f} s simulated in "
-               f"{result.wall_seconds:.0f} s")
+               f"{result.wall_seconds:.0f} s at dt = {result.config['dt']:g} s")
     if out is not None:
         typer.echo(f"results in {result.save(out, command=_command())}")
+
+
+def _check_halvings(dt_halvings: int) -> None:
+    if dt_halvings < 0:
+        raise ValueError(f"--dt-halvings = {dt_halvings} is invalid; allowed: 0, 1, 2, ...")
 
 
 @app.command()
@@ -103,18 +112,20 @@ def drawdown(mode: str = MODE, friction: float = FRICTION, rolling_friction: flo
              youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
              orifice: Optional[float] = typer.Option(None, "--orifice", help="Slot width [m] (mode default)."),
              seed: int = typer.Option(1, "--seed", help="Packing seed."),
+             dt: Optional[float] = DT, dt_halvings: int = HALVINGS,
              out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
     """Draw-down test: shear angle (upper box), angle of repose (lower box), mass flow, lower-box mass."""
     from dembody.calibration.drawdown import config_for, run_drawdown
 
     warnings.simplefilter("ignore")
-    changes = {"orifice": orifice} if orifice is not None else {}
+    changes = {k: v for k, v in (("orifice", orifice), ("dt", dt)) if v is not None}
     try:
         params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
         config = config_for(mode, seed=seed, **changes)
+        _check_halvings(dt_halvings)
     except ValueError as err:
         _fail(str(err))
-    r = run_drawdown(params, mode=mode, config=config, progress=_Progress(quiet))
+    r = run_drawdown(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)
     typer.echo(f"draw-down ({mode}): shear angle {r.shear_angle:.2f} deg {[round(a, 2) for a in r.shear_angles]}, "
                f"lower box {r.lower_angle:.2f} deg {[round(a, 2) for a in r.lower_angles]}, mass flow "
                f"{r.mass_flow:.4g} kg/s, lower box {r.mass_lower:.4g} kg of {r.mass_initial:.4g} kg; "

@@ -63,6 +63,9 @@ class DrawdownConfig:
         for name in ("upper_width", "depth", "fill_height", "orifice", "lower_width", "gap"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)} is invalid; allowed: > 0 m")
+        for name in ("dt", "shutter_speed", "settle_max", "rest_speed", "flow_max", "sample_interval"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} = {getattr(self, name)} is invalid; allowed: > 0")
         if not self.orifice >= 3 * self.max_diameter:
             raise ValueError(f"orifice = {self.orifice} m is invalid; allowed: >= 3 particle diameters "
                              f"({3 * self.max_diameter:.4g} m), smaller ones jam")

@@ -202,6 +202,12 @@ def test_cli_bad_input_gives_clear_errors(tmp_path):
     assert r.exit_code == 2 and "friction range stop = 1.6 is invalid; allowed: 0 ... 1.5" in r.output
     r = runner.invoke(app, ["calibrate", "aor", "--mode", "full", "--cylinder-diameter", "0.05"])
     assert r.exit_code == 2 and "at least 10 particle diameters" in r.output
+    r = runner.invoke(app, ["calibrate", "aor", "--dt", "0"])
+    assert r.exit_code == 2 and "dt = 0.0 is invalid; allowed: > 0" in r.output
+    r = runner.invoke(app, ["calibrate", "drawdown", "--dt", "-1e-5"])
+    assert r.exit_code == 2 and "dt = -1e-05 is invalid; allowed: > 0" in r.output
+    r = runner.invoke(app, ["calibrate", "drawdown", "--dt-halvings", "-1"])
+    assert r.exit_code == 2 and "--dt-halvings = -1 is invalid" in r.output
     r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "s"), "--study", "synthetic", "--scheduler",
                             "tcp://127.0.0.1:9", "--timeout", "1"])
     assert r.exit_code == 2 and "did not answer within 1 s" in r.output
