@@ -113,6 +113,10 @@ class CylinderLiftResult:
     positions: np.ndarray = field(repr=False)
     radii: np.ndarray = field(repr=False)
     dt_attempts: list = field(default_factory=list)  # [{"dt": s, "unstable": reason or None}], the last one ran
+    # Whether the settled column / the final heap reached rest_speed before settle_max / rest_max: a
+    # run that never comes to rest may be on the edge of the time-step instability (docs/calibration.md).
+    column_at_rest: bool | None = None
+    heap_at_rest: bool | None = None
 
     def summary(self) -> dict:
         """JSON-ready result (without the particle arrays)."""
@@ -164,7 +168,9 @@ def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> t
 
 
 def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: float, chunk: float,
-                    progress: Callable[[str, float], None] | None, phase: str, grains: int) -> None:
+                    progress: Callable[[str, float], None] | None, phase: str, grains: int) -> bool:
+    """Step until no particle is faster than `speed` (after `minimum` s) or `maximum` s have passed;
+    True when the rest was reached."""
     t0 = sim.time
     steps = max(1, int(round(chunk / sim.dt)))
     while sim.time - t0 < maximum:
@@ -173,7 +179,8 @@ def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: floa
         if progress:
             progress(phase, sim.time)
         if sim.time - t0 >= minimum and max_speed(sim) < speed:
-            return
+            return True
+    return False
 
 
 def column_measures(sim: Simulation, radius: float) -> tuple[float, float]:
@@ -208,8 +215,8 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
     grains = int(sim.particles.count)
     radius = 0.5 * config.cylinder_diameter
     # 1. Settle the filled column.
-    _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, 0.02, progress, "settle",
-                    grains)
+    column_at_rest = _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, 0.02, progress,
+                                     "settle", grains)
     column_height, column_packing = column_measures(sim, radius)
     # 2. Lift until no particle is inside the cylinder any more (centres below its lower edge are out).
     motion.start = sim.time
@@ -229,7 +236,8 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
     # Park the cylinder where it is (no further motion) and let the heap come to rest.
     motion.end = sim.time
     lift_time = sim.time - lift_start
-    _run_until_rest(sim, config.rest_min, config.rest_max, config.rest_speed, 0.02, progress, "rest", grains)
+    heap_at_rest = _run_until_rest(sim, config.rest_min, config.rest_max, config.rest_speed, 0.02, progress, "rest",
+                                   grains)
     p = sim.particles
     x, r = p.position[: p.count].copy(), p.radius[: p.count].copy()
     fit = heap_angle(x, r, directions=config.directions, bin_width=config.min_diameter + config.max_diameter)
@@ -239,7 +247,7 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
         column_height=column_height, column_packing=column_packing, heap_height=fit.heap_height,
         heap_foot_radius=float(np.percentile(rho, 99.0)), lift_time=lift_time, simulated_time=sim.time,
         wall_seconds=_time.perf_counter() - wall0, parameters=params.to_dict(), config=asdict(config),
-        mode=mode, fit=fit, positions=x, radii=r)
+        mode=mode, fit=fit, positions=x, radii=r, column_at_rest=column_at_rest, heap_at_rest=heap_at_rest)
 
 
 def refit_stored(folder: str | Path, low: float = 0.15, high: float = 0.85, command: str | None = None) -> HeapFit:

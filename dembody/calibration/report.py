@@ -80,6 +80,18 @@ def grids_of(folder: str | Path) -> list[QuantityGrid]:
     return out
 
 
+def _at_rest(r: dict) -> bool | None:
+    """Whether the column and the heap came to rest (None: not recorded; older results: from the
+    simulated time, which reaches settle_max + lift + rest_max only when neither did)."""
+    flags = [r.get(k) for k in ("column_at_rest", "heap_at_rest") if r.get(k) is not None]
+    if flags:
+        return all(flags)
+    cfg = r.get("config", {})
+    if "settle_max" in cfg and "rest_max" in cfg and "lift_time" in r and "simulated_time" in r:
+        return r["simulated_time"] - r["lift_time"] < cfg["settle_max"] + cfg["rest_max"] - 0.5 * 0.02
+    return None
+
+
 def point_table(folder: str | Path) -> list[dict]:
     """One row per stored point of a sweep folder: friction, rolling friction, the measured values,
     the time step used [s] and the ones that blew up before it, grains lost, wall time [s], failed."""
@@ -92,7 +104,7 @@ def point_table(folder: str | Path) -> list[dict]:
                      "dt": r.get("config", {}).get("dt"),
                      "dt_blown_up": [a["dt"] for a in attempts if a.get("unstable")],
                      "particles_lost": r.get("particles_lost"), "wall_seconds": r.get("wall_seconds"),
-                     "failed": failed(r)})
+                     "at_rest": _at_rest(r), "failed": failed(r)})
     return rows
 
 
@@ -196,16 +208,17 @@ def _markdown(s: dict) -> str:
         if not rows:
             continue
         keys = [k for k in rows[0] if k not in ("friction", "rolling_friction", "dt", "dt_blown_up", "particles_lost",
-                                               "wall_seconds", "failed")]
+                                               "wall_seconds", "at_rest", "failed")]
         lines += ["", f"## Points of {folder}", "",
                   "| friction | rolling friction | " + " | ".join(f"{k} [deg]" for k in keys)
-                  + " | dt [s] | blew up at dt [s] | grains lost | wall [s] |",
-                  "| --- | --- | " + " | ".join("---" for _ in keys) + " | --- | --- | --- | --- |"]
+                  + " | dt [s] | blew up at dt [s] | grains lost | came to rest | wall [s] |",
+                  "| --- | --- | " + " | ".join("---" for _ in keys) + " | --- | --- | --- | --- | --- |"]
         for r in rows:
             vals = " | ".join("failed" if r["failed"] else ("" if r[k] is None else f"{r[k]:.2f}") for k in keys)
             blown = ", ".join(f"{d:g}" for d in r["dt_blown_up"]) or "-"
             wall = "" if r["wall_seconds"] is None else f"{r['wall_seconds']:.0f}"
             dt = "" if r["dt"] is None else f"{r['dt']:g}"
             lines.append(f"| {r['friction']:g} | {r['rolling_friction']:g} | {vals} | {dt} | {blown} | "
-                         f"{'' if r['particles_lost'] is None else r['particles_lost']} | {wall} |")
+                         f"{'' if r['particles_lost'] is None else r['particles_lost']} | "
+                         f"{'' if r['at_rest'] is None else ('yes' if r['at_rest'] else 'no')} | {wall} |")
     return "\n".join(lines) + "\n"

@@ -270,3 +270,15 @@ def test_check_stable_trips_above_one_percent_lost():
     check_stable(SimpleNamespace(lost_count=43, time=0.1, dt=5e-5), 4301)
     with pytest.raises(StudyUnstable, match="44 of 4301 grains .* dt = 5e-05 s"):
         check_stable(SimpleNamespace(lost_count=44, time=0.1, dt=5e-5), 4301)
+
+
+def test_report_flags_runs_that_never_came_to_rest():
+    """A point whose settle and rest phases both ran to their maxima (the (0.5, 0.2) run at dt = 5e-5 s,
+    on the edge of the time-step instability) reads 'no' in the report's 'came to rest' column."""
+    from dembody.calibration.report import _at_rest
+
+    cfg = {"settle_max": 1.5, "rest_max": 3.0}
+    assert _at_rest({"config": cfg, "lift_time": 5.56, "simulated_time": 10.06}) is False
+    assert _at_rest({"config": cfg, "lift_time": 5.74, "simulated_time": 7.30}) is True
+    assert _at_rest({"column_at_rest": True, "heap_at_rest": False}) is False
+    assert _at_rest({}) is None
