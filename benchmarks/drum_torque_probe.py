@@ -1,0 +1,81 @@
+"""Drum torque against LIGGGHTS 3.8: which suspects explain the difference? (issue 7)
+
+The drum case of `mesh_cases.py` (20,000-sphere bed, 17,389 spheres left around the drum) runs
+1,000 steps, then the mean force and torque on the drum are taken over 3 windows of 4,000 steps
+(0.2 s each), in LIGGGHTS (1 rank; 4,000 and 12,000 steps) and in dembody (1 thread) with the state as
+it is, with all contact history cleared at the start (LIGGGHTS starts without history), and with the
+positions jittered by 0.1 um (the chaotic spread of a window mean). Result:
+`docs/results/benchmarks_issue7/drum_torque_probe.json` (read in docs/performance.md).
+
+    .venv/bin/python benchmarks/drum_torque_probe.py --json docs/results/benchmarks_issue7/drum_torque_probe_raw.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import harness  # noqa: E402
+import mesh_cases  # noqa: E402
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+import settled_bed as bed  # noqa: E402
+
+WARMUP, WINDOW, WINDOWS = 1000, 4000, 3
+
+
+def dembody_windows(drum, state: dict, clear_history: bool, jitter: float) -> list[list[float]]:
+    """Mean drum loads [Fx, Fy, Fz, Tx, Ty, Tz] (N, N m) of each window, from `state`."""
+    drum.load_state_dict(state)
+    if clear_history:
+        drum._pair_hist[:] = 0.0
+        drum._wall_hist[:] = 0.0
+        drum._mesh_slots.history[:] = 0.0
+    if jitter:
+        p = drum.particles
+        p.position[: p.count] += np.random.default_rng(1).normal(0.0, jitter, (p.count, 3))
+    drum.step(WARMUP)
+    drum.take_mean_body_loads()
+    out = []
+    for _ in range(WINDOWS):
+        drum.step(WINDOW)
+        out.append(drum.take_mean_body_loads()[0].tolist())
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", default=None, metavar="PATH")
+    args = ap.parse_args(argv)
+    numba.set_num_threads(1)
+    ns = argparse.Namespace(cache_dir=bed.CACHE_DIR, resettle=False)
+    drum, state, _ = mesh_cases.case_state("drum", 20000, 0, ns, 1, print)
+    binary = harness.liggghts_binary()
+    out = {"machine": harness.machine_info(), "particles": int(drum.particles.count)}
+    if binary:
+        for steps in (WINDOW, WINDOWS * WINDOW):
+            t0 = time.perf_counter()
+            lig = harness.run_liggghts(drum, 1, steps, WARMUP, binary, mesh_loads_every=10)
+            out[f"liggghts_{steps}"] = lig["mesh_loads"][0]
+            print(f"LIGGGHTS, {steps} steps: {np.round(lig['mesh_loads'][0], 5)} ({time.perf_counter() - t0:.0f} s)")
+    for label, clear, jitter in (("with_history", False, 0.0), ("zero_history", True, 0.0),
+                                 ("jitter_1e-7m", False, 1e-7)):
+        t0 = time.perf_counter()
+        windows = dembody_windows(drum, state, clear, jitter)
+        out[label] = windows
+        print(f"dembody {label}: first window {np.round(windows[0], 5)}, all {np.round(np.mean(windows, axis=0), 5)} "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
