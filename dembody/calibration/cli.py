@@ -71,12 +71,8 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
     warnings.simplefilter("ignore")
     changes = {k: v for k, v in (("cylinder_diameter", cylinder_diameter), ("fill_ratio", fill_ratio),
                                  ("lift_speed", lift_speed), ("dt", dt)) if v is not None}
-    try:
-        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
-        config = config_for(mode, seed=seed, **changes)
-        _check_halvings(dt_halvings)
-    except ValueError as err:
-        _fail(str(err))
+    params, config = _study_inputs(config_for, mode, seed, changes, dt_halvings, friction, rolling_friction,
+                                   youngs_modulus, restitution, wall_friction)
     result = run_cylinder_lift(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)
     typer.echo(f"cylinder lift ({mode}): angle {result.angle:.2f} +- {result.angle_std:.2f} deg over "
                f"{len(result.fit.angles)} directions; {result.particles} particles, heap {result.heap_height * 1e3:.1f} mm "
@@ -86,9 +82,14 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
         typer.echo(f"results in {result.save(out, command=_command())}")
 
 
-def _check_halvings(dt_halvings: int) -> None:
-    if dt_halvings < 0:
-        raise ValueError(f"--dt-halvings = {dt_halvings} is invalid; allowed: 0, 1, 2, ...")
+def _study_inputs(config_for, mode: str, seed: int, changes: dict, dt_halvings: int, *bulk):
+    """(BulkParameters, study config) from the command line, or a clear error naming the bad value."""
+    try:
+        if dt_halvings < 0:
+            raise ValueError(f"--dt-halvings = {dt_halvings} is invalid; allowed: 0, 1, 2, ...")
+        return _params(*bulk), config_for(mode, seed=seed, **changes)
+    except ValueError as err:
+        _fail(str(err))
 
 
 @app.command()
@@ -119,12 +120,8 @@ def drawdown(mode: str = MODE, friction: float = FRICTION, rolling_friction: flo
 
     warnings.simplefilter("ignore")
     changes = {k: v for k, v in (("orifice", orifice), ("dt", dt)) if v is not None}
-    try:
-        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
-        config = config_for(mode, seed=seed, **changes)
-        _check_halvings(dt_halvings)
-    except ValueError as err:
-        _fail(str(err))
+    params, config = _study_inputs(config_for, mode, seed, changes, dt_halvings, friction, rolling_friction,
+                                   youngs_modulus, restitution, wall_friction)
     r = run_drawdown(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)
     typer.echo(f"draw-down ({mode}): shear angle {r.shear_angle:.2f} deg {[round(a, 2) for a in r.shear_angles]}, "
                f"lower box {r.lower_angle:.2f} deg {[round(a, 2) for a in r.lower_angles]}, mass flow "
