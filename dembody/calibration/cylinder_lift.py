@@ -31,6 +31,7 @@ from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionCylinder
 
 MIN_CYLINDER_DIAMETERS = 10.0  # cylinder diameter / largest particle diameter, at least
+CHECK_INTERVAL = 0.02  # s of simulated time between the rest, stability and progress checks
 
 
 @dataclass(frozen=True)
@@ -215,13 +216,13 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
     grains = int(sim.particles.count)
     radius = 0.5 * config.cylinder_diameter
     # 1. Settle the filled column.
-    column_at_rest = _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, 0.02, progress,
+    column_at_rest = _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, CHECK_INTERVAL, progress,
                                      "settle", grains)
     column_height, column_packing = column_measures(sim, radius)
     # 2. Lift until no particle is inside the cylinder any more (centres below its lower edge are out).
     motion.start = sim.time
     lift_start = sim.time
-    chunk = max(1, int(round(0.02 / sim.dt)))
+    chunk = max(1, int(round(CHECK_INTERVAL / sim.dt)))
     max_lift = (column_height + 4 * config.max_diameter) / config.lift_speed
     while sim.time - lift_start < max_lift:
         sim.step(chunk)
@@ -236,7 +237,7 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
     # Park the cylinder where it is (no further motion) and let the heap come to rest.
     motion.end = sim.time
     lift_time = sim.time - lift_start
-    heap_at_rest = _run_until_rest(sim, config.rest_min, config.rest_max, config.rest_speed, 0.02, progress, "rest",
+    heap_at_rest = _run_until_rest(sim, config.rest_min, config.rest_max, config.rest_speed, CHECK_INTERVAL, progress, "rest",
                                    grains)
     p = sim.particles
     x, r = p.position[: p.count].copy(), p.radius[: p.count].copy()

@@ -54,8 +54,6 @@ class QuantityGrid:
     time_steps: np.ndarray | None = None  # dt [s] each value was measured with (NaN: not run)
 
 
-
-
 def failed(result: dict) -> bool:
     """True for a run whose particles blew out of the test (lost fraction above LOST_FRACTION_LIMIT)."""
     lost, kept = result.get("particles_lost", 0) or 0, result.get("particles", 0) or 0
@@ -88,7 +86,10 @@ def _at_rest(r: dict) -> bool | None:
         return all(flags)
     cfg = r.get("config", {})
     if "settle_max" in cfg and "rest_max" in cfg and "lift_time" in r and "simulated_time" in r:
-        return r["simulated_time"] - r["lift_time"] < cfg["settle_max"] + cfg["rest_max"] - 0.5 * 0.02
+        from dembody.calibration.cylinder_lift import CHECK_INTERVAL
+
+        # Both phases at their maxima add up to settle_max + rest_max (to within one check interval).
+        return r["simulated_time"] - r["lift_time"] < cfg["settle_max"] + cfg["rest_max"] - 0.5 * CHECK_INTERVAL
     return None
 
 
