@@ -4,10 +4,14 @@ The drum case of `mesh_cases.py` (20,000-sphere bed, 17,389 spheres left around 
 1,000 steps, then the mean force and torque on the drum are taken over 3 windows of 4,000 steps
 (0.2 s each), in LIGGGHTS (1 rank; 4,000 and 12,000 steps) and in dembody (1 thread) with the state as
 it is, with all contact history cleared at the start (LIGGGHTS starts without history), and with the
-positions jittered by 0.1 um (the chaotic spread of a window mean). Result:
-`docs/results/benchmarks_issue7/drum_torque_probe.json` (read in docs/performance.md).
+positions jittered by 0.1 um (the chaotic spread of a window mean), and with LIGGGHTS' friction
+convention (`ContactSettings.friction_convention = 'liggghts'`). Result:
+`docs/results/benchmarks_issue7/drum_torque_probe.json` (read in docs/performance.md); `--variants`
+runs a subset, `--no-liggghts` skips the LIGGGHTS runs.
 
     .venv/bin/python benchmarks/drum_torque_probe.py --json docs/results/benchmarks_issue7/drum_torque_probe_raw.json
+    .venv/bin/python benchmarks/drum_torque_probe.py --no-liggghts --variants liggghts_friction \
+        --json docs/results/benchmarks_issue7/drum_torque_probe_friction.json
 """
 
 from __future__ import annotations
@@ -30,9 +34,16 @@ import settled_bed as bed  # noqa: E402
 WARMUP, WINDOW, WINDOWS = 1000, 4000, 3
 
 
-def dembody_windows(drum, state: dict, clear_history: bool, jitter: float) -> list[list[float]]:
+# label: (clear the history, position jitter [m], friction convention)
+VARIANTS = {"with_history": (False, 0.0, "dembody"), "zero_history": (True, 0.0, "dembody"),
+            "jitter_1e-7m": (False, 1e-7, "dembody"), "liggghts_friction": (False, 0.0, "liggghts")}
+
+
+def dembody_windows(drum, state: dict, clear_history: bool, jitter: float,
+                    friction_convention: str = "dembody") -> list[list[float]]:
     """Mean drum loads [Fx, Fy, Fz, Tx, Ty, Tz] (N, N m) of each window, from `state`."""
     drum.load_state_dict(state)
+    drum.contact.friction_convention = friction_convention
     if clear_history:
         drum._pair_hist[:] = 0.0
         drum._wall_hist[:] = 0.0
@@ -52,11 +63,17 @@ def dembody_windows(drum, state: dict, clear_history: bool, jitter: float) -> li
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", default=None, metavar="PATH")
+    ap.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated subset of {', '.join(VARIANTS)}")
+    ap.add_argument("--no-liggghts", action="store_true", help="skip the LIGGGHTS runs")
     args = ap.parse_args(argv)
+    variants = args.variants.split(",")
+    unknown = sorted(set(variants) - set(VARIANTS))
+    if unknown:
+        raise SystemExit(f"--variants: {', '.join(unknown)} unknown; allowed: {', '.join(VARIANTS)}")
     numba.set_num_threads(1)
     ns = argparse.Namespace(cache_dir=bed.CACHE_DIR, resettle=False)
     drum, state, _ = mesh_cases.case_state("drum", 20000, 0, ns, 1, print)
-    binary = harness.liggghts_binary()
+    binary = None if args.no_liggghts else harness.liggghts_binary()
     out = {"machine": harness.machine_info(), "particles": int(drum.particles.count)}
     if binary:
         for steps in (WINDOW, WINDOWS * WINDOW):
@@ -64,10 +81,10 @@ def main(argv=None) -> int:
             lig = harness.run_liggghts(drum, 1, steps, WARMUP, binary, mesh_loads_every=10)
             out[f"liggghts_{steps}"] = lig["mesh_loads"][0]
             print(f"LIGGGHTS, {steps} steps: {np.round(lig['mesh_loads'][0], 5)} ({time.perf_counter() - t0:.0f} s)")
-    for label, clear, jitter in (("with_history", False, 0.0), ("zero_history", True, 0.0),
-                                 ("jitter_1e-7m", False, 1e-7)):
+    for label in variants:
+        clear, jitter, friction = VARIANTS[label]
         t0 = time.perf_counter()
-        windows = dembody_windows(drum, state, clear, jitter)
+        windows = dembody_windows(drum, state, clear, jitter, friction)
         out[label] = windows
         print(f"dembody {label}: first window {np.round(windows[0], 5)}, all {np.round(np.mean(windows, axis=0), 5)} "
               f"({time.perf_counter() - t0:.0f} s)", flush=True)

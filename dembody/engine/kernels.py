@@ -16,7 +16,7 @@ from dembody.physics.contact import ROLLING_EPSD, contact_response, surface_cont
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "nsz"})
 def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, partners, hist, table, dt,
-                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio,
+                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio,
                 pair_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
     """Loads of every listed pair (owner i, partner j) in contact, stored per pair in `pair_loads`
     [P, 6]: force on i [N] and torque on j [N m] (the owner's own share goes straight into its
@@ -79,7 +79,7 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
                 vix - vjx, viy - vjy, viz - vjz,
                 w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
                 table, material[i], material[j], hist, p, dt,
-                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
             # Torque on i: (-li n) x F + M; on j: (lj n) x (-F) - M.
             cx = ny * fz - nz * fy
             cy = nz * fx - nx * fz
@@ -119,7 +119,7 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
 def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pairs,
                   pair_loads, pair_active, wall_kind, wall_geometry, wall_motion,
                   wall_material, wall_hist, wall_active, table, dt, normal_model, rolling_model, limit_normal_force,
-                  epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
+                  friction_convention, epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
                   finish, x_ref, displacement2, wall_near):
     """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
     owned pairs) add the pairs owned by others and the wall contacts, in a fixed order; only the
@@ -170,7 +170,7 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
                 (wall_motion[k, 0], wall_motion[k, 1], wall_motion[k, 2]),
                 (wall_motion[k, 3], wall_motion[k, 4], wall_motion[k, 5]),
                 table, material[i], wall_material[k], wall_hist, i * n_walls + k, dt,
-                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
             fx += c_x
             fy += c_y
             fz += c_z

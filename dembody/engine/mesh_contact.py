@@ -205,8 +205,8 @@ def mesh_scratch(n_triangles: int) -> tuple[np.ndarray, ...]:
 def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edges, tri_vertices, edge_vertices,
                 body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
                 cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, table, dt,
-                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio, force, torque,
-                mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float, stamp, stamp_counter):
+                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio, force,
+                torque, mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float, stamp, stamp_counter):
     """Add the loads of all particle-triangle contacts to `force` [N] and `torque` [N m]; store each
     kept contact's force on the particle and contact point in its slot (for the body loads)."""
     n = x.shape[0]
@@ -398,7 +398,7 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
                 (body_velocity[b, 0], body_velocity[b, 1], body_velocity[b, 2]),
                 (body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]),
                 table, material[i], body_material[b], hist_row, 0, dt,
-                normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
             fx_sum += c_x
             fy_sum += c_y
             fz_sum += c_z

@@ -42,12 +42,15 @@ SUBSET_GRID_FRACTION = 0.5
 class ContactSettings:
     """Contact model choice: `normal` 'hertz' | 'hooke'; `rolling` 'none' | 'cdt' | 'epsd' | 'epsd2';
     `limit_normal_force` clamps the damped normal force at zero (off by default: the restitution then
-    equals e); `epsd_damping_ratio` viscous part of EPSD; Hooke stiffnesses [N/m] (tangential default
-    2/7 of normal). Cohesion (SJKR) acts where a material pair has a cohesion energy density > 0."""
+    equals e); `friction_convention` 'dembody' (the Coulomb limit caps spring plus damping at
+    mu max(F_n, 0)) | 'liggghts' (LIGGGHTS 3.8: the spring alone against mu |F_n|, damping added while
+    sticking, rolling limit with |F_n|; for side-by-side runs, docs/performance.md); `epsd_damping_ratio`
+    viscous part of EPSD; Hooke stiffnesses [N/m] (tangential default 2/7 of normal). Cohesion (SJKR) acts where a material pair has a cohesion energy density > 0."""
 
     normal: str = "hertz"
     rolling: str = "epsd2"
     limit_normal_force: bool = False
+    friction_convention: str = "dembody"
     epsd_damping_ratio: float = 0.3
     hooke_normal_stiffness: float = 0.0
     hooke_tangential_stiffness: float | None = None
@@ -57,6 +60,9 @@ class ContactSettings:
             raise ValueError(f"contact.normal = {self.normal!r} is unknown; allowed: {', '.join(laws.NORMAL_MODELS)}")
         if self.rolling not in laws.ROLLING_MODELS:
             raise ValueError(f"contact.rolling = {self.rolling!r} is unknown; allowed: {', '.join(laws.ROLLING_MODELS)}")
+        if self.friction_convention not in laws.FRICTION_CONVENTIONS:
+            raise ValueError(f"contact.friction_convention = {self.friction_convention!r} is unknown; allowed: "
+                             f"{', '.join(laws.FRICTION_CONVENTIONS)}")
         if self.normal == "hooke" and not self.hooke_normal_stiffness > 0:
             raise ValueError(f"contact.hooke_normal_stiffness = {self.hooke_normal_stiffness} is invalid; "
                              "allowed: > 0 N/m when contact.normal is 'hooke'")
@@ -452,6 +458,11 @@ class Simulation:
         (N m, about each body's reference point), rows as `self.bodies` (live arrays: copy to keep)."""
         return self._body_force, self._body_torque
 
+    @property
+    def friction_convention(self) -> int:
+        """Kernel code of `contact.friction_convention` (read each step, so the setting may change between steps)."""
+        return laws.FRICTION_CONVENTIONS[self.contact.friction_convention]
+
     def take_mean_body_loads(self) -> np.ndarray:
         """Mean force [N] and torque [N m] of each body [B, 6] over the steps since the last call."""
         mean = self._body_load_sum / max(self._body_load_steps, 1)
@@ -618,16 +629,16 @@ class Simulation:
         meshes = len(self._tri_local) > 0
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
-                            self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
-                            self._pair_loads, self._pair_active, self._owner_contacts, self._owner_max_overlap,
-                            p.force, p.torque)
+                            self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
+                            c.epsd_damping_ratio, self._pair_loads, self._pair_active, self._owner_contacts,
+                            self._owner_max_overlap, p.force, p.torque)
         w = self.walls
         kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                               self._rev_offsets, self._rev_pairs, self._pair_loads, self._pair_active,
                               w.kind, w.geometry, w.motion, w.material, self._wall_hist, self._wall_active,
                               self.table, self.dt,
-                              self.normal_model, self.rolling_model, c.limit_normal_force, c.epsd_damping_ratio,
-                              p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
+                              self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
+                              c.epsd_damping_ratio, p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
                               kernels.FINISH_NONE if meshes else finish, self._x_ref, self._displacement2,
                               self._wall_near)
         if meshes:
@@ -641,7 +652,8 @@ class Simulation:
                 self._body_material, self._body_arrays[0], self._body_arrays[1], self._body_arrays[2],
                 origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point,
                 self.table, self.dt, self.normal_model, self.rolling_model, c.limit_normal_force,
-                c.epsd_damping_ratio, p.force, p.torque, self._mesh_contacts, self._mesh_max_overlap, overflow,
+                self.friction_convention, c.epsd_damping_ratio, p.force, p.torque, self._mesh_contacts,
+                self._mesh_max_overlap, overflow,
                 *self._mesh_scratch)
             if overflow[0]:
                 raise RuntimeError("a particle touches more mesh features than the engine holds "

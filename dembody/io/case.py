@@ -85,6 +85,7 @@ class ContactSpec(Strict):
     normal: Literal["hertz", "hooke"] = "hertz"
     rolling: Literal["none", "cdt", "epsd", "epsd2"] = "epsd2"
     limit_normal_force: bool = False
+    friction_convention: Literal["dembody", "liggghts"] = "dembody"
     epsd_damping_ratio: float = Field(0.3, ge=0)
     hooke_normal_stiffness: float = Field(0.0, ge=0, description="N/m")
     hooke_tangential_stiffness: float | None = Field(None, ge=0, description="N/m")
@@ -686,7 +687,7 @@ def build_simulation(case: Case, insert: bool = True) -> Simulation:
     c = case.contact
     try:
         contact = ContactSettings(normal=c.normal, rolling=c.rolling, limit_normal_force=c.limit_normal_force,
-                                  epsd_damping_ratio=c.epsd_damping_ratio,
+                                  friction_convention=c.friction_convention, epsd_damping_ratio=c.epsd_damping_ratio,
                                   hooke_normal_stiffness=c.hooke_normal_stiffness,
                                   hooke_tangential_stiffness=c.hooke_tangential_stiffness)
         sim = Simulation(table, contact, dt=case.time.step, gravity=case.gravity,

@@ -31,6 +31,12 @@ ROLLING_EPSD = 2   # type C, elastic-plastic spring-dashpot with a viscous part
 ROLLING_EPSD2 = 3  # type C without the viscous part, Eq. 125-126
 ROLLING_MODELS = {"none": ROLLING_NONE, "cdt": ROLLING_CDT, "epsd": ROLLING_EPSD, "epsd2": ROLLING_EPSD2}
 
+# How the Coulomb and rolling limits are applied.
+FRICTION_DEMBODY = 0   # |spring + damping| <= mu max(F_n, 0); |M_r| <= mu_r R* max(F_n, 0)
+FRICTION_LIGGGHTS = 1  # LIGGGHTS 3.8: the spring alone against mu |F_n| (a tensile damped F_n too), damping
+                       # added only while sticking; |M_r| <= mu_r R* |F_n|
+FRICTION_CONVENTIONS = {"dembody": FRICTION_DEMBODY, "liggghts": FRICTION_LIGGGHTS}
+
 # Columns of the pair table.
 COL_YOUNG = 0        # Y* [Pa]
 COL_SHEAR = 1        # G* [Pa]
@@ -121,7 +127,7 @@ def _keep_in_tangent_plane(hist, h, k0, nx, ny, nz):
 @njit(cache=True, inline="always", error_model="numpy")
 def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
                      vx, vy, vz, wx, wy, wz, table, mi, mj, hist, h, dt,
-                     normal_model, rolling_model, limit_normal_force, epsd_damping_ratio):
+                     normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio):
     """Force [N] and rolling torque [N m] on particle i of one contact with overlap > 0 [m].
 
     n: unit normal from the partner towards i; r_eff R* [m], m_eff m* [kg]; rolling_inertia [kg m^2]
@@ -129,7 +135,8 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
     w: angular velocity of i relative to the partner [rad/s]; table[mi, mj]: the pair's row of the
     pair table (indexed here rather than sliced by the caller: a slice per contact costs reference
     counting that threads contend for);
-    hist[h]: this contact's history, updated in place; dt [s].
+    hist[h]: this contact's history, updated in place; dt [s]; friction_convention: FRICTION_DEMBODY or
+    FRICTION_LIGGGHTS (how the Coulomb and rolling limits apply, see there).
     Returns (fx, fy, fz, mx, my, mz).
     """
     beta = table[mi, mj, COL_BETA]
@@ -156,29 +163,52 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
     if limit_normal_force and f_normal < 0.0:
         f_normal = 0.0
     f_normal_total = f_normal - sjkr_force(table[mi, mj, COL_COHESION], r_eff, overlap)
-    # Coulomb and rolling limits use the compressive part of the contact force.
-    f_press = f_normal if f_normal > 0.0 else 0.0
+    # Coulomb and rolling limits use the compressive part of the contact force; LIGGGHTS takes |F_n|, so a
+    # grain on a receding wall (damping pulls) still feels friction there.
+    if friction_convention == FRICTION_LIGGGHTS:
+        f_press = abs(f_normal)
+    else:
+        f_press = f_normal if f_normal > 0.0 else 0.0
 
     # Tangential spring with history, Coulomb limit mu |F_n| (Eq. 112-113).
     _keep_in_tangent_plane(hist, h, 0, nx, ny, nz)
     sx = hist[h, 0] + vtx * dt
     sy = hist[h, 1] + vty * dt
     sz = hist[h, 2] + vtz * dt
-    ftx = -k_t * sx - gamma_t * vtx
-    fty = -k_t * sy - gamma_t * vty
-    ftz = -k_t * sz - gamma_t * vtz
-    ft2 = ftx * ftx + fty * fty + ftz * ftz
     ft_max = table[mi, mj, COL_FRICTION] * f_press
-    if ft2 > ft_max * ft_max:  # |F_t| > mu F_n, compared squared: the root only when sliding
-        scale = ft_max / math.sqrt(ft2)
-        ftx *= scale
-        fty *= scale
-        ftz *= scale
-        # Sliding: the spring alone carries the limited force.
-        if k_t > 0.0:
+    if friction_convention == FRICTION_LIGGGHTS:
+        # Only the spring is tested; while it sticks the damping is added on top (|F_t| may exceed mu |F_n|).
+        ftx = -k_t * sx
+        fty = -k_t * sy
+        ftz = -k_t * sz
+        ft2 = ftx * ftx + fty * fty + ftz * ftz
+        if ft2 > ft_max * ft_max:
+            scale = ft_max / math.sqrt(ft2)
+            ftx *= scale
+            fty *= scale
+            ftz *= scale
             sx = -ftx / k_t
             sy = -fty / k_t
             sz = -ftz / k_t
+        else:
+            ftx -= gamma_t * vtx
+            fty -= gamma_t * vty
+            ftz -= gamma_t * vtz
+    else:
+        ftx = -k_t * sx - gamma_t * vtx
+        fty = -k_t * sy - gamma_t * vty
+        ftz = -k_t * sz - gamma_t * vtz
+        ft2 = ftx * ftx + fty * fty + ftz * ftz
+        if ft2 > ft_max * ft_max:  # |F_t| > mu F_n, compared squared: the root only when sliding
+            scale = ft_max / math.sqrt(ft2)
+            ftx *= scale
+            fty *= scale
+            ftz *= scale
+            # Sliding: the spring alone carries the limited force.
+            if k_t > 0.0:
+                sx = -ftx / k_t
+                sy = -fty / k_t
+                sz = -ftz / k_t
     hist[h, 0] = sx
     hist[h, 1] = sy
     hist[h, 2] = sz
@@ -230,7 +260,7 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
 
 @njit(cache=True, inline="always", error_model="numpy")
 def surface_contact(x, v, w, i, radius, mass, inertia, nx, ny, nz, overlap, cx, cy, cz, sv, sw,
-                    table, mi, mj, hist, h, dt, normal_model, rolling_model, limit_normal_force,
+                    table, mi, mj, hist, h, dt, normal_model, rolling_model, limit_normal_force, friction_convention,
                     epsd_damping_ratio):
     """One contact of particle i with a moving surface (analytic wall or mesh triangle).
 
@@ -256,7 +286,8 @@ def surface_contact(x, v, w, i, radius, mass, inertia, nx, ny, nz, overlap, cx, 
     fx, fy, fz, mx, my, mz = contact_response(
         nx, ny, nz, overlap, radius, mass, inertia + mass * radius * radius,
         vix - vwx, viy - vwy, viz - vwz, w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
-        table, mi, mj, hist, h, dt, normal_model, rolling_model, limit_normal_force, epsd_damping_ratio)
+        table, mi, mj, hist, h, dt, normal_model, rolling_model, limit_normal_force, friction_convention,
+        epsd_damping_ratio)
     tx = -li * (ny * fz - nz * fy) + mx
     ty = -li * (nz * fx - nx * fz) + my
     tz = -li * (nx * fy - ny * fx) + mz
