@@ -23,11 +23,12 @@ def _command() -> str:
     return "dembody " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
-def _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction):
+def _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction, friction_convention):
     from dembody.calibration.common import BulkParameters
 
     return BulkParameters(friction=friction, rolling_friction=rolling_friction, youngs_modulus=youngs_modulus,
-                          restitution=restitution, wall_friction=wall_friction)
+                          restitution=restitution, wall_friction=wall_friction,
+                          friction_convention=friction_convention)
 
 
 class _Progress:
@@ -53,6 +54,8 @@ MODE = typer.Option("quick", "--mode", help="quick | reduced | full (see docs/ca
 OUT = typer.Option(None, "--out", "-o", help="Folder for result.json and plots.")
 QUIET = typer.Option(False, "--quiet", "-q", help="No progress lines.")
 DT = typer.Option(None, "--dt", help="Time step [s] (mode default 5e-5).")
+CONVENTION = typer.Option("dembody", "--friction-convention",
+                          help="dembody | liggghts: how the Coulomb and rolling limits apply (docs/architecture.md).")
 HALVINGS = typer.Option(2, "--dt-halvings", help="Restarts at half the step when a run blows up (> 1 % of grains lost).")
 
 
@@ -63,7 +66,7 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
         fill_ratio: Optional[float] = typer.Option(None, "--fill-ratio", help="Fill height / cylinder diameter."),
         lift_speed: Optional[float] = typer.Option(None, "--lift-speed", help="[m/s] (mode default)."),
         seed: int = typer.Option(1, "--seed", help="Packing seed."),
-        dt: Optional[float] = DT, dt_halvings: int = HALVINGS,
+        dt: Optional[float] = DT, dt_halvings: int = HALVINGS, friction_convention: str = CONVENTION,
         out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
     """Cylinder-lift test: heap angle over 32 directions."""
     from dembody.calibration.cylinder_lift import config_for, run_cylinder_lift
@@ -72,7 +75,7 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
     changes = {k: v for k, v in (("cylinder_diameter", cylinder_diameter), ("fill_ratio", fill_ratio),
                                  ("lift_speed", lift_speed), ("dt", dt)) if v is not None}
     params, config = _study_inputs(config_for, mode, seed, changes, dt_halvings, friction, rolling_friction,
-                                   youngs_modulus, restitution, wall_friction)
+                                   youngs_modulus, restitution, wall_friction, friction_convention)
     result = run_cylinder_lift(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)
     typer.echo(f"cylinder lift ({mode}): angle {result.angle:.2f} +- {result.angle_std:.2f} deg over "
                f"{len(result.fit.angles)} directions; {result.particles} particles, heap {result.heap_height * 1e3:.1f} mm "
@@ -113,7 +116,7 @@ def drawdown(mode: str = MODE, friction: float = FRICTION, rolling_friction: flo
              youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
              orifice: Optional[float] = typer.Option(None, "--orifice", help="Slot width [m] (mode default)."),
              seed: int = typer.Option(1, "--seed", help="Packing seed."),
-             dt: Optional[float] = DT, dt_halvings: int = HALVINGS,
+             dt: Optional[float] = DT, dt_halvings: int = HALVINGS, friction_convention: str = CONVENTION,
              out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
     """Draw-down test: shear angle (upper box), angle of repose (lower box), mass flow, lower-box mass."""
     from dembody.calibration.drawdown import config_for, run_drawdown
@@ -121,7 +124,7 @@ def drawdown(mode: str = MODE, friction: float = FRICTION, rolling_friction: flo
     warnings.simplefilter("ignore")
     changes = {k: v for k, v in (("orifice", orifice), ("dt", dt)) if v is not None}
     params, config = _study_inputs(config_for, mode, seed, changes, dt_halvings, friction, rolling_friction,
-                                   youngs_modulus, restitution, wall_friction)
+                                   youngs_modulus, restitution, wall_friction, friction_convention)
     r = run_drawdown(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)
     typer.echo(f"draw-down ({mode}): shear angle {r.shear_angle:.2f} deg {[round(a, 2) for a in r.shear_angles]}, "
                f"lower box {r.lower_angle:.2f} deg {[round(a, 2) for a in r.lower_angles]}, mass flow "
@@ -136,7 +139,7 @@ def trough(mode: str = MODE, friction: float = FRICTION, rolling_friction: float
            youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
            speeds: Optional[str] = typer.Option(None, "--speeds", help="Comma-separated rpm (mode default)."),
            run_time: Optional[float] = typer.Option(None, "--run-time", help="Seconds per speed (mode default)."),
-           out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
+           friction_convention: str = CONVENTION, out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
     """Rotating trough (1000 mm) with a fixed blade: blade force and dynamic angle over speed."""
     from dembody.calibration.trough import config_for, run_trough
 
@@ -147,7 +150,7 @@ def trough(mode: str = MODE, friction: float = FRICTION, rolling_friction: float
             changes["speeds"] = tuple(float(s) for s in speeds.split(","))
         if run_time is not None:
             changes["run_time"] = run_time
-        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction)
+        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction, friction_convention)
         config = config_for(mode, **changes)
     except ValueError as err:
         _fail(str(err) if "invalid" in str(err) or "unknown" in str(err) else f"--speeds = {speeds!r} is invalid; "

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from dembody.engine.simulation import ContactSettings
 from dembody.materials import MaterialTable, PairOverride, preset
+from dembody.physics.contact import FRICTION_CONVENTIONS
 
 # Sweep and parameter limits of the calibration (friction coefficients).
 PARAMETER_MAX = 1.5
@@ -20,7 +22,9 @@ class BulkParameters:
 
     friction: particle-particle sliding friction; rolling_friction: particle-particle (and wall) rolling
     friction (EPSD2); youngs_modulus [Pa]; restitution; wall_friction: PVC-steel sliding friction;
-    wall_rolling_friction: PVC-steel rolling friction (None: the particle value); density [kg/m^3]."""
+    wall_rolling_friction: PVC-steel rolling friction (None: the particle value); density [kg/m^3];
+    friction_convention: how the Coulomb and rolling limits apply ('dembody' | 'liggghts', see
+    `ContactSettings`)."""
 
     friction: float = 0.3
     rolling_friction: float = 0.4
@@ -29,6 +33,7 @@ class BulkParameters:
     wall_friction: float = 0.377
     wall_rolling_friction: float | None = None
     density: float = 1350.0
+    friction_convention: str = "dembody"
 
     def __post_init__(self) -> None:
         for name in ("friction", "rolling_friction", "wall_friction"):
@@ -44,6 +49,13 @@ class BulkParameters:
             raise ValueError(f"restitution = {self.restitution} is invalid; allowed: 0 < e <= 1")
         if not self.density > 0:
             raise ValueError(f"density = {self.density} is invalid; allowed: > 0 kg/m^3")
+        if self.friction_convention not in FRICTION_CONVENTIONS:
+            raise ValueError(f"friction_convention = {self.friction_convention!r} is unknown; allowed: "
+                             f"{', '.join(FRICTION_CONVENTIONS)}")
+
+    def contact_settings(self) -> ContactSettings:
+        """The contact model of the calibration studies: Hertz-Mindlin with EPSD2 rolling friction."""
+        return ContactSettings(rolling="epsd2", friction_convention=self.friction_convention)
 
     def to_dict(self) -> dict:
         """Plain dict (JSON)."""

@@ -25,7 +25,7 @@ import numpy as np
 from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diameters, check_stable, max_speed,
                                         mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import HeapFit, heap_angle
-from dembody.engine.simulation import ContactSettings, Simulation
+from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionCylinder
@@ -159,7 +159,7 @@ def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> t
     walls = [WallPlane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "steel", name="floor"),
              WallCylinder((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), radius, "steel", side="inner", axial_min=0.0,
                           axial_max=top, motion=motion, name="cylinder")]
-    sim = Simulation(params.material_table(), ContactSettings(rolling="epsd2"), dt=config.dt,
+    sim = Simulation(params.material_table(), params.contact_settings(), dt=config.dt,
                      domain=((-half, -half, -0.05), (half, half, top + 0.5)), walls=walls,
                      allow_unsafe_time_step=True)
     region = RegionCylinder((0.0, 0.0), radius - 0.5 * config.max_diameter * 0.05, 0.0, region_height)

@@ -29,7 +29,7 @@ import numpy as np
 from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diameters, check_stable, max_speed,
                                         mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import fit_profile
-from dembody.engine.simulation import ContactSettings, Simulation
+from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion, WallPlane, WallRectangle
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
@@ -167,7 +167,7 @@ def build_drawdown(params: BulkParameters, config: DrawdownConfig) -> tuple[Simu
         WallRectangle((0, -hd, 0.5 * z_u), ey, ez, z_u, c.lower_width, "steel", name="lower_front"),
         WallRectangle((0, hd, 0.5 * z_u), ey, ez, z_u, c.lower_width, "steel", name="lower_back"),
     ]
-    sim = Simulation(params.material_table(), ContactSettings(rolling="epsd2"), dt=c.dt,
+    sim = Simulation(params.material_table(), params.contact_settings(), dt=c.dt,
                      domain=((-hl - 0.02, -hd - 0.02, -0.05), (hl + 0.02, hd + 0.02, top + 0.2)), walls=walls,
                      allow_unsafe_time_step=True)
     m = 0.02 * c.max_diameter

@@ -28,7 +28,7 @@ import numpy as np
 from dembody.bodies import RigidBody
 from dembody.calibration.common import BulkParameters, check_diameters, mode_config
 from dembody.calibration.heap import fit_profile
-from dembody.engine.simulation import ContactSettings, Simulation
+from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
 from dembody.geometry.mesh import plate
 from dembody.particles.distributions import SizeUniform
@@ -146,7 +146,7 @@ def build_trough(params: BulkParameters, config: TroughConfig, rpm: float) -> Si
              WallCylinder((0, 0, 0), (0, 0, 1), r_in, "steel", side="outer", axial_min=0.0,
                           axial_max=c.wall_height, motion=WallMotion(angular_velocity=omega), name="inner_wall")]
     span = OUTER_RADIUS + 0.05
-    sim = Simulation(params.material_table(), ContactSettings(rolling="epsd2"), dt=c.dt,
+    sim = Simulation(params.material_table(), params.contact_settings(), dt=c.dt,
                      domain=((-span, -span, -0.05), (span, span, c.wall_height + 0.3)), walls=walls,
                      bodies=[blade], allow_unsafe_time_step=True)
     m = 0.5 * c.max_diameter

@@ -208,6 +208,9 @@ def test_cli_bad_input_gives_clear_errors(tmp_path):
     assert r.exit_code == 2 and "dt = -1e-05 is invalid; allowed: > 0" in r.output
     r = runner.invoke(app, ["calibrate", "drawdown", "--dt-halvings", "-1"])
     assert r.exit_code == 2 and "--dt-halvings = -1 is invalid" in r.output
+    for study in ("aor", "drawdown", "trough"):
+        r = runner.invoke(app, ["calibrate", study, "--friction-convention", "edem"])
+        assert r.exit_code == 2 and "friction_convention = 'edem' is unknown; allowed: dembody, liggghts" in r.output
     r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "s"), "--study", "synthetic", "--scheduler",
                             "tcp://127.0.0.1:9", "--timeout", "1"])
     assert r.exit_code == 2 and "did not answer within 1 s" in r.output
@@ -282,3 +285,12 @@ def test_report_flags_runs_that_never_came_to_rest():
     assert _at_rest({"config": cfg, "lift_time": 5.74, "simulated_time": 7.30}) is True
     assert _at_rest({"column_at_rest": True, "heap_at_rest": False}) is False
     assert _at_rest({}) is None
+
+
+def test_friction_convention_reaches_the_contact_model():
+    """The studies' contact model carries the chosen convention; an unknown one is refused by name."""
+    assert BulkParameters().contact_settings().friction_convention == "dembody"
+    settings = BulkParameters(friction_convention="liggghts").contact_settings()
+    assert (settings.friction_convention, settings.rolling) == ("liggghts", "epsd2")
+    with pytest.raises(ValueError, match="friction_convention = 'edem' is unknown; allowed: dembody, liggghts"):
+        BulkParameters(friction_convention="edem")
