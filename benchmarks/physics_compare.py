@@ -14,8 +14,12 @@ Drum torque (`--drum-steps` > 0): the drum case of `run_all.py` (`mesh_cases.py`
 continues in both engines for `--drum-warmup` steps (LIGGGHTS builds its contact history from zero
 there), then the force and torque on the drum about its axis are averaged over `--drum-steps` steps
 (LIGGGHTS: every 10th step from `fix mesh/surface/stress`; dembody: every step).
+`--friction-convention liggghts` runs dembody with LIGGGHTS' way of applying the Coulomb and rolling
+limits (`ContactSettings.friction_convention`).
 
     .venv/bin/python benchmarks/physics_compare.py --particles 20000 --json docs/results/benchmarks_issue7/physics.json
+    .venv/bin/python benchmarks/physics_compare.py --particles 20000 --drum-steps 0 --friction-convention liggghts \
+        --json docs/results/benchmarks_issue7/physics_liggghts_friction.json
 """
 
 from __future__ import annotations
@@ -61,17 +65,20 @@ def main(argv=None) -> int:
     ap.add_argument("--drum-steps", type=int, default=4000, help="steps averaged for the drum torque (0: skip)")
     ap.add_argument("--drum-warmup", type=int, default=1000)
     ap.add_argument("--drum-particles", type=int, default=20000)
+    ap.add_argument("--friction-convention", default="dembody", choices=("dembody", "liggghts"),
+                    help="dembody's friction convention (ContactSettings.friction_convention)")
     ap.add_argument("--json", default=None, metavar="PATH")
     args = ap.parse_args(argv)
     binary = harness.liggghts_binary()
     if not binary:
         raise SystemExit("LIGGGHTS is not installed (Debian package liggghts)")
     sim = bed.build_bed(args.particles)
+    sim.contact.friction_convention = args.friction_convention
     p = sim.particles
     top = float(np.max(p.position[:, 2] + p.radius))
     duration = math.sqrt(2.0 * top / float(np.linalg.norm(sim.gravity))) + args.extra
     steps = int(math.ceil(duration / sim.dt))
-    out = {"benchmark": "physics_compare", "particles": p.count, "steps": steps, "simulated_s": steps * sim.dt,
+    out = {"benchmark": "physics_compare", "friction_convention": args.friction_convention, "particles": p.count, "steps": steps, "simulated_s": steps * sim.dt,
            "machine": harness.machine_info()}
     work = Path(tempfile.mkdtemp(prefix="dembody_packing_"))
     try:
@@ -115,6 +122,7 @@ def main(argv=None) -> int:
     if args.drum_steps > 0:
         ns = argparse.Namespace(cache_dir=bed.CACHE_DIR, resettle=False)
         drum, state, _ = mesh_cases.case_state("drum", args.drum_particles, 0, ns, args.threads, print)
+        drum.contact.friction_convention = args.friction_convention
         lig = harness.run_liggghts(drum, args.ranks, args.drum_steps, args.drum_warmup, binary, mesh_loads_every=10)
         drum.load_state_dict(state)
         drum.step(args.drum_warmup)
