@@ -113,17 +113,18 @@ def check_stable(sim, grains: int) -> None:
 
 
 def run_with_time_step_fallback(run_once, config, halvings: int = DT_HALVINGS):
-    """`run_once(config)`, started again with `config.dt` halved (up to `halvings` times) while it
-    raises StudyUnstable. The result gets `dt_attempts`: [{"dt": s, "unstable": reason or None}, ...];
-    when every attempt blew up, StudyUnstable names them all."""
+    """`run_once(config, last_attempt)`, started again with `config.dt` halved (up to `halvings`
+    times) while it raises StudyUnstable; `last_attempt` tells it that no smaller step follows. The
+    result gets `dt_attempts`: [{"dt": s, "unstable": reason or None}, ...]; when every attempt blew
+    up, StudyUnstable names them all."""
     from dataclasses import replace
 
     if halvings < 0:
         raise ValueError(f"dt_halvings = {halvings} is invalid; allowed: >= 0")
     attempts = []
-    for _ in range(halvings + 1):
+    for attempt in range(halvings + 1):
         try:
-            result = run_once(config)
+            result = run_once(config, attempt == halvings)
         except StudyUnstable as err:
             attempts.append({"dt": config.dt, "unstable": str(err)})
             config = replace(config, dt=0.5 * config.dt)

@@ -22,8 +22,8 @@ from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diameters, check_stable, max_speed,
-                                        mode_config, run_with_time_step_fallback)
+from dembody.calibration.common import (DT_HALVINGS, BulkParameters, StudyUnstable, check_diameters, check_stable,
+                                        max_speed, mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import HeapFit, heap_angle
 from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
@@ -42,7 +42,10 @@ class CylinderLiftConfig:
     follows from it at `packing_fraction`); min/max_diameter [m] of the spheres (uniform by number);
     lift_speed [m/s]; dt [s]; settle_max [s]: longest settling of the filled column; rest_speed [m/s]:
     the column / heap counts as at rest when no particle is faster; rest_max [s]: longest wait for the
-    heap after the lift; insertion_fraction: solid fraction of the random packing before settling."""
+    heap after the lift; insertion_fraction: solid fraction of the random packing before settling;
+    retry_unsettled: a column still moving after settle_max counts as unstable (the run starts again at
+    half the step, as when it loses grains) unless no smaller step is left: at mu >= 0.5 and 5e-5 s a
+    column can keep jittering without losing grains, and then it compacts and reads low."""
 
     cylinder_diameter: float = 0.08
     fill_ratio: float = 2.6
@@ -59,6 +62,7 @@ class CylinderLiftConfig:
     insertion_fraction: float = 0.28
     directions: int = 32
     seed: int = 1
+    retry_unsettled: bool = True
 
     def __post_init__(self) -> None:
         check_diameters(self.min_diameter, self.max_diameter)
@@ -81,7 +85,7 @@ MODES: dict[str, CylinderLiftConfig] = {
     # Seconds: 4 mm spheres, 10 diameters wide cylinder, fast lift; for trends and tests only.
     "quick": CylinderLiftConfig(cylinder_diameter=0.04, fill_ratio=1.2, min_diameter=0.004, max_diameter=0.004,
                                 lift_speed=0.1, settle_max=0.4, settle_min=0.15, rest_min=0.1, rest_max=0.6,
-                                rest_speed=0.03),
+                                rest_speed=0.03, retry_unsettled=False),
 }
 
 
@@ -199,18 +203,21 @@ def run_cylinder_lift(params: BulkParameters | None = None, mode: str = "quick",
     """Run the cylinder-lift test with `params` (default: the calibrated PVC set) in `mode` (or with an
     explicit `config`); `progress(phase, t)` is called every few hundred steps. A run that blows up
     (loses more than 1 % of its grains) starts again at half the time step, up to `dt_halvings`
-    times; `result.dt_attempts` lists the steps tried."""
+    times, and so does one whose column is still moving after `settle_max` (`retry_unsettled`);
+    `result.dt_attempts` lists the steps tried."""
     params = params or BulkParameters()
     config = config or config_for(mode)
     wall0 = _time.perf_counter()
-    result = run_with_time_step_fallback(lambda cfg: _run_cylinder_lift_once(params, mode, cfg, progress),
-                                         config, dt_halvings)
+    result = run_with_time_step_fallback(
+        lambda cfg, last: _run_cylinder_lift_once(params, mode, cfg, progress, may_retry=not last),
+        config, dt_halvings)
     result.wall_seconds = _time.perf_counter() - wall0
     return result
 
 
 def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderLiftConfig,
-                            progress: Callable[[str, float], None] | None) -> CylinderLiftResult:
+                            progress: Callable[[str, float], None] | None,
+                            may_retry: bool = False) -> CylinderLiftResult:
     wall0 = _time.perf_counter()
     sim, motion = build_cylinder_lift(params, config)
     grains = int(sim.particles.count)
@@ -218,6 +225,10 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
     # 1. Settle the filled column.
     column_at_rest = _run_until_rest(sim, config.settle_min, config.settle_max, config.rest_speed, CHECK_INTERVAL, progress,
                                      "settle", grains)
+    if not column_at_rest and config.retry_unsettled and may_retry:
+        raise StudyUnstable(f"the column was still moving after settle_max = {config.settle_max:g} s at dt = "
+                            f"{config.dt:g} s (fastest grain {max_speed(sim):.3g} m/s, rest below "
+                            f"{config.rest_speed:g} m/s)")
     column_height, column_packing = column_measures(sim, radius)
     # 2. Lift until no particle is inside the cylinder any more (centres below its lower edge are out).
     motion.start = sim.time

@@ -216,7 +216,7 @@ def run_drawdown(params: BulkParameters | None = None, mode: str = "quick", conf
     params = params or BulkParameters()
     c = config or config_for(mode)
     wall0 = _time.perf_counter()
-    result = run_with_time_step_fallback(lambda cfg: _run_drawdown_once(params, mode, cfg, progress), c,
+    result = run_with_time_step_fallback(lambda cfg, _last: _run_drawdown_once(params, mode, cfg, progress), c,
                                          dt_halvings)
     result.wall_seconds = _time.perf_counter() - wall0
     return result

@@ -247,15 +247,15 @@ def test_blown_up_run_restarts_at_half_the_time_step():
 
     tried = []
 
-    def run_once(cfg):
-        tried.append(cfg.dt)
+    def run_once(cfg, last_attempt):
+        tried.append((cfg.dt, last_attempt))
         if cfg.dt > 2e-5:  # stable only below 2e-5 s
             raise StudyUnstable(f"lost grains at dt = {cfg.dt:g} s")
         return Res()
 
     res = run_with_time_step_fallback(run_once, Cfg(dt=5e-5), halvings=2)
-    assert tried == [5e-5, 2.5e-5, 1.25e-5]
-    assert [a["dt"] for a in res.dt_attempts] == tried
+    assert tried == [(5e-5, False), (2.5e-5, False), (1.25e-5, True)]
+    assert [a["dt"] for a in res.dt_attempts] == [dt for dt, _ in tried]
     assert res.dt_attempts[-1]["unstable"] is None and "2.5e-05" in res.dt_attempts[1]["unstable"]
     with pytest.raises(StudyUnstable, match="5e-05.*2.5e-05"):
         run_with_time_step_fallback(run_once, Cfg(dt=5e-5), halvings=1)

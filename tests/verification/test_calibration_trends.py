@@ -35,3 +35,18 @@ def test_angle_grows_with_rolling_friction(angles):
 def test_quick_heap_is_a_heap(angles):
     # Physical range: between a few degrees and the 45 deg a heap of frictional spheres does not pass.
     assert all(3.0 < a < 45.0 for a in angles.values())
+
+
+def test_unsettled_column_retried_at_half_step_and_last_attempt_kept():
+    """A column still moving after settle_max starts again at dt/2 (retry_unsettled); on the last
+    attempt the run goes on and is flagged (column_at_rest False) instead of failing."""
+    from dembody.calibration.cylinder_lift import config_for
+
+    # settle_max below settle_min: the column can never be declared at rest.
+    config = config_for("quick", settle_max=0.02, retry_unsettled=True)
+    result = run_cylinder_lift(BulkParameters(), mode="quick", config=config, dt_halvings=1)
+    assert [a["dt"] for a in result.dt_attempts] == [5e-5, 2.5e-5]
+    assert "still moving after settle_max = 0.02 s at dt = 5e-05 s" in result.dt_attempts[0]["unstable"]
+    assert result.dt_attempts[1]["unstable"] is None
+    assert result.column_at_rest is False and result.config["dt"] == 2.5e-5
+    assert result.angle > 5.0  # the run went on to a heap
