@@ -6,7 +6,6 @@ from dataclasses import asdict, dataclass
 
 from dembody.engine.simulation import ContactSettings
 from dembody.materials import MaterialTable, PairOverride, preset
-from dembody.physics.contact import FRICTION_CONVENTIONS
 
 # Sweep and parameter limits of the calibration (friction coefficients).
 PARAMETER_MAX = 1.5
@@ -49,9 +48,7 @@ class BulkParameters:
             raise ValueError(f"restitution = {self.restitution} is invalid; allowed: 0 < e <= 1")
         if not self.density > 0:
             raise ValueError(f"density = {self.density} is invalid; allowed: > 0 kg/m^3")
-        if self.friction_convention not in FRICTION_CONVENTIONS:
-            raise ValueError(f"friction_convention = {self.friction_convention!r} is unknown; allowed: "
-                             f"{', '.join(FRICTION_CONVENTIONS)}")
+        self.contact_settings()  # checks friction_convention
 
     def contact_settings(self) -> ContactSettings:
         """The contact model of the calibration studies: Hertz-Mindlin with EPSD2 rolling friction."""
