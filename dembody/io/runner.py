@@ -91,7 +91,7 @@ class Progress:
         if fraction - self.last_line >= 0.1 or fraction >= 1.0:
             self.last_line = fraction
             done_sim = sim.time - self.start_sim_time
-            eta = (self.end_time - sim.time) / done_sim * elapsed if done_sim > 0 else math.nan
+            eta = max(self.end_time - sim.time, 0.0) / done_sim * elapsed if done_sim > 0 else math.nan
             print(f"t = {sim.time:.4f} / {self.end_time:.4f} s ({fraction:4.0%}), {sim.particles.count} particles, "
                   f"{rate:.0f} steps/s, ETA {eta:.0f} s", file=sys.stderr, flush=True)
 
