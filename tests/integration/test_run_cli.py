@@ -168,3 +168,15 @@ end = 0.01
     case = load_case(path)
     assert case.name == "toml_case" and case.time.step == 5e-5
     assert parse_case(case.model_dump()) == case
+
+
+def test_friction_convention_reaches_the_engine(tmp_path):
+    """contact.friction_convention in a case file sets the engine's convention; a bad one is named."""
+    from dembody.io.case import build_simulation, parse_case
+
+    case = parse_case({**SMALL_CASE, "contact": {"rolling": "epsd2", "friction_convention": "liggghts"}})
+    sim = build_simulation(case, insert=False)
+    assert sim.contact.friction_convention == "liggghts"
+    assert sim.friction_convention != build_simulation(parse_case(SMALL_CASE), insert=False).friction_convention
+    bad(tmp_path, lambda c: c.update(contact={"friction_convention": "edem"}), "contact.friction_convention",
+        "'dembody' or 'liggghts'")
