@@ -44,7 +44,8 @@ class ContactSettings:
     `limit_normal_force` clamps the damped normal force at zero (off by default: the restitution then
     equals e); `friction_convention` 'dembody' (the Coulomb limit caps spring plus damping at
     mu max(F_n, 0)) | 'liggghts' (LIGGGHTS 3.8: the spring alone against mu |F_n|, damping added while
-    sticking, rolling limit with |F_n|; for side-by-side runs, docs/performance.md); `epsd_damping_ratio`
+    sticking, rolling limit with |F_n|, rolling at walls on the particle's own spin; for side-by-side
+    runs, docs/performance.md); `epsd_damping_ratio`
     viscous part of EPSD; Hooke stiffnesses [N/m] (tangential default 2/7 of normal). Cohesion (SJKR) acts where a material pair has a cohesion energy density > 0."""
 
     normal: str = "hertz"

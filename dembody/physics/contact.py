@@ -34,7 +34,8 @@ ROLLING_MODELS = {"none": ROLLING_NONE, "cdt": ROLLING_CDT, "epsd": ROLLING_EPSD
 # How the Coulomb and rolling limits are applied.
 FRICTION_DEMBODY = 0   # |spring + damping| <= mu max(F_n, 0); |M_r| <= mu_r R* max(F_n, 0)
 FRICTION_LIGGGHTS = 1  # LIGGGHTS 3.8: the spring alone against mu |F_n| (a tensile damped F_n too), damping
-                       # added only while sticking; |M_r| <= mu_r R* |F_n|
+                       # added only while sticking; |M_r| <= mu_r R* |F_n|; at walls rolling sees the
+                       # particle's spin alone
 FRICTION_CONVENTIONS = {"dembody": FRICTION_DEMBODY, "liggghts": FRICTION_LIGGGHTS}
 
 # Columns of the pair table.
@@ -283,9 +284,15 @@ def surface_contact(x, v, w, i, radius, mass, inertia, nx, ny, nz, overlap, cx, 
     vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
     viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
     viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
+    # Rolling resistance acts on the spin relative to the surface; LIGGGHTS 3.8 hands its rolling model
+    # the particle's spin alone (surface_model_default.h), so a turning mesh's own spin is not seen.
+    if friction_convention == FRICTION_LIGGGHTS:
+        rwx, rwy, rwz = w[i, 0], w[i, 1], w[i, 2]
+    else:
+        rwx, rwy, rwz = w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz
     fx, fy, fz, mx, my, mz = contact_response(
         nx, ny, nz, overlap, radius, mass, inertia + mass * radius * radius,
-        vix - vwx, viy - vwy, viz - vwz, w[i, 0] - wwx, w[i, 1] - wwy, w[i, 2] - wwz,
+        vix - vwx, viy - vwy, viz - vwz, rwx, rwy, rwz,
         table, mi, mj, hist, h, dt, normal_model, rolling_model, limit_normal_force, friction_convention,
         epsd_damping_ratio)
     tx = -li * (ny * fz - nz * fy) + mx

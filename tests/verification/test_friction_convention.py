@@ -4,7 +4,9 @@ Hertz-Mindlin (REFERENCE.md section 2, Eq. 110-122): k_n = 4/3 Y* sqrt(R* d), k_
 gamma = -2 sqrt(5/6) beta sqrt(S m*) with S_n = 2 Y* sqrt(R* d), S_t = k_t; F_n = k_n d - gamma_n v_n;
 F_t = -k_t s - gamma_t v_t, s the tangential spring [m]. 'dembody' caps |F_t| at mu max(F_n, 0);
 'liggghts' (LIGGGHTS 3.8, tangential_model_history.h) tests the spring alone against mu |F_n| and adds
-the damping only while the spring sticks.
+the damping only while the spring sticks. EPSD2 (Eq. 125-126): the rolling spring grows by
+k_r w_t dt, k_r = R*^2 k_t, w_t the tangential part of the relative spin; at a wall 'liggghts' takes the
+particle's spin alone (surface_model_default.h), 'dembody' the spin relative to the wall.
 """
 
 import math
@@ -15,7 +17,7 @@ import pytest
 from dembody.engine.simulation import ContactSettings
 from dembody.materials import preset
 from dembody.physics.contact import (FRICTION_DEMBODY, FRICTION_LIGGGHTS, NORMAL_HERTZ, ROLLING_EPSD2,
-                                     contact_response)
+                                     contact_response, surface_contact)
 from tests.conftest import single_material_sim
 
 R1 = R2 = 0.002          # m
@@ -97,6 +99,35 @@ def test_tensile_damped_normal_force():
     assert f_l[2] == pytest.approx(c["f_n"], rel=1e-10)
     assert f_l[0] == pytest.approx(-c["mu"] * abs(c["f_n"]), rel=1e-10)
     assert np.linalg.norm(m_l) == pytest.approx(c["mu_r"] * c["r_eff"] * abs(c["f_n"]), rel=1e-10)
+
+
+@pytest.mark.parametrize("spin_like_wall", [False, True])
+def test_wall_rolling_sees_relative_or_own_spin(spin_like_wall):
+    """A sphere on a wall turning at 20 rad/s about x: at rest, 'dembody' feels a rolling torque
+    k_r w dt and 'liggghts' none; spinning with the wall, the reverse."""
+    m = preset("pvc")
+    sim = single_material_sim()
+    omega_wall = 20.0
+    r_eff, mass = R1, m.density * 4.0 / 3.0 * math.pi * R1 ** 3
+    g_eff = 1.0 / (2 * 2 * (2 - m.poisson_ratio) * (1 + m.poisson_ratio) / m.youngs_modulus)  # wall also PVC
+    k_r = r_eff ** 2 * 8.0 * g_eff * math.sqrt(r_eff * DELTA)
+    torques = {}
+    for label, convention in (("dembody", FRICTION_DEMBODY), ("liggghts", FRICTION_LIGGGHTS)):
+        x = np.array([[0.0, 0.0, R1 - DELTA]])
+        v = np.zeros((1, 3))
+        w = np.array([[omega_wall if spin_like_wall else 0.0, 0.0, 0.0]])
+        hist = np.zeros((1, 6))
+        li = R1 - 0.5 * DELTA
+        # The wall turns about the contact point's x line, so the surface there is at rest.
+        out = surface_contact(x, v, w, 0, R1, mass, 0.4 * mass * R1 ** 2, 0.0, 0.0, 1.0, DELTA, 0.0, 0.0, R1 - li,
+                              (0.0, 0.0, 0.0), (omega_wall, 0.0, 0.0), sim.table, 0, 0, hist, 0, DT,
+                              NORMAL_HERTZ, ROLLING_EPSD2, False, convention, 0.3)
+        force, torque = np.array(out[:3]), np.array(out[3:6])
+        torques[label] = torque + li * np.cross([0.0, 0.0, 1.0], force)  # rolling part: torque minus lever x F
+    relative_spin = 0.0 if spin_like_wall else omega_wall
+    own_spin = omega_wall if spin_like_wall else 0.0
+    assert np.linalg.norm(torques["dembody"]) == pytest.approx(k_r * relative_spin * DT, rel=1e-9, abs=1e-30)
+    assert np.linalg.norm(torques["liggghts"]) == pytest.approx(k_r * own_spin * DT, rel=1e-9, abs=1e-30)
 
 
 def test_unknown_friction_convention_is_refused():
