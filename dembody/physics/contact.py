@@ -177,39 +177,29 @@ def contact_response(nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
     sy = hist[h, 1] + vty * dt
     sz = hist[h, 2] + vtz * dt
     ft_max = table[mi, mj, COL_FRICTION] * f_press
-    if friction_convention == FRICTION_LIGGGHTS:
-        # Only the spring is tested; while it sticks the damping is added on top (|F_t| may exceed mu |F_n|).
-        ftx = -k_t * sx
-        fty = -k_t * sy
-        ftz = -k_t * sz
-        ft2 = ftx * ftx + fty * fty + ftz * ftz
-        if ft2 > ft_max * ft_max:
-            scale = ft_max / math.sqrt(ft2)
-            ftx *= scale
-            fty *= scale
-            ftz *= scale
+    ftx = -k_t * sx
+    fty = -k_t * sy
+    ftz = -k_t * sz
+    liggghts = friction_convention == FRICTION_LIGGGHTS
+    if not liggghts:  # the limit holds spring plus damping; LIGGGHTS tests the spring alone
+        ftx -= gamma_t * vtx
+        fty -= gamma_t * vty
+        ftz -= gamma_t * vtz
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
+    if ft2 > ft_max * ft_max:  # compared squared: the root only when sliding
+        scale = ft_max / math.sqrt(ft2)
+        ftx *= scale
+        fty *= scale
+        ftz *= scale
+        # Sliding: the spring alone carries the limited force.
+        if k_t > 0.0:
             sx = -ftx / k_t
             sy = -fty / k_t
             sz = -ftz / k_t
-        else:
-            ftx -= gamma_t * vtx
-            fty -= gamma_t * vty
-            ftz -= gamma_t * vtz
-    else:
-        ftx = -k_t * sx - gamma_t * vtx
-        fty = -k_t * sy - gamma_t * vty
-        ftz = -k_t * sz - gamma_t * vtz
-        ft2 = ftx * ftx + fty * fty + ftz * ftz
-        if ft2 > ft_max * ft_max:  # |F_t| > mu F_n, compared squared: the root only when sliding
-            scale = ft_max / math.sqrt(ft2)
-            ftx *= scale
-            fty *= scale
-            ftz *= scale
-            # Sliding: the spring alone carries the limited force.
-            if k_t > 0.0:
-                sx = -ftx / k_t
-                sy = -fty / k_t
-                sz = -ftz / k_t
+    elif liggghts:  # sticking: LIGGGHTS adds the damping on top (|F_t| may exceed mu |F_n|)
+        ftx -= gamma_t * vtx
+        fty -= gamma_t * vty
+        ftz -= gamma_t * vtz
     hist[h, 0] = sx
     hist[h, 1] = sy
     hist[h, 2] = sz
