@@ -176,7 +176,7 @@ def sweep(folder: Path = typer.Argument(..., help="Sweep folder (one JSON per gr
           timeout: float = typer.Option(10.0, "--timeout", help="Seconds to wait for --scheduler."),
           serial: bool = typer.Option(False, "--serial", help="Run in this process, without Dask."),
           max_runs: Optional[int] = typer.Option(None, "--max-runs", help="Stop after this many new points."),
-          quiet: bool = QUIET) -> None:
+          friction_convention: str = CONVENTION, quiet: bool = QUIET) -> None:
     """Sweep particle friction x rolling friction on Dask; finished points are kept and skipped."""
     from dembody.calibration.sweep import SweepError, SweepSpec, parameter_grid, run_sweep
 
@@ -184,9 +184,10 @@ def sweep(folder: Path = typer.Argument(..., help="Sweep folder (one JSON per gr
     try:
         mus = parameter_grid(*_range(friction_range, "--friction"), "friction")
         murs = parameter_grid(*_range(rolling_range, "--rolling-friction"), "rolling_friction")
-        spec = SweepSpec(study=study, mode=mode, frictions=mus, rolling_frictions=murs,
-                         base={"youngs_modulus": youngs_modulus, "restitution": restitution,
-                               "wall_friction": wall_friction})
+        base = {"youngs_modulus": youngs_modulus, "restitution": restitution, "wall_friction": wall_friction}
+        if friction_convention != "dembody":  # only then: sweeps stored before the option still resume
+            base["friction_convention"] = friction_convention
+        spec = SweepSpec(study=study, mode=mode, frictions=mus, rolling_frictions=murs, base=base)
         outcome = run_sweep(spec, folder, scheduler=scheduler, workers=workers, serial=serial, timeout=timeout,
                             max_runs=max_runs, progress=not quiet)
     except (ValueError, SweepError) as err:

@@ -208,8 +208,9 @@ def test_cli_bad_input_gives_clear_errors(tmp_path):
     assert r.exit_code == 2 and "dt = -1e-05 is invalid; allowed: > 0" in r.output
     r = runner.invoke(app, ["calibrate", "drawdown", "--dt-halvings", "-1"])
     assert r.exit_code == 2 and "--dt-halvings = -1 is invalid" in r.output
-    for study in ("aor", "drawdown", "trough"):
-        r = runner.invoke(app, ["calibrate", study, "--friction-convention", "edem"])
+    for study in ("aor", "drawdown", "trough", "sweep"):
+        args = [str(tmp_path / "conv"), "--study", "synthetic", "--serial"] if study == "sweep" else []
+        r = runner.invoke(app, ["calibrate", study, *args, "--friction-convention", "edem"])
         assert r.exit_code == 2 and "friction_convention = 'edem' is unknown; allowed: dembody, liggghts" in r.output
     r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "s"), "--study", "synthetic", "--scheduler",
                             "tcp://127.0.0.1:9", "--timeout", "1"])
@@ -217,6 +218,12 @@ def test_cli_bad_input_gives_clear_errors(tmp_path):
     r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "ok"), "--study", "synthetic", "--serial", "-q",
                             "--friction", "0.2:0.3:0.1", "--rolling-friction", "0.4"])
     assert r.exit_code == 0 and "2 run now, 0 found done" in r.output
+    held = json.loads((tmp_path / "ok" / "sweep.json").read_text())
+    assert "friction_convention" not in held["base"]  # the default leaves sweeps stored before it resumable
+    r = runner.invoke(app, ["calibrate", "sweep", str(tmp_path / "lig"), "--study", "synthetic", "--serial", "-q",
+                            "--friction", "0.2", "--rolling-friction", "0.4", "--friction-convention", "liggghts"])
+    assert r.exit_code == 0
+    assert json.loads((tmp_path / "lig" / "sweep.json").read_text())["base"]["friction_convention"] == "liggghts"
     r = runner.invoke(app, ["calibrate", "report", str(tmp_path / "ok"), "-o", str(tmp_path / "rep")])
     assert r.exit_code == 0 and "Chosen pair" in r.output
 
