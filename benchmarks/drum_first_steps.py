@@ -28,15 +28,12 @@ import mesh_cases  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 import settled_bed as bed  # noqa: E402
+from drum_torque_probe import restart_drum  # noqa: E402
 
 
 def dembody_steps(drum, state: dict, steps: int, friction_convention: str) -> np.ndarray:
     """Drum loads [Fx, Fy, Fz, Tx, Ty, Tz] (N, N m) at each of `steps` steps from `state`, history cleared."""
-    drum.load_state_dict(state)
-    drum.contact.friction_convention = friction_convention
-    drum._pair_hist[:] = 0.0
-    drum._wall_hist[:] = 0.0
-    drum._mesh_slots.history[:] = 0.0
+    restart_drum(drum, state, True, friction_convention)
     drum.take_mean_body_loads()
     rows = []
     for _ in range(steps):

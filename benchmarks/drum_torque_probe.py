@@ -39,15 +39,21 @@ VARIANTS = {"with_history": (False, 0.0, "dembody"), "zero_history": (True, 0.0,
             "jitter_1e-7m": (False, 1e-7, "dembody"), "liggghts_friction": (False, 0.0, "liggghts")}
 
 
-def dembody_windows(drum, state: dict, clear_history: bool, jitter: float,
-                    friction_convention: str = "dembody") -> list[list[float]]:
-    """Mean drum loads [Fx, Fy, Fz, Tx, Ty, Tz] (N, N m) of each window, from `state`."""
+def restart_drum(drum, state: dict, clear_history: bool, friction_convention: str) -> None:
+    """Load `state` into `drum` with the given friction convention, optionally without any contact
+    history (LIGGGHTS starts without it)."""
     drum.load_state_dict(state)
     drum.contact.friction_convention = friction_convention
     if clear_history:
         drum._pair_hist[:] = 0.0
         drum._wall_hist[:] = 0.0
         drum._mesh_slots.history[:] = 0.0
+
+
+def dembody_windows(drum, state: dict, clear_history: bool, jitter: float,
+                    friction_convention: str = "dembody") -> list[list[float]]:
+    """Mean drum loads [Fx, Fy, Fz, Tx, Ty, Tz] (N, N m) of each window, from `state`."""
+    restart_drum(drum, state, clear_history, friction_convention)
     if jitter:
         p = drum.particles
         p.position[: p.count] += np.random.default_rng(1).normal(0.0, jitter, (p.count, 3))
