@@ -29,7 +29,8 @@ from dembody.particles.insertion import RateInsertion, Region, diameters_for_tar
 from dembody.particles.state import ParticleState
 from dembody.physics import contact as laws
 from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, hertz_contact_time,
-                                      hooke_contact_time, rayleigh_time)
+                                      hertz_impact_overlap, hooke_contact_time, rayleigh_time,
+                                      sticking_mode_critical_step)
 
 
 # Particles: below this a step runs on one thread (DEMBODY_SERIAL_BELOW=0 keeps all threads, for tests).
@@ -479,31 +480,60 @@ class Simulation:
         raise KeyError(f"body {name!r} is not defined; bodies: {', '.join(b.name for b in self.bodies) or 'none'}")
 
     # ------------------------------------------------------------------ time step
-    def time_step_estimates(self) -> tuple[float, float]:
-        """(Rayleigh time [s], shortest contact duration [s]) of the particles present, at the largest
-        expected impact speed (`max_impact_speed`, default from gravity over the domain height)."""
+    def _smallest_contacts(self):
+        """(material k, its smallest radius [m] and mass [kg], partner material, R* [m], m* [kg]) for the
+        smallest particle of each material present against an equal sphere of each material and the
+        walls: the stiffest, fastest contacts the time-step estimates look at."""
         p = self.particles
-        if p.count == 0:
-            return math.inf, math.inf
-        speed = self.max_impact_speed or self.default_impact_speed()
-        rayleigh = math.inf
-        contact = math.inf
         for k in np.unique(p.material):
             mat = self.materials.materials[k]
             r_min = float(p.radius[p.material == k].min())
             m_min = mat.density * 4.0 / 3.0 * math.pi * r_min ** 3
-            rayleigh = min(rayleigh, rayleigh_time(r_min, mat.density, mat.shear, mat.poisson_ratio))
             partners = [(int(k2), r_min, m_min) for k2 in np.unique(p.material)]
             partners += [(int(wm), math.inf, math.inf) for wm in np.unique(self.walls.material)]
             for k2, r2, m2 in partners:
-                m_eff = effective_mass(m_min, m2)
                 r_eff = r_min * r2 / (r_min + r2) if math.isfinite(r2) else r_min
-                if self.normal_model == laws.NORMAL_HERTZ:
-                    y_eff = self.table[k, k2, laws.COL_YOUNG]
-                    contact = min(contact, hertz_contact_time(m_eff, r_eff, y_eff, speed))
-                else:
-                    contact = min(contact, hooke_contact_time(m_eff, self.contact.hooke_normal_stiffness))
+                yield int(k), r_min, k2, r_eff, effective_mass(m_min, m2)
+
+    def time_step_estimates(self) -> tuple[float, float]:
+        """(Rayleigh time [s], shortest contact duration [s]) of the particles present, at the largest
+        expected impact speed (`max_impact_speed`, default from gravity over the domain height)."""
+        if self.particles.count == 0:
+            return math.inf, math.inf
+        speed = self.max_impact_speed or self.default_impact_speed()
+        rayleigh = math.inf
+        contact = math.inf
+        for k, r_min, k2, r_eff, m_eff in self._smallest_contacts():
+            mat = self.materials.materials[k]
+            rayleigh = min(rayleigh, rayleigh_time(r_min, mat.density, mat.shear, mat.poisson_ratio))
+            if self.normal_model == laws.NORMAL_HERTZ:
+                contact = min(contact, hertz_contact_time(m_eff, r_eff, self.table[k, k2, laws.COL_YOUNG], speed))
+            else:
+                contact = min(contact, hooke_contact_time(m_eff, self.contact.hooke_normal_stiffness))
         return rayleigh, contact
+
+    def sticking_critical_step(self) -> float:
+        """Critical step [s] of the stiffest sticking tangential mode (`sticking_mode_critical_step`):
+        the contacts of `_smallest_contacts` at the overlap of a Hertz impact at the largest expected
+        impact speed (the stiffest a contact gets); pairs without friction cannot stick and are left
+        out. inf without particles."""
+        if self.particles.count == 0:
+            return math.inf
+        speed = self.max_impact_speed or self.default_impact_speed()
+        critical = math.inf
+        for k, _, k2, r_eff, m_eff in self._smallest_contacts():
+            row = self.table[k, k2]
+            if row[laws.COL_FRICTION] <= 0.0:
+                continue
+            if self.normal_model == laws.NORMAL_HERTZ:
+                root = math.sqrt(r_eff * hertz_impact_overlap(m_eff, r_eff, row[laws.COL_YOUNG], speed))
+                k_t = 8.0 * row[laws.COL_SHEAR] * root
+                gamma_t = row[laws.COL_GAMMA_T] * math.sqrt(m_eff * root)
+            else:
+                k_t = row[laws.COL_KT_HOOKE]
+                gamma_t = -2.0 * row[laws.COL_BETA] * math.sqrt(k_t * m_eff)
+            critical = min(critical, sticking_mode_critical_step(m_eff, k_t, gamma_t))
+        return critical
 
     def default_impact_speed(self) -> float:
         """Largest expected impact speed [m/s]: free fall over the domain height, the fastest initial
@@ -524,7 +554,7 @@ class Simulation:
         rayleigh, contact = self.time_step_estimates()
         if not math.isfinite(rayleigh):
             return "no particles: time step not assessed"
-        level, text = assess_time_step(self.dt, rayleigh, contact)
+        level, text = assess_time_step(self.dt, rayleigh, contact, self.sticking_critical_step())
         if level == "refuse" and not self.allow_unsafe_time_step:
             raise TimeStepError(text + "; lower time.step or set time.allow_unsafe_step: true")
         if level != "ok":

@@ -6,7 +6,8 @@ import pytest
 
 from dembody.materials import (Material, MaterialTable, effective_mass, effective_radius, effective_shear,
                                effective_young, preset)
-from dembody.physics.timestep import assess_time_step, hertz_contact_time, rayleigh_time
+from dembody.physics.timestep import (assess_time_step, hertz_contact_time, hertz_impact_overlap, rayleigh_time,
+                                      sticking_mode_critical_step)
 
 
 def test_effective_moduli_of_identical_materials():
@@ -80,3 +81,29 @@ def test_time_step_levels():
     assert assess_time_step(5e-5, 1e-4, 1e-2)[0] == "warn"
     level, text = assess_time_step(2e-4, 1e-4, 1e-2)
     assert level == "refuse" and "suggested dt" in text
+
+
+def test_time_step_above_the_sticking_limit_warns_but_is_not_refused():
+    level, text = assess_time_step(5e-5, 1e-3, 1e-2, sticking=3e-5)
+    assert level == "warn" and "sticking tangential mode" in text and "3e-05" in text
+    assert assess_time_step(2.5e-5, 1e-3, 1e-2, sticking=3e-5)[0] == "ok"
+
+
+def test_hertz_impact_overlap_stores_the_kinetic_energy():
+    """At the largest overlap the impact's kinetic energy 1/2 m* v^2 is the Hertz spring's energy
+    8/15 Y* sqrt(R*) delta^2.5 (the integral of Eq. 110-111)."""
+    m_eff, r_eff, y_eff, speed = 5.7e-6, 6.25e-4, 5.5e6, 1.3
+    delta = hertz_impact_overlap(m_eff, r_eff, y_eff, speed)
+    assert 8.0 / 15.0 * y_eff * math.sqrt(r_eff) * delta ** 2.5 == pytest.approx(0.5 * m_eff * speed ** 2, rel=1e-12)
+
+
+def test_sticking_mode_critical_step_limits():
+    """Undamped: the central-difference limit omega dt = 2 with omega = sqrt(3.5 k / m); a critically
+    damped mode (zeta = 1) is limited to 2 (sqrt(2) - 1) / omega; no spring, no limit."""
+    k, m = 100.0, 1e-5
+    omega = math.sqrt(3.5 * k / m)
+    assert sticking_mode_critical_step(m, k, 0.0) == pytest.approx(2.0 / omega, rel=1e-12)
+    critical_damping = 2.0 * math.sqrt(k * m / 3.5)
+    assert sticking_mode_critical_step(m, k, critical_damping) == pytest.approx(2.0 * (math.sqrt(2.0) - 1.0) / omega,
+                                                                                 rel=1e-12)
+    assert math.isinf(sticking_mode_critical_step(m, 0.0, 0.0))

@@ -22,6 +22,7 @@ import pytest
 from dembody.engine.simulation import ContactSettings
 from dembody.engine.walls import WallPlane
 from dembody.materials import effective_shear, effective_young, preset
+from dembody.physics.timestep import sticking_mode_critical_step
 from tests.conftest import single_material_sim
 
 RADIUS = 1.25e-3       # m
@@ -64,3 +65,33 @@ def test_sticking_contact_stable_below_and_unstable_above_the_limit():
     above = energy_ratio(1.15 * limit)
     assert below == pytest.approx(0.714, rel=0.01)   # rolling without slip: (5/7)^2 x 1.4
     assert above > 1e3
+
+
+def test_engine_estimate_is_the_sticking_limit_and_warns_at_the_calibration_step():
+    """`Simulation.sticking_critical_step` is the limit above for the sphere-wall contact at the Hertz
+    impact overlap of its impact speed, and the time-step check warns at the calibration's 5e-5 s for
+    2.5 mm PVC grains at 1 m/s (where mu >= 0.5 blew up) but not at 2.5e-5 s (where they ran)."""
+    m = preset("pvc")
+    mass = m.density * 4.0 / 3.0 * math.pi * RADIUS ** 3
+    beta = math.log(m.restitution) / math.sqrt(math.log(m.restitution) ** 2 + math.pi ** 2)
+
+    def closed_form(m_eff, r_eff):
+        delta = (15.0 * m_eff / (16.0 * effective_young(m, m) * math.sqrt(r_eff))) ** 0.4   # 1 m/s impact
+        k_t = 8.0 * effective_shear(m, m) * math.sqrt(r_eff * delta)
+        gamma_t = -2.0 * math.sqrt(5.0 / 6.0) * beta * math.sqrt(k_t * m_eff)
+        return sticking_mode_critical_step(m_eff, k_t, gamma_t)
+
+    def sim_at(dt, friction=0.3):
+        sim = single_material_sim(walls=[WallPlane((0, 0, 0), (0, 0, 1), "m")], dt=dt, friction=friction)
+        sim.max_impact_speed = 1.0
+        sim.insert_spheres([[0.0, 0.0, 0.1]], [2 * RADIUS], "m")
+        return sim
+
+    # Of the sphere-wall (m* = m, R* = R) and sphere-sphere (m/2, R/2) contacts the latter is stiffer.
+    assert closed_form(mass / 2, RADIUS / 2) < closed_form(mass, RADIUS)
+    assert sim_at(5e-5).sticking_critical_step() == pytest.approx(closed_form(mass / 2, RADIUS / 2), rel=1e-12)
+    assert 2.5e-5 < closed_form(mass / 2, RADIUS / 2) < 5e-5
+    with pytest.warns(UserWarning, match="sticking tangential mode"):
+        sim_at(5e-5).check_time_step()
+    assert "above the sticking" not in sim_at(2.5e-5).check_time_step()
+    assert math.isinf(sim_at(5e-5, friction=0.0).sticking_critical_step())   # no friction, nothing sticks
