@@ -47,3 +47,22 @@ def triangles_near_box(tri, lo, hi):
                 break
         out[t] = inside
     return out
+
+
+@numba.njit(cache=True)
+def centre_box_and_largest_radius(x, radius):
+    """(lo [3], hi [3], largest radius) of the particle centres x [N, 3] (m) and radii [N] (m) in one
+    pass: the triangle grid needs them every step a mesh moves, and numpy's three reductions along
+    the long axis cost about 1 ms at 20,000 particles. N > 0."""
+    lo = x[0].copy()
+    hi = x[0].copy()
+    r_max = radius[0]
+    for i in range(1, x.shape[0]):
+        for a in range(3):
+            if x[i, a] < lo[a]:
+                lo[a] = x[i, a]
+            elif x[i, a] > hi[a]:
+                hi[a] = x[i, a]
+        if radius[i] > r_max:
+            r_max = radius[i]
+    return lo, hi, r_max

@@ -20,6 +20,7 @@ import numpy as np
 import numba
 from numba import njit, prange
 
+from dembody.engine.balance import BALANCE_BLOCK, spread_stride
 from dembody.physics.contact import HISTORY_SLOTS, surface_contact
 
 MESH_SLOTS = 6            # mesh contacts one particle can hold at once
@@ -211,224 +212,231 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
     kept contact's force on the particle and contact point in its slot (for the body loads)."""
     n = x.shape[0]
     cos_same = math.cos(SAME_SURFACE_ANGLE)
-    for i in prange(n):
-        ri = radius[i]
-        px, py, pz = x[i, 0], x[i, 1], x[i, 2]
-        # A sphere whose box lies outside the grid cannot touch a triangle (clamping it into the edge
-        # cells would make every particle above a floor scan the floor).
-        outside = False
-        for a in range(3):
-            lo_a = (x[i, a] - ri - origin[a]) / cell_size
-            hi_a = (x[i, a] + ri - origin[a]) / cell_size
-            if hi_a < 0.0 or lo_a >= dims[a]:
-                outside = True
-        if outside:
-            for s in range(MESH_SLOTS):
-                slot_body[i, s] = -1
-            mesh_contacts[i] = 0
-            mesh_max_overlap[i] = 0.0
-            continue
-        lo0 = min(max(int((px - ri - origin[0]) / cell_size), 0), dims[0] - 1)
-        hi0 = min(max(int((px + ri - origin[0]) / cell_size), 0), dims[0] - 1)
-        lo1 = min(max(int((py - ri - origin[1]) / cell_size), 0), dims[1] - 1)
-        hi1 = min(max(int((py + ri - origin[1]) / cell_size), 0), dims[1] - 1)
-        lo2 = min(max(int((pz - ri - origin[2]) / cell_size), 0), dims[2] - 1)
-        hi2 = min(max(int((pz + ri - origin[2]) / cell_size), 0), dims[2] - 1)
-        near = 0
-        for cz in range(lo2, hi2 + 1):
-            for cy in range(lo1, hi1 + 1):
-                for cx in range(lo0, hi0 + 1):
-                    c = (cz * dims[1] + cy) * dims[0] + cx
-                    near += cell_start[c + 1] - cell_start[c]
-        if near == 0:  # the common case far from any mesh: no work, no contacts
-            for s in range(MESH_SLOTS):
-                slot_body[i, s] = -1
-            mesh_contacts[i] = 0
-            mesh_max_overlap[i] = 0.0
-            continue
-        tid = numba.get_thread_id()
-        stamp_counter[tid] += 1
-        visit = stamp_counter[tid]
-        c_tri = scratch_int[tid, 1]
-        c_kind = scratch_int[tid, 2]
-        c_feature = scratch_int[tid, 3]
-        order = scratch_int[tid, 4]
-        keep = scratch_int[tid, 5]
-        c_overlap = scratch_float[tid, 0]
-        c_nx = scratch_float[tid, 1]
-        c_ny = scratch_float[tid, 2]
-        c_nz = scratch_float[tid, 3]
-        old = scratch_float[tid, 4]  # old slots: body, normal (3), history, flattened
-        for s in range(MESH_SLOTS):
-            base = s * (4 + HISTORY_SLOTS)
-            old[base] = slot_body[i, s]
+    # Particles near a mesh cluster in index (they are sorted by cell), so a plain prange would
+    # hand all the mesh work to one thread: blocks are dealt out in a strided order instead.
+    n_blocks = (n + BALANCE_BLOCK - 1) // BALANCE_BLOCK
+    stride = spread_stride(n_blocks)
+    for blk in prange(n_blocks):
+        block = (blk * stride) % n_blocks
+        for i in range(block * BALANCE_BLOCK, min(n, (block + 1) * BALANCE_BLOCK)):
+            ri = radius[i]
+            px, py, pz = x[i, 0], x[i, 1], x[i, 2]
+            # A sphere whose box lies outside the grid cannot touch a triangle (clamping it into the edge
+            # cells would make every particle above a floor scan the floor).
+            outside = False
             for a in range(3):
-                old[base + 1 + a] = slot_normal[i, s, a]
-            for h in range(HISTORY_SLOTS):
-                old[base + 4 + h] = slot_hist[i, s, h]
-            slot_body[i, s] = -1
-        n_seen = 0
-        n_cand = 0
-        for cz in range(lo2, hi2 + 1):
-            for cy in range(lo1, hi1 + 1):
-                for cx in range(lo0, hi0 + 1):
-                    c = (cz * dims[1] + cy) * dims[0] + cx
-                    for q in range(cell_start[c], cell_start[c + 1]):
-                        k = cell_triangles[q]
-                        if stamp[tid, k] == visit:  # already tested from another cell
-                            continue
-                        stamp[tid, k] = visit
-                        if n_seen >= MAX_CANDIDATES:
-                            overflow[0] = 1
-                            continue
-                        n_seen += 1
-                        qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri, k)
-                        dx, dy, dz = px - qx, py - qy, pz - qz
-                        d2 = dx * dx + dy * dy + dz * dz
-                        if d2 >= ri * ri:
-                            continue
-                        d = math.sqrt(d2)
-                        if d > 1e-12 * ri:
-                            nx, ny, nz = dx / d, dy / d, dz / d
-                        else:  # centre on the triangle: use its face normal
-                            e1x = tri[k, 1, 0] - tri[k, 0, 0]
-                            e1y = tri[k, 1, 1] - tri[k, 0, 1]
-                            e1z = tri[k, 1, 2] - tri[k, 0, 2]
-                            e2x = tri[k, 2, 0] - tri[k, 0, 0]
-                            e2y = tri[k, 2, 1] - tri[k, 0, 1]
-                            e2z = tri[k, 2, 2] - tri[k, 0, 2]
-                            nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-                            nn = math.sqrt(nx * nx + ny * ny + nz * nz)
-                            nx, ny, nz = nx / nn, ny / nn, nz / nn
-                        c_tri[n_cand] = k
-                        c_kind[n_cand] = kind
-                        if kind == FACE:
-                            c_feature[n_cand] = k
-                        elif kind == EDGE:
-                            c_feature[n_cand] = tri_edges[k, local]
-                        else:
-                            c_feature[n_cand] = tri_vertices[k, local]
-                        c_overlap[n_cand] = ri - d
-                        c_nx[n_cand] = nx
-                        c_ny[n_cand] = ny
-                        c_nz[n_cand] = nz
-                        # Insertion into `order`, deepest first (ties keep the scan order).
-                        pos = n_cand
-                        while pos > 0 and c_overlap[order[pos - 1]] < ri - d:
-                            order[pos] = order[pos - 1]
-                            pos -= 1
-                        order[pos] = n_cand
-                        keep[n_cand] = 0
-                        n_cand += 1
-        # Keep: faces (deepest first), then edges, then vertices, dropping duplicates.
-        for kind_pass in range(3):
-            for oo in range(n_cand):
-                a = order[oo]
-                if c_kind[a] != kind_pass:
-                    continue
-                ok = True
-                for bb in range(n_cand):
-                    if not keep[bb]:
-                        continue
-                    if c_kind[bb] == c_kind[a] and c_feature[bb] == c_feature[a] and c_body_eq(tri_body, c_tri, a, bb):
-                        ok = False
-                        break
-                    if kind_pass == FACE:
-                        continue
-                    if tri_body[c_tri[bb]] != tri_body[c_tri[a]]:
-                        continue
-                    dot = c_nx[a] * c_nx[bb] + c_ny[a] * c_ny[bb] + c_nz[a] * c_nz[bb]
-                    if dot > cos_same:
-                        ok = False
-                        break
-                    kb = c_tri[bb]
-                    if c_kind[bb] == FACE:
-                        if kind_pass == EDGE:
-                            for e in range(3):
-                                if tri_edges[kb, e] == c_feature[a]:
-                                    ok = False
-                        else:
-                            for e in range(3):
-                                if tri_vertices[kb, e] == c_feature[a]:
-                                    ok = False
-                    elif c_kind[bb] == EDGE and kind_pass == VERTEX:
-                        eid = c_feature[bb]
-                        if edge_vertices[eid, 0] == c_feature[a] or edge_vertices[eid, 1] == c_feature[a]:
-                            ok = False
-                    if not ok:
-                        break
-                keep[a] = 1 if ok else 0
-        # Contact law for the kept contacts, history matched by body and normal.
-        used = 0  # bit mask of old slots already matched
-        n_slot = 0
-        fx_sum = 0.0
-        fy_sum = 0.0
-        fz_sum = 0.0
-        tx_sum = 0.0
-        ty_sum = 0.0
-        tz_sum = 0.0
-        max_ratio = 0.0
-        hist_row = scratch_float[tid, 5:6, :HISTORY_SLOTS]
-        for oo in range(n_cand):
-            a = order[oo]
-            if not keep[a]:
+                lo_a = (x[i, a] - ri - origin[a]) / cell_size
+                hi_a = (x[i, a] + ri - origin[a]) / cell_size
+                if hi_a < 0.0 or lo_a >= dims[a]:
+                    outside = True
+            if outside:
+                for s in range(MESH_SLOTS):
+                    slot_body[i, s] = -1
+                mesh_contacts[i] = 0
+                mesh_max_overlap[i] = 0.0
                 continue
-            if n_slot >= MESH_SLOTS:
-                overflow[0] = 1
-                break
-            b = tri_body[c_tri[a]]
-            nx, ny, nz = c_nx[a], c_ny[a], c_nz[a]
-            best = -1
-            best_dot = SLOT_MATCH_COS
+            lo0 = min(max(int((px - ri - origin[0]) / cell_size), 0), dims[0] - 1)
+            hi0 = min(max(int((px + ri - origin[0]) / cell_size), 0), dims[0] - 1)
+            lo1 = min(max(int((py - ri - origin[1]) / cell_size), 0), dims[1] - 1)
+            hi1 = min(max(int((py + ri - origin[1]) / cell_size), 0), dims[1] - 1)
+            lo2 = min(max(int((pz - ri - origin[2]) / cell_size), 0), dims[2] - 1)
+            hi2 = min(max(int((pz + ri - origin[2]) / cell_size), 0), dims[2] - 1)
+            near = 0
+            for cz in range(lo2, hi2 + 1):
+                for cy in range(lo1, hi1 + 1):
+                    for cx in range(lo0, hi0 + 1):
+                        c = (cz * dims[1] + cy) * dims[0] + cx
+                        near += cell_start[c + 1] - cell_start[c]
+            if near == 0:  # the common case far from any mesh: no work, no contacts
+                for s in range(MESH_SLOTS):
+                    slot_body[i, s] = -1
+                mesh_contacts[i] = 0
+                mesh_max_overlap[i] = 0.0
+                continue
+            tid = numba.get_thread_id()
+            stamp_counter[tid] += 1
+            visit = stamp_counter[tid]
+            c_tri = scratch_int[tid, 1]
+            c_kind = scratch_int[tid, 2]
+            c_feature = scratch_int[tid, 3]
+            order = scratch_int[tid, 4]
+            keep = scratch_int[tid, 5]
+            c_overlap = scratch_float[tid, 0]
+            c_nx = scratch_float[tid, 1]
+            c_ny = scratch_float[tid, 2]
+            c_nz = scratch_float[tid, 3]
+            old = scratch_float[tid, 4]  # old slots: body, normal (3), history, flattened
             for s in range(MESH_SLOTS):
                 base = s * (4 + HISTORY_SLOTS)
-                if int(old[base]) == b and not (used >> s) & 1:
-                    dot = old[base + 1] * nx + old[base + 2] * ny + old[base + 3] * nz
-                    if dot > best_dot:
-                        best_dot = dot
-                        best = s
-            for h in range(HISTORY_SLOTS):
-                hist_row[0, h] = old[best * (4 + HISTORY_SLOTS) + 4 + h] if best >= 0 else 0.0
-            if best >= 0:
-                used |= 1 << best
-            overlap = c_overlap[a]
-            c_x, c_y, c_z, c_tx, c_ty, c_tz, cpx, cpy, cpz = surface_contact(
-                x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
-                body_position[b, 0], body_position[b, 1], body_position[b, 2],
-                (body_velocity[b, 0], body_velocity[b, 1], body_velocity[b, 2]),
-                (body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]),
-                table, material[i], body_material[b], hist_row, 0, dt,
-                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
-            fx_sum += c_x
-            fy_sum += c_y
-            fz_sum += c_z
-            tx_sum += c_tx
-            ty_sum += c_ty
-            tz_sum += c_tz
-            slot_body[i, n_slot] = b
-            slot_normal[i, n_slot, 0] = nx
-            slot_normal[i, n_slot, 1] = ny
-            slot_normal[i, n_slot, 2] = nz
-            for h in range(HISTORY_SLOTS):
-                slot_hist[i, n_slot, h] = hist_row[0, h]
-            slot_force[i, n_slot, 0] = c_x
-            slot_force[i, n_slot, 1] = c_y
-            slot_force[i, n_slot, 2] = c_z
-            slot_point[i, n_slot, 0] = cpx
-            slot_point[i, n_slot, 1] = cpy
-            slot_point[i, n_slot, 2] = cpz
-            n_slot += 1
-            ratio = overlap / ri
-            if ratio > max_ratio:
-                max_ratio = ratio
-        force[i, 0] += fx_sum
-        force[i, 1] += fy_sum
-        force[i, 2] += fz_sum
-        torque[i, 0] += tx_sum
-        torque[i, 1] += ty_sum
-        torque[i, 2] += tz_sum
-        mesh_contacts[i] = n_slot
-        mesh_max_overlap[i] = max_ratio
+                old[base] = slot_body[i, s]
+                for a in range(3):
+                    old[base + 1 + a] = slot_normal[i, s, a]
+                for h in range(HISTORY_SLOTS):
+                    old[base + 4 + h] = slot_hist[i, s, h]
+                slot_body[i, s] = -1
+            n_seen = 0
+            n_cand = 0
+            for cz in range(lo2, hi2 + 1):
+                for cy in range(lo1, hi1 + 1):
+                    for cx in range(lo0, hi0 + 1):
+                        c = (cz * dims[1] + cy) * dims[0] + cx
+                        for q in range(cell_start[c], cell_start[c + 1]):
+                            k = cell_triangles[q]
+                            if stamp[tid, k] == visit:  # already tested from another cell
+                                continue
+                            stamp[tid, k] = visit
+                            if n_seen >= MAX_CANDIDATES:
+                                overflow[0] = 1
+                                continue
+                            n_seen += 1
+                            qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri, k)
+                            dx, dy, dz = px - qx, py - qy, pz - qz
+                            d2 = dx * dx + dy * dy + dz * dz
+                            if d2 >= ri * ri:
+                                continue
+                            d = math.sqrt(d2)
+                            if d > 1e-12 * ri:
+                                nx, ny, nz = dx / d, dy / d, dz / d
+                            else:  # centre on the triangle: use its face normal
+                                e1x = tri[k, 1, 0] - tri[k, 0, 0]
+                                e1y = tri[k, 1, 1] - tri[k, 0, 1]
+                                e1z = tri[k, 1, 2] - tri[k, 0, 2]
+                                e2x = tri[k, 2, 0] - tri[k, 0, 0]
+                                e2y = tri[k, 2, 1] - tri[k, 0, 1]
+                                e2z = tri[k, 2, 2] - tri[k, 0, 2]
+                                nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+                                nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+                                nx, ny, nz = nx / nn, ny / nn, nz / nn
+                            c_tri[n_cand] = k
+                            c_kind[n_cand] = kind
+                            if kind == FACE:
+                                c_feature[n_cand] = k
+                            elif kind == EDGE:
+                                c_feature[n_cand] = tri_edges[k, local]
+                            else:
+                                c_feature[n_cand] = tri_vertices[k, local]
+                            c_overlap[n_cand] = ri - d
+                            c_nx[n_cand] = nx
+                            c_ny[n_cand] = ny
+                            c_nz[n_cand] = nz
+                            # Insertion into `order`, deepest first (ties keep the scan order).
+                            pos = n_cand
+                            while pos > 0 and c_overlap[order[pos - 1]] < ri - d:
+                                order[pos] = order[pos - 1]
+                                pos -= 1
+                            order[pos] = n_cand
+                            keep[n_cand] = 0
+                            n_cand += 1
+            # Keep: faces (deepest first), then edges, then vertices, dropping duplicates.
+            for kind_pass in range(3):
+                for oo in range(n_cand):
+                    a = order[oo]
+                    if c_kind[a] != kind_pass:
+                        continue
+                    ok = True
+                    for bb in range(n_cand):
+                        if not keep[bb]:
+                            continue
+                        if (c_kind[bb] == c_kind[a] and c_feature[bb] == c_feature[a]
+                                and c_body_eq(tri_body, c_tri, a, bb)):
+                            ok = False
+                            break
+                        if kind_pass == FACE:
+                            continue
+                        if tri_body[c_tri[bb]] != tri_body[c_tri[a]]:
+                            continue
+                        dot = c_nx[a] * c_nx[bb] + c_ny[a] * c_ny[bb] + c_nz[a] * c_nz[bb]
+                        if dot > cos_same:
+                            ok = False
+                            break
+                        kb = c_tri[bb]
+                        if c_kind[bb] == FACE:
+                            if kind_pass == EDGE:
+                                for e in range(3):
+                                    if tri_edges[kb, e] == c_feature[a]:
+                                        ok = False
+                            else:
+                                for e in range(3):
+                                    if tri_vertices[kb, e] == c_feature[a]:
+                                        ok = False
+                        elif c_kind[bb] == EDGE and kind_pass == VERTEX:
+                            eid = c_feature[bb]
+                            if edge_vertices[eid, 0] == c_feature[a] or edge_vertices[eid, 1] == c_feature[a]:
+                                ok = False
+                        if not ok:
+                            break
+                    keep[a] = 1 if ok else 0
+            # Contact law for the kept contacts, history matched by body and normal.
+            used = 0  # bit mask of old slots already matched
+            n_slot = 0
+            fx_sum = 0.0
+            fy_sum = 0.0
+            fz_sum = 0.0
+            tx_sum = 0.0
+            ty_sum = 0.0
+            tz_sum = 0.0
+            max_ratio = 0.0
+            hist_row = scratch_float[tid, 5:6, :HISTORY_SLOTS]
+            for oo in range(n_cand):
+                a = order[oo]
+                if not keep[a]:
+                    continue
+                if n_slot >= MESH_SLOTS:
+                    overflow[0] = 1
+                    break
+                b = tri_body[c_tri[a]]
+                nx, ny, nz = c_nx[a], c_ny[a], c_nz[a]
+                best = -1
+                best_dot = SLOT_MATCH_COS
+                for s in range(MESH_SLOTS):
+                    base = s * (4 + HISTORY_SLOTS)
+                    if int(old[base]) == b and not (used >> s) & 1:
+                        dot = old[base + 1] * nx + old[base + 2] * ny + old[base + 3] * nz
+                        if dot > best_dot:
+                            best_dot = dot
+                            best = s
+                for h in range(HISTORY_SLOTS):
+                    hist_row[0, h] = old[best * (4 + HISTORY_SLOTS) + 4 + h] if best >= 0 else 0.0
+                if best >= 0:
+                    used |= 1 << best
+                overlap = c_overlap[a]
+                c_x, c_y, c_z, c_tx, c_ty, c_tz, cpx, cpy, cpz = surface_contact(
+                    x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
+                    body_position[b, 0], body_position[b, 1], body_position[b, 2],
+                    (body_velocity[b, 0], body_velocity[b, 1], body_velocity[b, 2]),
+                    (body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]),
+                    table, material[i], body_material[b], hist_row, 0, dt,
+                    normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
+                fx_sum += c_x
+                fy_sum += c_y
+                fz_sum += c_z
+                tx_sum += c_tx
+                ty_sum += c_ty
+                tz_sum += c_tz
+                slot_body[i, n_slot] = b
+                slot_normal[i, n_slot, 0] = nx
+                slot_normal[i, n_slot, 1] = ny
+                slot_normal[i, n_slot, 2] = nz
+                for h in range(HISTORY_SLOTS):
+                    slot_hist[i, n_slot, h] = hist_row[0, h]
+                slot_force[i, n_slot, 0] = c_x
+                slot_force[i, n_slot, 1] = c_y
+                slot_force[i, n_slot, 2] = c_z
+                slot_point[i, n_slot, 0] = cpx
+                slot_point[i, n_slot, 1] = cpy
+                slot_point[i, n_slot, 2] = cpz
+                n_slot += 1
+                ratio = overlap / ri
+                if ratio > max_ratio:
+                    max_ratio = ratio
+            force[i, 0] += fx_sum
+            force[i, 1] += fy_sum
+            force[i, 2] += fz_sum
+            torque[i, 0] += tx_sum
+            torque[i, 1] += ty_sum
+            torque[i, 2] += tz_sum
+            mesh_contacts[i] = n_slot
+            mesh_max_overlap[i] = max_ratio
 
 
 @njit(cache=True, inline="always")

@@ -372,20 +372,21 @@ class Simulation:
         if not len(self._tri_local):
             return
         p = self.particles
+        if p.count:
+            x_lo, x_hi, r_max = body_poses.centre_box_and_largest_radius(p.position, p.radius)
         if self._tri_grid is not None:
             box = self._tri_grid_box
             if box is None or p.count == 0:
                 return
-            x = p.position
-            if np.all(x.min(axis=0) >= box[0]) and np.all(x.max(axis=0) <= box[1]):
+            if np.all(x_lo >= box[0]) and np.all(x_hi <= box[1]):
                 return
-        r_max = float(p.radius.max(initial=0.0)) if p.count else 1e-3
+        r_max = float(r_max) if p.count else 1e-3
         cell_size = max(2.0 * r_max, 1e-6)
         tri = self._tri_world
         subset, box = None, None
         if p.count:
             margin = 2.0 * cell_size
-            lo, hi = p.position.min(axis=0) - margin, p.position.max(axis=0) + margin
+            lo, hi = x_lo - margin, x_hi + margin
             near = body_poses.triangles_near_box(tri, lo - r_max, hi + r_max)
             if near.sum() < SUBSET_GRID_FRACTION * len(tri):
                 subset, box = np.flatnonzero(near), (lo, hi)

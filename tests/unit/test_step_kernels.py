@@ -1,8 +1,15 @@
-"""Fused integration in the load kernels (issue 7) gives the same numbers as the separate kicks."""
+"""Fused integration in the load kernels (issue 7) gives the same numbers as the separate kicks; the
+load-balanced mesh loop gives the same numbers for any thread count."""
 
+import warnings
+from pathlib import Path
+
+import numba
 import numpy as np
 
-from dembody.engine import kernels
+from dembody.engine import kernels, simulation
+from dembody.engine.balance import spread_stride
+from dembody.io.case import build_simulation, load_case
 from dembody.studies.settled_bed import build_settling_bed
 
 
@@ -39,3 +46,41 @@ def test_many_steps_in_one_call_equal_single_steps():
     for name in ("position", "velocity", "angular_velocity", "force", "torque"):
         assert np.array_equal(getattr(a.particles, name), getattr(b.particles, name)), name
     assert a.rebuilds == b.rebuilds
+
+
+def test_spread_stride_permutes_the_blocks():
+    """k -> (k * stride) mod n is a permutation for every block count, and it spreads a cluster of
+    consecutive blocks (particles near a mesh) over both halves of the k range (both threads)."""
+    for n_blocks in list(range(1, 300)) + [1024, 1250, 6561]:
+        stride = spread_stride(n_blocks)
+        order = (np.arange(n_blocks) * stride) % n_blocks
+        assert np.array_equal(np.sort(order), np.arange(n_blocks)), n_blocks
+    n_blocks = 1250
+    where = np.argsort((np.arange(n_blocks) * spread_stride(n_blocks)) % n_blocks)  # k of each block
+    cluster = where[600:640]
+    assert 10 <= np.sum(cluster < n_blocks // 2) <= 30
+
+
+def test_drum_case_same_result_for_one_and_two_threads(tmp_path, monkeypatch):
+    """The mesh kernel's strided blocks (engine/balance.py) keep each particle's loads in a fixed
+    order: a turning drum mesh gives the same bits with 1 and 2 threads."""
+    monkeypatch.setattr(simulation, "SERIAL_BELOW", 0)   # keep both threads for 2,500 particles
+    text = (Path(__file__).parents[2] / "cases" / "rotating_drum.yaml").read_text()
+    case_file = tmp_path / "drum.yaml"
+    case_file.write_text(text.replace("start: 0.3", "start: 0.0"))
+    runs = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                sim = build_simulation(load_case(case_file))
+            sim.step(2000)   # 0.1 s: the grains land on the drum and it turns
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        runs.append(sim)
+    a, b = runs
+    assert int(a._mesh_contacts.sum()) > 20   # the drum is touched: a real comparison
+    for name in ("position", "velocity", "angular_velocity"):
+        assert np.array_equal(getattr(a.particles, name), getattr(b.particles, name)), name
+    assert np.array_equal(a.bodies[0].torque, b.bodies[0].torque)
