@@ -17,11 +17,12 @@ from dembody.physics.contact import ROLLING_EPSD, contact_response, surface_cont
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "nsz"})
 def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, partners, hist, table, dt,
                 normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio,
-                pair_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
-    """Loads of every listed pair (owner i, partner j) in contact, stored per pair in `pair_loads`
-    [P, 6]: force on i [N] and torque on j [N m] (the owner's own share goes straight into its
-    `force` and `torque`); `pair_active` flags the pairs in contact. A pair that leaves contact has its history cleared. `force` and `torque` of each owner
-    start as gravity plus its owned pairs (`gather_forces` adds the rest)."""
+                rev_slot, partner_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
+    """Loads of every listed pair p (owner i, partner j) in contact, stored in `partner_loads`
+    [P, 6] at row rev_slot[p] (`neighbours.reverse_index`): force on i [N] and torque on j [N m] (the
+    owner's own share goes straight into its `force` and `torque`); `pair_active` flags the pairs in
+    contact. A pair that leaves contact has its history and loads cleared. `force` and `torque` of
+    each owner start as gravity plus its owned pairs (`gather_forces` adds the rest)."""
     n = offsets.shape[0] - 1
     for i in prange(n):
         contacts = 0
@@ -47,8 +48,9 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
                     pair_active[p] = 0
                     for s in range(hist.shape[1]):
                         hist[p, s] = 0.0
+                    q = rev_slot[p]
                     for s in range(6):  # a pair out of contact carries zero loads (gathered unflagged)
-                        pair_loads[p, s] = 0.0
+                        partner_loads[q, s] = 0.0
                 continue
             pair_active[p] = 1
             dist = math.sqrt(dist2)
@@ -93,12 +95,13 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
             stx += ti_x
             sty += ti_y
             stz += ti_z
-            pair_loads[p, 0] = fx
-            pair_loads[p, 1] = fy
-            pair_loads[p, 2] = fz
-            pair_loads[p, 3] = -lj * cx - mx
-            pair_loads[p, 4] = -lj * cy - my
-            pair_loads[p, 5] = -lj * cz - mz
+            q = rev_slot[p]
+            partner_loads[q, 0] = fx
+            partner_loads[q, 1] = fy
+            partner_loads[q, 2] = fz
+            partner_loads[q, 3] = -lj * cx - mx
+            partner_loads[q, 4] = -lj * cy - my
+            partner_loads[q, 5] = -lj * cz - mz
             contacts += 1
             r_min = min(ri, rj)
             if overlap > max_ratio * r_min:  # divide only for a new largest ratio
@@ -116,8 +119,8 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pairs,
-                  pair_loads, pair_active, wall_kind, wall_geometry, wall_motion,
+def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets,
+                  partner_loads, wall_kind, wall_geometry, wall_motion,
                   wall_material, wall_hist, wall_active, table, dt, normal_model, rolling_model, limit_normal_force,
                   friction_convention, epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
                   finish, x_ref, displacement2, wall_near):
@@ -139,15 +142,14 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets, rev_pai
         ty = torque[i, 1]
         tz = torque[i, 2]
         # Pairs out of contact hold zero loads (pair_forces clears them when a contact ends): no
-        # test of the flag, adding zero changes nothing.
+        # test of the flag, adding zero changes nothing. The rows of i's pairs are contiguous.
         for q in range(rev_offsets[i], rev_offsets[i + 1]):
-            p = rev_pairs[q]
-            fx -= pair_loads[p, 0]
-            fy -= pair_loads[p, 1]
-            fz -= pair_loads[p, 2]
-            tx += pair_loads[p, 3]
-            ty += pair_loads[p, 4]
-            tz += pair_loads[p, 5]
+            fx -= partner_loads[q, 0]
+            fy -= partner_loads[q, 1]
+            fz -= partner_loads[q, 2]
+            tx += partner_loads[q, 3]
+            ty += partner_loads[q, 4]
+            tz += partner_loads[q, 5]
         contacts = 0
         max_ratio = 0.0
         ri = radius[i]

@@ -157,20 +157,23 @@ def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.nd
 
 @njit(cache=True)
 def reverse_index(offsets, partners, n):
-    """For each particle, the pairs in which it is the partner: (rev_offsets [n + 1], rev_pairs)."""
+    """For each particle, the pairs in which it is the partner: (rev_offsets [n + 1], rev_slot [P]).
+    Partner j's pairs take the slots rev_offsets[j] ... rev_offsets[j + 1] - 1, in pair order, and
+    pair p sits in slot rev_slot[p]: the pair kernel writes the partner's load there, so that the
+    gathering reads each particle's share as one contiguous run."""
     rev_offsets = np.zeros(n + 1, np.int64)
     for p in range(partners.shape[0]):
         rev_offsets[partners[p] + 1] += 1
     for i in range(n):
         rev_offsets[i + 1] += rev_offsets[i]
     fill = rev_offsets[:-1].copy()
-    rev_pairs = np.empty(partners.shape[0], np.int32)
+    rev_slot = np.empty(partners.shape[0], np.int32)
     for i in range(n):
         for p in range(offsets[i], offsets[i + 1]):
             j = partners[p]
-            rev_pairs[fill[j]] = p
+            rev_slot[p] = fill[j]
             fill[j] += 1
-    return rev_offsets, rev_pairs
+    return rev_offsets, rev_slot
 
 
 @njit(cache=True, parallel=True)

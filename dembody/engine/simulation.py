@@ -615,7 +615,7 @@ class Simulation:
         old_row_of = np.where(order < n_listed, order, -1)  # inserted particles have no old row
         neighbours.transfer_history(old_row_of, self._offsets, self._partners, p.ids, old_offsets,
                                     old_partner_ids, old_hist, self._pair_hist)
-        self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n_keep)
+        self._rev_offsets, self._rev_slot = neighbours.reverse_index(self._offsets, self._partners, n_keep)
         n_pairs = len(self._partners)
         self._pair_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
@@ -662,13 +662,12 @@ class Simulation:
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
                             self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
-                            c.epsd_damping_ratio, self._pair_loads, self._pair_active, self._owner_contacts,
-                            self._owner_max_overlap, p.force, p.torque)
+                            c.epsd_damping_ratio, self._rev_slot, self._pair_loads, self._pair_active,
+                            self._owner_contacts, self._owner_max_overlap, p.force, p.torque)
         w = self.walls
         kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
-                              self._rev_offsets, self._rev_pairs, self._pair_loads, self._pair_active,
-                              w.kind, w.geometry, w.motion, w.material, self._wall_hist, self._wall_active,
-                              self.table, self.dt,
+                              self._rev_offsets, self._pair_loads, w.kind, w.geometry, w.motion, w.material,
+                              self._wall_hist, self._wall_active, self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
                               c.epsd_damping_ratio, p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
                               kernels.FINISH_NONE if meshes else finish, self._x_ref, self._displacement2,
@@ -800,7 +799,7 @@ class Simulation:
 
     def pair_contact_forces(self) -> np.ndarray:
         """Force [N] on the owner of each particle pair in contact at the last load evaluation [K, 3]."""
-        return self._pair_loads[self._pair_active.astype(bool), :3].copy()
+        return self._pair_loads[self._rev_slot[self._pair_active.astype(bool)], :3]
 
     def total_wall_contacts(self) -> int:
         """Number of particle-wall contacts (analytic walls and meshes) at the last load evaluation."""
@@ -859,7 +858,7 @@ class Simulation:
         for r, m, c in zip(self.deletion_regions, d["deletion/mass"], d["deletion/count"]):
             r.deleted_mass = float(m)
             r.deleted_count = int(c)
-        self._rev_offsets, self._rev_pairs = neighbours.reverse_index(self._offsets, self._partners, n)
+        self._rev_offsets, self._rev_slot = neighbours.reverse_index(self._offsets, self._partners, n)
         n_pairs = len(self._partners)
         self._pair_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
