@@ -125,8 +125,10 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets,
                   friction_convention, epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
                   finish, x_ref, displacement2, wall_near):
     """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
-    owned pairs) add the pairs owned by others and the wall contacts, in a fixed order; only the
-    walls in each particle's `wall_near` mask (`walls.near_wall_masks`) are tested.
+    owned pairs) add the pairs owned by others (i's shares are the `partner_loads` rows
+    rev_offsets[i] ... rev_offsets[i + 1] - 1, written there by `pair_forces`) and the wall contacts,
+    in a fixed order; only the walls in each particle's `wall_near` mask (`walls.near_wall_masks`)
+    are tested.
 
     `finish` fuses the integration into this kernel (one launch less per step, see `finish_particle`):
     FINISH_NONE, FINISH_KICK (second half kick), FINISH_KICK_DRIFT (second half kick, then the next

@@ -372,13 +372,12 @@ class Simulation:
         if not len(self._tri_local):
             return
         p = self.particles
+        if self._tri_grid is not None and (self._tri_grid_box is None or p.count == 0):
+            return
         if p.count:
             x_lo, x_hi, r_max = body_poses.centre_box_and_largest_radius(p.position, p.radius)
-        if self._tri_grid is not None:
             box = self._tri_grid_box
-            if box is None or p.count == 0:
-                return
-            if np.all(x_lo >= box[0]) and np.all(x_hi <= box[1]):
+            if self._tri_grid is not None and np.all(x_lo >= box[0]) and np.all(x_hi <= box[1]):
                 return
         r_max = float(r_max) if p.count else 1e-3
         cell_size = max(2.0 * r_max, 1e-6)
@@ -482,7 +481,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ time step
     def _smallest_contacts(self):
-        """(material k, its smallest radius [m] and mass [kg], partner material, R* [m], m* [kg]) for the
+        """(material k, its smallest radius [m], partner material, R* [m], m* [kg]) for the
         smallest particle of each material present against an equal sphere of each material and the
         walls: the stiffest, fastest contacts the time-step estimates look at."""
         p = self.particles
@@ -617,7 +616,7 @@ class Simulation:
                                     old_partner_ids, old_hist, self._pair_hist)
         self._rev_offsets, self._rev_slot = neighbours.reverse_index(self._offsets, self._partners, n_keep)
         n_pairs = len(self._partners)
-        self._pair_loads = np.zeros((n_pairs, 6))
+        self._partner_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._x_ref = p.position.copy()
         self._displacement2 = np.zeros(n_keep)
@@ -662,11 +661,11 @@ class Simulation:
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
                             self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
-                            c.epsd_damping_ratio, self._rev_slot, self._pair_loads, self._pair_active,
+                            c.epsd_damping_ratio, self._rev_slot, self._partner_loads, self._pair_active,
                             self._owner_contacts, self._owner_max_overlap, p.force, p.torque)
         w = self.walls
         kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
-                              self._rev_offsets, self._pair_loads, w.kind, w.geometry, w.motion, w.material,
+                              self._rev_offsets, self._partner_loads, w.kind, w.geometry, w.motion, w.material,
                               self._wall_hist, self._wall_active, self.table, self.dt,
                               self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
                               c.epsd_damping_ratio, p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
@@ -799,7 +798,7 @@ class Simulation:
 
     def pair_contact_forces(self) -> np.ndarray:
         """Force [N] on the owner of each particle pair in contact at the last load evaluation [K, 3]."""
-        return self._pair_loads[self._rev_slot[self._pair_active.astype(bool)], :3]
+        return self._partner_loads[self._rev_slot[self._pair_active.astype(bool)], :3]
 
     def total_wall_contacts(self) -> int:
         """Number of particle-wall contacts (analytic walls and meshes) at the last load evaluation."""
@@ -860,7 +859,7 @@ class Simulation:
             r.deleted_count = int(c)
         self._rev_offsets, self._rev_slot = neighbours.reverse_index(self._offsets, self._partners, n)
         n_pairs = len(self._partners)
-        self._pair_loads = np.zeros((n_pairs, 6))
+        self._partner_loads = np.zeros((n_pairs, 6))
         self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
         self._owner_contacts = d["diag/owner_contacts"].astype(np.int32)
         self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
