@@ -22,7 +22,7 @@ import numpy as np
 from dembody.bodies import RigidBody
 from dembody.engine import body_poses, kernels, mesh_contact, neighbours
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_masks
-from dembody.geometry.rotation import quaternions_to_matrices
+from dembody.geometry.rotation import matrices_to_quaternions, quaternions_to_matrices
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
@@ -266,6 +266,29 @@ class Simulation:
         for body in bodies:
             body.apply_motion(self.time)
         self._update_meshes()
+
+    def _apply_motions(self) -> None:
+        """Move every body with a prescribed motion to the current time (`RigidBody.apply_motion`, for
+        all of them at once): the motions' transforms one by one, the rest vectorised through
+        `set_body_states`, whose mesh update waits for the step's `_update_meshes` (one compiled
+        re-posing call instead of a Python loop over the bodies)."""
+        rows = [k for k, b in enumerate(self.bodies) if b.motion is not None]
+        if not rows:
+            return
+        n = len(rows)
+        r, d, omega, d_dot = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        x0, r0 = np.empty((n, 3)), np.empty((n, 3, 3))
+        for j, k in enumerate(rows):
+            body = self.bodies[k]
+            r[j], d[j], omega[j], d_dot[j] = body.motion.transform(self.time)
+            x0[j], r0[j] = body._initial
+        position = np.einsum("nij,nj->ni", r, x0) + d   # y = R x0 + d, as in apply_motion
+        velocity = np.cross(omega, position - d) + d_dot
+        in_hook, self._in_hook = self._in_hook, True
+        try:
+            self.set_body_states(position, matrices_to_quaternions(r @ r0), velocity, omega, indices=rows)
+        finally:
+            self._in_hook = in_hook
 
     def set_body_states(self, positions, quaternions, velocities, angular_velocities, indices=None,
                         at_reference_point: bool = False) -> None:
@@ -741,8 +764,7 @@ class Simulation:
             self.time = self.step_count * self.dt
             self.walls.update(self.time)
             if self.bodies:
-                for body in self.bodies:
-                    body.apply_motion(self.time)
+                self._apply_motions()
                 if self.body_state_hook is not None:
                     self._in_hook = True
                     try:

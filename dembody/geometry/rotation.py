@@ -57,3 +57,31 @@ def quaternions_to_matrices(q) -> np.ndarray:
     m[:, 2, 1] = 2 * (y * z + w * x)
     m[:, 2, 2] = 1 - 2 * (x * x + y * y)
     return m
+
+
+def matrices_to_quaternions(m) -> np.ndarray:
+    """Unit quaternions [N, 4] (w, x, y, z) with w >= 0 of rotation matrices [N, 3, 3] (vectorised
+    `matrix_to_quaternion`: each row uses the best-conditioned of the four formulas, the one whose
+    root is largest)."""
+    m = np.asarray(m, float).reshape(-1, 3, 3)
+    diag = np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
+    trace = diag.sum(axis=1)
+    case = np.argmax(np.column_stack([trace, diag]), axis=1)   # 0: trace, 1 + k: diagonal element k
+    q = np.empty((len(m), 4))
+    rows = case == 0
+    s = 2.0 * np.sqrt(trace[rows] + 1.0)
+    mr = m[rows]
+    q[rows] = np.column_stack([0.25 * s, (mr[:, 2, 1] - mr[:, 1, 2]) / s, (mr[:, 0, 2] - mr[:, 2, 0]) / s,
+                               (mr[:, 1, 0] - mr[:, 0, 1]) / s])
+    for k in range(3):
+        rows = case == 1 + k
+        i, j = (k + 1) % 3, (k + 2) % 3
+        mr = m[rows]
+        s = 2.0 * np.sqrt(1.0 + mr[:, k, k] - mr[:, i, i] - mr[:, j, j])
+        q[rows, 0] = (mr[:, j, i] - mr[:, i, j]) / s
+        q[rows, 1 + k] = 0.25 * s
+        q[rows, 1 + i] = (mr[:, i, k] + mr[:, k, i]) / s
+        q[rows, 1 + j] = (mr[:, j, k] + mr[:, k, j]) / s
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 0] < 0] *= -1.0
+    return q

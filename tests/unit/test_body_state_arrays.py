@@ -7,10 +7,10 @@ import warnings
 import numpy as np
 import pytest
 
-from dembody.bodies import RigidBody
+from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid, MotionSuperposition, RigidBody
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.geometry.mesh import box
-from dembody.geometry.rotation import quaternion_to_matrix
+from dembody.geometry.rotation import matrices_to_quaternions, matrix_to_quaternion, quaternion_to_matrix
 from dembody.materials import MaterialTable, preset
 
 
@@ -153,3 +153,49 @@ def test_subset_triangle_grid_gives_the_full_grid_contacts(moving, monkeypatch):
     assert xa[1, 0] > -0.39 + 0.03    # the fast sphere left the first box (margin 0.024 m): a rebuild
     if not moving:                    # static plate: the full grid is built once, the subset grid again
         assert builds[1] == 1 and builds[0] > 1
+
+
+def test_matrices_to_quaternions_matches_the_single_conversion():
+    """The vectorised conversion gives `matrix_to_quaternion`'s unit quaternion with w >= 0 (1e-15),
+    also next to half turns, where the trace formula is ill-conditioned and another is used."""
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=(500, 4))
+    axes = np.eye(3).tolist() + [[1.0, 1.0, 0.0], [0.0, -1.0, 1.0]]
+    half_turns = [np.r_[1e-9, np.asarray(a) / np.linalg.norm(a)] for a in axes]   # angle pi - 2e-9 rad
+    mats = np.array([quaternion_to_matrix(x) for x in list(q) + half_turns + [[1.0, 0.0, 0.0, 0.0]]])
+    got = matrices_to_quaternions(mats)
+    want = np.array([matrix_to_quaternion(m) for m in mats])
+    np.testing.assert_allclose(got, want, atol=1e-15)
+    assert np.all(got[:, 0] >= 0.0)
+
+
+def test_engine_motion_path_equals_each_bodys_apply_motion():
+    """`Simulation._apply_motions` (all prescribed motions at once, through `set_body_states`) puts
+    every body and its triangles where `RigidBody.apply_motion` does, body by body (1e-15)."""
+    def sim():
+        table = MaterialTable()
+        table.add(preset("steel"), "steel")
+        table.add(preset("pvc"), "pvc")
+        bodies = [RigidBody("turning", meshes=[box((0.1, 0.05, 0.02))], reference_point=[0.01, 0.02, -0.03],
+                            motion=MotionRotation((0.2, 1.0, 0.3), (0.05, 0.0, 0.1), 12.0)),
+                  RigidBody("shaking", meshes=[box((0.05, 0.05, 0.02))],
+                            motion=MotionSinusoid((0.002, 0.0, 0.001), 4.0, 0.3)),
+                  RigidBody("free", meshes=[box((0.04, 0.04, 0.04))]),
+                  RigidBody("both", meshes=[box((0.03, 0.06, 0.02))],
+                            motion=MotionSuperposition([MotionRotation((0, 0, 1), (0, 0, 0), 3.0),
+                                                        MotionLinear((0.1, 0.0, 0.0), start=0.01)]))]
+        return Simulation(table, ContactSettings(), domain=((-2, -2, -2), (2, 2, 2)), bodies=bodies)
+    a, b = sim(), sim()
+    a.bodies[2].set_state([0.3, 0.1, 0.0], [0.9, 0.1, 0.0, 0.4], [0.0, 0.2, 0.0], [1.0, 0.0, 0.0])
+    b.bodies[2].set_state([0.3, 0.1, 0.0], [0.9, 0.1, 0.0, 0.4], [0.0, 0.2, 0.0], [1.0, 0.0, 0.0])
+    a.time = b.time = 0.137
+    a._apply_motions()
+    a._update_meshes()
+    for body in b.bodies:
+        body.apply_motion(b.time)
+    b._update_meshes()
+    for ba, bb in zip(a.bodies, b.bodies):
+        for name in ("position", "quaternion", "velocity", "angular_velocity"):
+            np.testing.assert_allclose(getattr(ba, name), getattr(bb, name), atol=1e-15, err_msg=f"{ba.name} {name}")
+    assert np.linalg.norm(a.bodies[0].angular_velocity) == pytest.approx(12.0)   # the motion did act
+    np.testing.assert_allclose(a._tri_world, b._tri_world, atol=1e-15)
