@@ -191,11 +191,16 @@ class RigidBody:
             self.quaternion = matrix_to_quaternion(r @ self.rotation)
         self.position = self.position + self.velocity * dt
 
+    @property
+    def initial_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position [m], rotation matrix) of the body at creation: what a prescribed motion moves."""
+        return self._initial
+
     def apply_motion(self, t: float) -> None:
         """Move the body by its prescribed motion to time t [s] (no-op without a motion)."""
         if self.motion is None:
             return
-        x0, r0 = self._initial
+        x0, r0 = self.initial_pose
         r, d, omega, d_dot = self.motion.transform(t)
         position = r @ x0 + d
         self.set_state(position, matrix_to_quaternion(r @ r0), np.cross(omega, position - d) + d_dot, omega)

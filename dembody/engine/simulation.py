@@ -281,7 +281,7 @@ class Simulation:
         for j, k in enumerate(rows):
             body = self.bodies[k]
             r[j], d[j], omega[j], d_dot[j] = body.motion.transform(self.time)
-            x0[j], r0[j] = body._initial
+            x0[j], r0[j] = body.initial_pose
         position = np.einsum("nij,nj->ni", r, x0) + d   # y = R x0 + d, as in apply_motion
         velocity = np.cross(omega, position - d) + d_dot
         in_hook, self._in_hook = self._in_hook, True
