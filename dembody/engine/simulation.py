@@ -263,8 +263,7 @@ class Simulation:
         self._array_pose = None      # (indices, positions, quaternions, velocities, omegas, rotations)
         self._body_reference_local = (np.array([b.reference_point for b in bodies]).reshape(-1, 3)
                                       if bodies else np.zeros((0, 3)))
-        for body in bodies:
-            body.apply_motion(self.time)
+        self._apply_motions()
         self._update_meshes()
 
     def _apply_motions(self) -> None:
