@@ -17,105 +17,138 @@ from dembody.physics.contact import ROLLING_EPSD, contact_response, surface_cont
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "nsz"})
 def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, partners, hist, table, dt,
                 normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio,
-                rev_slot, partner_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
-    """Loads of every listed pair p (owner i, partner j) in contact, stored in `partner_loads`
-    [P, 6] at row rev_slot[p] (`neighbours.reverse_index`): force on i [N] and torque on j [N m] (the
-    owner's own share goes straight into its `force` and `torque`); `pair_active` flags the pairs in
-    contact. A pair that leaves contact has its history and loads cleared. `force` and `torque` of
-    each owner start as gravity plus its owned pairs (`gather_forces` adds the rest)."""
+                block_rows, rev_slot, partner_loads, pair_active, owner_contacts, owner_max_overlap, force,
+                torque):
+    """Loads of every listed pair p (owner i, partner j) in contact; `pair_active` flags the pairs in
+    contact, and a pair that leaves contact has its history and loads cleared.
+
+    The rows run in blocks of `block_rows` (`neighbours.pair_block_rows`), one block per task, each
+    in row order. `force` [N] and `torque` [N m] of a block's rows start as gravity; the owner's share
+    of each pair is added to its own rows, and so is the partner's when j is in the same block
+    (rev_slot[p] = -1). A pair across blocks leaves the partner's share, force on i [N] and torque on
+    j [N m], in `partner_loads` [P', 6] at row rev_slot[p] (`neighbours.reverse_index`) for
+    `gather_forces`. Every sum runs in an order fixed by the rows alone, whatever the thread count."""
     n = offsets.shape[0] - 1
-    for i in prange(n):
-        contacts = 0
-        max_ratio = 0.0
-        sfx = mass[i] * gravity[0]
-        sfy = mass[i] * gravity[1]
-        sfz = mass[i] * gravity[2]
-        stx = 0.0
-        sty = 0.0
-        stz = 0.0
-        ri = radius[i]
-        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
-        for p in range(offsets[i], offsets[i + 1]):
-            j = partners[p]
-            rj = radius[j]
-            dx = xi0 - x[j, 0]
-            dy = xi1 - x[j, 1]
-            dz = xi2 - x[j, 2]
-            dist2 = dx * dx + dy * dy + dz * dz
-            rsum = ri + rj
-            if dist2 >= rsum * rsum or dist2 == 0.0:
-                if pair_active[p]:
-                    pair_active[p] = 0
-                    for s in range(hist.shape[1]):
-                        hist[p, s] = 0.0
-                    q = rev_slot[p]
+    n_blocks = (n + block_rows - 1) // block_rows
+    for b in prange(n_blocks):
+        first = b * block_rows
+        last = min(n, first + block_rows)
+        for i in range(first, last):
+            for k in range(3):
+                force[i, k] = mass[i] * gravity[k]
+                torque[i, k] = 0.0
+        for i in range(first, last):
+            _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt,
+                         normal_model, rolling_model, limit_normal_force, friction_convention,
+                         epsd_damping_ratio, rev_slot, partner_loads, pair_active, owner_contacts,
+                         owner_max_overlap, force, torque)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "nsz"})
+def _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt,
+                 normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio,
+                 rev_slot, partner_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
+    """The pairs owned by row i (see `pair_forces`)."""
+    contacts = 0
+    max_ratio = 0.0
+    sfx = 0.0
+    sfy = 0.0
+    sfz = 0.0
+    stx = 0.0
+    sty = 0.0
+    stz = 0.0
+    ri = radius[i]
+    xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+    for p in range(offsets[i], offsets[i + 1]):
+        j = partners[p]
+        rj = radius[j]
+        dx = xi0 - x[j, 0]
+        dy = xi1 - x[j, 1]
+        dz = xi2 - x[j, 2]
+        dist2 = dx * dx + dy * dy + dz * dz
+        rsum = ri + rj
+        if dist2 >= rsum * rsum or dist2 == 0.0:
+            if pair_active[p]:
+                pair_active[p] = 0
+                for s in range(hist.shape[1]):
+                    hist[p, s] = 0.0
+                q = rev_slot[p]
+                if q >= 0:
                     for s in range(6):  # a pair out of contact carries zero loads (gathered unflagged)
                         partner_loads[q, s] = 0.0
-                continue
-            pair_active[p] = 1
-            dist = math.sqrt(dist2)
-            overlap = rsum - dist  # Eq. 109
-            inv = 1.0 / dist
-            nx = dx * inv
-            ny = dy * inv
-            nz = dz * inv
-            # Lever arms from the centres to the middle of the overlap.
-            li = ri - 0.5 * overlap
-            lj = rj - 0.5 * overlap
-            # Contact-point velocities: v + w x (-li n) for i, v + w x (lj n) for j.
-            vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
-            viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
-            viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
-            vjx = v[j, 0] + lj * (w[j, 1] * nz - w[j, 2] * ny)
-            vjy = v[j, 1] + lj * (w[j, 2] * nx - w[j, 0] * nz)
-            vjz = v[j, 2] + lj * (w[j, 0] * ny - w[j, 1] * nx)
-            r_eff = ri * rj / rsum
-            m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-            rolling_inertia = 0.0
-            if rolling_model == ROLLING_EPSD:
-                inv_ri = 1.0 / (inertia[i] + mass[i] * ri * ri)
-                inv_rj = 1.0 / (inertia[j] + mass[j] * rj * rj)
-                rolling_inertia = 1.0 / (inv_ri + inv_rj)
-            fx, fy, fz, mx, my, mz = contact_response(
-                nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
-                vix - vjx, viy - vjy, viz - vjz,
-                w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                table, material[i], material[j], hist, p, dt,
-                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
-            # Torque on i: (-li n) x F + M; on j: (lj n) x (-F) - M.
-            cx = ny * fz - nz * fy
-            cy = nz * fx - nx * fz
-            cz = nx * fy - ny * fx
-            ti_x = -li * cx + mx
-            ti_y = -li * cy + my
-            ti_z = -li * cz + mz
-            sfx += fx
-            sfy += fy
-            sfz += fz
-            stx += ti_x
-            sty += ti_y
-            stz += ti_z
-            q = rev_slot[p]
+            continue
+        pair_active[p] = 1
+        dist = math.sqrt(dist2)
+        overlap = rsum - dist  # Eq. 109
+        inv = 1.0 / dist
+        nx = dx * inv
+        ny = dy * inv
+        nz = dz * inv
+        # Lever arms from the centres to the middle of the overlap.
+        li = ri - 0.5 * overlap
+        lj = rj - 0.5 * overlap
+        # Contact-point velocities: v + w x (-li n) for i, v + w x (lj n) for j.
+        vix = v[i, 0] - li * (w[i, 1] * nz - w[i, 2] * ny)
+        viy = v[i, 1] - li * (w[i, 2] * nx - w[i, 0] * nz)
+        viz = v[i, 2] - li * (w[i, 0] * ny - w[i, 1] * nx)
+        vjx = v[j, 0] + lj * (w[j, 1] * nz - w[j, 2] * ny)
+        vjy = v[j, 1] + lj * (w[j, 2] * nx - w[j, 0] * nz)
+        vjz = v[j, 2] + lj * (w[j, 0] * ny - w[j, 1] * nx)
+        r_eff = ri * rj / rsum
+        m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+        rolling_inertia = 0.0
+        if rolling_model == ROLLING_EPSD:
+            inv_ri = 1.0 / (inertia[i] + mass[i] * ri * ri)
+            inv_rj = 1.0 / (inertia[j] + mass[j] * rj * rj)
+            rolling_inertia = 1.0 / (inv_ri + inv_rj)
+        fx, fy, fz, mx, my, mz = contact_response(
+            nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
+            vix - vjx, viy - vjy, viz - vjz,
+            w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+            table, material[i], material[j], hist, p, dt,
+            normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
+        # Torque on i: (-li n) x F + M; on j: (lj n) x (-F) - M.
+        cx = ny * fz - nz * fy
+        cy = nz * fx - nx * fz
+        cz = nx * fy - ny * fx
+        ti_x = -li * cx + mx
+        ti_y = -li * cy + my
+        ti_z = -li * cz + mz
+        sfx += fx
+        sfy += fy
+        sfz += fz
+        stx += ti_x
+        sty += ti_y
+        stz += ti_z
+        q = rev_slot[p]
+        if q < 0:  # j in this block: its rows are this task's
+            force[j, 0] -= fx
+            force[j, 1] -= fy
+            force[j, 2] -= fz
+            torque[j, 0] += -lj * cx - mx
+            torque[j, 1] += -lj * cy - my
+            torque[j, 2] += -lj * cz - mz
+        else:
             partner_loads[q, 0] = fx
             partner_loads[q, 1] = fy
             partner_loads[q, 2] = fz
             partner_loads[q, 3] = -lj * cx - mx
             partner_loads[q, 4] = -lj * cy - my
             partner_loads[q, 5] = -lj * cz - mz
-            contacts += 1
-            r_min = min(ri, rj)
-            if overlap > max_ratio * r_min:  # divide only for a new largest ratio
-                ratio = overlap / r_min
-                if ratio > max_ratio:
-                    max_ratio = ratio
-        owner_contacts[i] = contacts
-        owner_max_overlap[i] = max_ratio
-        force[i, 0] = sfx
-        force[i, 1] = sfy
-        force[i, 2] = sfz
-        torque[i, 0] = stx
-        torque[i, 1] = sty
-        torque[i, 2] = stz
+        contacts += 1
+        r_min = min(ri, rj)
+        if overlap > max_ratio * r_min:  # divide only for a new largest ratio
+            ratio = overlap / r_min
+            if ratio > max_ratio:
+                max_ratio = ratio
+    owner_contacts[i] = contacts
+    owner_max_overlap[i] = max_ratio
+    force[i, 0] += sfx
+    force[i, 1] += sfy
+    force[i, 2] += sfz
+    torque[i, 0] += stx
+    torque[i, 1] += sty
+    torque[i, 2] += stz
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -125,8 +158,8 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets,
                   friction_convention, epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
                   finish, x_ref, displacement2, wall_near):
     """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
-    owned pairs) add the pairs owned by others (i's shares are the `partner_loads` rows
-    rev_offsets[i] ... rev_offsets[i + 1] - 1, written there by `pair_forces`) and the wall contacts,
+    the pairs inside its block) add the pairs across blocks owned by others (i's shares are the
+    `partner_loads` rows rev_offsets[i] ... rev_offsets[i + 1] - 1, written there by `pair_forces`) and the wall contacts,
     in a fixed order; only the walls in each particle's `wall_near` mask (`walls.near_wall_masks`)
     are tested.
 

@@ -1,8 +1,9 @@
 """Neighbour search: a cell grid over the particles' bounding box and a Verlet list with a skin.
 
 The list holds each pair once, owned by the particle with the smaller persistent id (so a pair keeps
-its orientation across reorderings), as compressed rows (`offsets`, `partners`). A reverse index lets
-every particle gather the loads of the pairs it does not own without atomics. Contact history is
+its orientation across reorderings), as compressed rows (`offsets`, `partners`). The pair kernel runs
+over blocks of contiguous rows; a reverse index lets every particle gather the loads of the pairs
+across blocks that it does not own, without atomics. Contact history is
 carried across rebuilds by partner id. Particles are stored in cell order after each rebuild, which
 keeps neighbours close in memory.
 """
@@ -155,15 +156,38 @@ def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.nd
     return offsets, partners
 
 
+PAIR_BLOCK_TARGET = 2048  # rows per pair block: the partners of a row lie a few hundred rows away
+
+
+def pair_block_rows(n: int) -> int:
+    """Rows per block of the pair kernel for n particles (blocks are contiguous row ranges).
+
+    Pairs whose two particles share a block add the partner's loads straight into its rows; only the
+    pairs across blocks go through the reverse index. The count of blocks is a power of two (2, 4,
+    ...) so that 2, 4, ... threads get equal shares, and it depends on n alone, never on the thread
+    count, so the order of every sum and hence the result does not either."""
+    if n < 2 * 512:
+        return max(n, 1)
+    blocks = 2
+    while blocks * 2 * PAIR_BLOCK_TARGET <= n:
+        blocks *= 2
+    return -(-n // blocks)
+
+
 @njit(cache=True)
-def reverse_index(offsets, partners, n):
-    """For each particle, the pairs in which it is the partner: (rev_offsets [n + 1], rev_slot [P]).
-    Partner j's pairs take the slots rev_offsets[j] ... rev_offsets[j + 1] - 1, in pair order, and
-    pair p sits in slot rev_slot[p]: the pair kernel writes the partner's load there, so that the
-    gathering reads each particle's share as one contiguous run."""
+def reverse_index(offsets, partners, n, block_rows):
+    """For each particle, the pairs across pair blocks (of `block_rows` rows, `pair_block_rows`) in
+    which it is the partner: (rev_offsets [n + 1], rev_slot [P]). Partner j's pairs take the slots
+    rev_offsets[j] ... rev_offsets[j + 1] - 1, in pair order, and pair p sits in slot rev_slot[p]:
+    the pair kernel writes the partner's load there, so that the gathering reads each particle's
+    share as one contiguous run. rev_slot[p] is -1 for a pair inside one block (the kernel adds
+    those loads to the partner directly). block_rows = 1 puts every pair in the reverse index."""
     rev_offsets = np.zeros(n + 1, np.int64)
-    for p in range(partners.shape[0]):
-        rev_offsets[partners[p] + 1] += 1
+    for i in range(n):
+        for p in range(offsets[i], offsets[i + 1]):
+            j = partners[p]
+            if j // block_rows != i // block_rows:
+                rev_offsets[j + 1] += 1
     for i in range(n):
         rev_offsets[i + 1] += rev_offsets[i]
     fill = rev_offsets[:-1].copy()
@@ -171,8 +195,11 @@ def reverse_index(offsets, partners, n):
     for i in range(n):
         for p in range(offsets[i], offsets[i + 1]):
             j = partners[p]
-            rev_slot[p] = fill[j]
-            fill[j] += 1
+            if j // block_rows != i // block_rows:
+                rev_slot[p] = fill[j]
+                fill[j] += 1
+            else:
+                rev_slot[p] = -1
     return rev_offsets, rev_slot
 
 

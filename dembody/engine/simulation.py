@@ -142,6 +142,7 @@ class Simulation:
         self._lists_valid = False
         self._rebuild_due = False
         self._forces_valid = False
+        self._keep_pair_forces = False
         self.insertions = list(insertions or [])
         for ins in self.insertions:
             materials.index(ins.material)
@@ -636,10 +637,7 @@ class Simulation:
         old_row_of = np.where(order < n_listed, order, -1)  # inserted particles have no old row
         neighbours.transfer_history(old_row_of, self._offsets, self._partners, p.ids, old_offsets,
                                     old_partner_ids, old_hist, self._pair_hist)
-        self._rev_offsets, self._rev_slot = neighbours.reverse_index(self._offsets, self._partners, n_keep)
-        n_pairs = len(self._partners)
-        self._partner_loads = np.zeros((n_pairs, 6))
-        self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
+        self._index_pairs(n_keep)
         self._x_ref = p.position.copy()
         self._displacement2 = np.zeros(n_keep)
         self._owner_contacts = np.zeros(n_keep, np.int32)
@@ -653,6 +651,29 @@ class Simulation:
         self._rebuild_due = False
         self._tri_grid = None if r_max * 2.0 > (self._tri_grid[1] if self._tri_grid else np.inf) else self._tri_grid
         self.rebuilds += 1
+
+    def _index_pairs(self, n: int) -> None:
+        """Pair blocks, reverse index and load rows of the current list of n particles."""
+        self._pair_block_rows = 1 if self._keep_pair_forces else neighbours.pair_block_rows(n)
+        self._rev_offsets, self._rev_slot = neighbours.reverse_index(self._offsets, self._partners, n,
+                                                                     self._pair_block_rows)
+        self._partner_loads = np.zeros((int(self._rev_offsets[-1]), 6))
+        self._pair_forces_fresh = False  # partner_loads hold every pair's force once evaluated so
+        self._pair_active = np.ones(len(self._partners), np.uint8)  # the first evaluation clears what is not in contact
+
+    @property
+    def keep_pair_forces(self) -> bool:
+        """Whether every pair's force is kept for `pair_contact_forces` (slower: all partner loads
+        then go through the reverse index). Takes effect from the next load evaluation."""
+        return self._keep_pair_forces
+
+    @keep_pair_forces.setter
+    def keep_pair_forces(self, keep: bool) -> None:
+        keep = bool(keep)
+        if keep != self._keep_pair_forces:
+            self._keep_pair_forces = keep
+            if self._lists_valid:
+                self.rebuild()  # as force_rebuild: the loads of the current step stay as they are
 
     def _update_wall_near(self) -> None:
         """Walls each particle may touch before the next rebuild, from the positions of the last
@@ -683,8 +704,10 @@ class Simulation:
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
                             self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
-                            c.epsd_damping_ratio, self._rev_slot, self._partner_loads, self._pair_active,
+                            c.epsd_damping_ratio, self._pair_block_rows, self._rev_slot, self._partner_loads,
+                            self._pair_active,
                             self._owner_contacts, self._owner_max_overlap, p.force, p.torque)
+        self._pair_forces_fresh = self._keep_pair_forces
         w = self.walls
         kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                               self._rev_offsets, self._partner_loads, w.kind, w.geometry, w.motion, w.material,
@@ -818,8 +841,18 @@ class Simulation:
                            inserted_mass=sum(i.inserted_mass for i in self.insertions))
 
     def pair_contact_forces(self) -> np.ndarray:
-        """Force [N] on the owner of each particle pair in contact at the last load evaluation [K, 3]."""
+        """Force [N] on the owner of each particle pair in contact at the last load evaluation [K, 3].
+        Needs `keep_pair_forces` set before that evaluation."""
+        self.prepare()
+        if not (self._keep_pair_forces and self._pair_forces_fresh):
+            raise RuntimeError("pair_contact_forces needs the per-pair forces: set sim.keep_pair_forces = True "
+                               "before the steps whose forces you want (default False, faster)")
         return self._partner_loads[self._rev_slot[self._pair_active.astype(bool)], :3]
+
+    def pair_contact_count(self) -> int:
+        """Number of particle-particle contacts at the last load evaluation."""
+        self.prepare()
+        return int(self._owner_contacts.sum()) if self.particles.count else 0
 
     def total_wall_contacts(self) -> int:
         """Number of particle-wall contacts (analytic walls and meshes) at the last load evaluation."""
@@ -878,10 +911,7 @@ class Simulation:
         for r, m, c in zip(self.deletion_regions, d["deletion/mass"], d["deletion/count"]):
             r.deleted_mass = float(m)
             r.deleted_count = int(c)
-        self._rev_offsets, self._rev_slot = neighbours.reverse_index(self._offsets, self._partners, n)
-        n_pairs = len(self._partners)
-        self._partner_loads = np.zeros((n_pairs, 6))
-        self._pair_active = np.ones(n_pairs, np.uint8)  # the first evaluation clears what is not in contact
+        self._index_pairs(n)
         self._owner_contacts = d["diag/owner_contacts"].astype(np.int32)
         self._owner_max_overlap = d["diag/owner_max_overlap"].copy()
         self._wall_contacts = d["diag/wall_contacts"].astype(np.int32)

@@ -145,7 +145,7 @@ def run_impact(machine: str = "builtin", youngs_modulus: float = 1e7, dt: float 
             v_struck.append(float(np.linalg.norm(vs)))
             e_pend.append(0.5 * MASS * v_b ** 2 + MASS * G * (st.position[1] + LENGTH))
             e_struck.append(0.5 * MASS * float(vs @ vs))
-            touching.append(len(sim.pair_contact_forces()) > 0)
+            touching.append(sim.pair_contact_count() > 0)
     finally:
         m.terminate()
         if own_dir is not None:

@@ -84,3 +84,72 @@ def test_drum_case_same_result_for_one_and_two_threads(tmp_path, monkeypatch):
     for name in ("position", "velocity", "angular_velocity"):
         assert np.array_equal(getattr(a.particles, name), getattr(b.particles, name)), name
     assert np.array_equal(a.bodies[0].torque, b.bodies[0].torque)
+
+
+def test_pair_block_rows_give_a_power_of_two_count_of_blocks():
+    """`neighbours.pair_block_rows`: one block below 1,024 rows, else 2, 4, 8, ... blocks (equal shares
+    for 2, 4, ... threads) of at least PAIR_BLOCK_TARGET / 2 rows each that cover all n rows."""
+    from dembody.engine.neighbours import PAIR_BLOCK_TARGET, pair_block_rows
+    for n in list(range(1, 3000, 7)) + [20_000, 17_394, 100_000, 1_000_000]:
+        rows = pair_block_rows(n)
+        blocks = -(-n // rows)
+        if n < 1024:
+            assert blocks == 1, n
+        else:
+            assert blocks >= 2 and blocks & (blocks - 1) == 0, (n, blocks)
+            assert rows >= 512 and (blocks == 2 or rows >= PAIR_BLOCK_TARGET), (n, rows)
+        assert (blocks - 1) * rows < n <= blocks * rows, n
+
+
+def _stirred_box(steps):
+    """The regression snapshot's case (400 grown spheres in a closed box with a turning paddle: many
+    contacts from the start) after `steps` steps."""
+    from tests.verification.test_regression_snapshot import build_case
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = build_case()
+    sim.step(steps)
+    return sim
+
+
+def test_pair_blocks_give_the_loads_of_the_reverse_index_path(monkeypatch):
+    """Pairs inside a block add the partner's loads directly, pairs across blocks go through the
+    reverse index; with blocks of 40 rows (many pairs across) the loads equal those of the path that
+    sends every pair through the reverse index (keep_pair_forces), to round-off (the sums run in
+    another order)."""
+    monkeypatch.setattr(simulation.neighbours, "pair_block_rows", lambda n: 40)
+    state = _stirred_box(20).state_dict()
+    loads = []
+    for keep in (False, True):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            from tests.verification.test_regression_snapshot import build_case
+            sim = build_case()
+        sim.keep_pair_forces = keep
+        sim.load_state_dict(state)
+        sim.compute_forces()
+        assert sim._pair_block_rows == (1 if keep else 40)
+        loads.append((sim.particles.force.copy(), sim.particles.torque.copy(), sim.pair_contact_count()))
+    (f_blocks, t_blocks, contacts), (f_all, t_all, contacts_all) = loads
+    assert contacts == contacts_all > 100   # many contacts: a real comparison
+    assert int(np.sum(sim._rev_slot >= 0)) == len(sim._partners)   # the keep path: all through the index
+    np.testing.assert_allclose(f_blocks, f_all, rtol=0, atol=1e-12 * np.abs(f_all).max())
+    np.testing.assert_allclose(t_blocks, t_all, rtol=0, atol=1e-12 * np.abs(t_all).max())
+
+
+def test_pair_blocks_same_bits_for_one_and_two_threads(monkeypatch):
+    """Each block runs in row order on one thread and the block sizes do not depend on the thread
+    count: the stirred box with blocks of 40 rows steps to the same bits on 1 and 2 threads."""
+    monkeypatch.setattr(simulation, "SERIAL_BELOW", 0)
+    monkeypatch.setattr(simulation.neighbours, "pair_block_rows", lambda n: 40)
+    runs = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            runs.append(_stirred_box(150))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    a, b = runs
+    assert a.pair_contact_count() > 100 and int(np.sum(a._rev_slot >= 0)) > 100   # pairs across blocks
+    for name in ("position", "velocity", "angular_velocity", "force", "torque"):
+        assert np.array_equal(getattr(a.particles, name), getattr(b.particles, name)), name

@@ -16,6 +16,7 @@ def sliding_pair():
     sim = single_material_sim(walls=walls, dt=1e-5, gravity=(-5.0, 4.0, -9.81), friction=0.3, rolling_friction=0.0,
                               restitution=0.9)  # little damping: the spring carries the tangential load
     sim.insert_spheres([[R, 0, R], [3 * R, 0, R]], [2 * R, 2 * R], "m", velocity=[[0, 0, 0], [0, 0.0, 0]])
+    sim.keep_pair_forces = True  # for pair_tangential_force
     sim.step(300)
     return sim
 
