@@ -23,6 +23,11 @@ REFERENCE_POINT_LIMIT = 1.0e4  # m: a reference point farther than this from the
 
 
 # ---------------------------------------------------------------- motions
+def _cross(a, b) -> np.ndarray:
+    """a x b of two 3-vectors (np.cross costs tens of microseconds a call; motions run every step)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 class Motion:
     """A rigid motion applied to the body's initial pose: y = R(t) x + d(t).
 
@@ -56,14 +61,15 @@ class MotionRotation(Motion):
     start: float = 0.0
 
     def transform(self, t):
-        a = np.asarray(self.axis, float)
-        a = a / np.linalg.norm(a)
+        ax, ay, az = (float(c) for c in self.axis)
+        norm = math.sqrt(ax * ax + ay * ay + az * az)
+        a = np.array([ax / norm, ay / norm, az / norm])
         p = np.asarray(self.point, float)
         tau = max(0.0, t - self.start)
         r = axis_angle_matrix(a, self.angular_speed * tau)
         omega = self.angular_speed * a if t >= self.start else np.zeros(3)
-        d = p - r @ p
-        return r, d, omega, -np.cross(omega, r @ p)
+        rp = r @ p
+        return r, p - rp, omega, -_cross(omega, rp)
 
 
 @dataclass
@@ -93,7 +99,7 @@ class MotionSuperposition(Motion):
         for m in self.motions:
             r2, d2, w2, dd2 = m.transform(t)
             # y = R2 (R x + d) + d2
-            d_dot = np.cross(w2, r2 @ d) + r2 @ d_dot + dd2
+            d_dot = _cross(w2, r2 @ d) + r2 @ d_dot + dd2
             omega = w2 + r2 @ omega
             d = r2 @ d + d2
             r = r2 @ r

@@ -22,7 +22,7 @@ import numpy as np
 from dembody.bodies import RigidBody
 from dembody.engine import body_poses, kernels, mesh_contact, neighbours
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_masks
-from dembody.geometry.rotation import matrices_to_quaternions, quaternions_to_matrices
+from dembody.geometry.rotation import quaternions_to_matrices
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
@@ -269,9 +269,9 @@ class Simulation:
 
     def _apply_motions(self) -> None:
         """Move every body with a prescribed motion to the current time (`RigidBody.apply_motion`, for
-        all of them at once): the motions' transforms one by one, the rest vectorised through
-        `set_body_states`, whose mesh update waits for the step's `_update_meshes` (one compiled
-        re-posing call instead of a Python loop over the bodies)."""
+        all of them at once): the motions' transforms one by one, the states from them in one
+        compiled call (`body_poses.motion_states`), stored as `set_body_states` stores them; the mesh
+        update waits for the step's `_update_meshes` (one compiled re-posing call)."""
         rows = [k for k, b in enumerate(self.bodies) if b.motion is not None]
         if not rows:
             return
@@ -282,11 +282,13 @@ class Simulation:
             body = self.bodies[k]
             r[j], d[j], omega[j], d_dot[j] = body.motion.transform(self.time)
             x0[j], r0[j] = body.initial_pose
-        position = np.einsum("nij,nj->ni", r, x0) + d   # y = R x0 + d, as in apply_motion
-        velocity = np.cross(omega, position - d) + d_dot
+        position, quaternion, velocity, rotation = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3, 3))
+        if not body_poses.motion_states(r, d, omega, d_dot, x0, r0, position, quaternion, velocity, rotation):
+            raise ValueError(f"motions at t = {self.time} s give non-finite body states for the bodies "
+                             f"{[self.bodies[k].name for k in rows]}; allowed: finite transforms")
         in_hook, self._in_hook = self._in_hook, True
         try:
-            self.set_body_states(position, matrices_to_quaternions(r @ r0), velocity, omega, indices=rows)
+            self._store_body_states(np.asarray(rows, np.int64), position, quaternion, velocity, omega, rotation)
         finally:
             self._in_hook = in_hook
 
@@ -328,6 +330,11 @@ class Simulation:
             offset = np.einsum("nij,nj->ni", rot, self._body_reference_local[idx])
             x -= offset
             v -= np.cross(w, offset)
+        self._store_body_states(idx, x, q, v, w, rot)
+
+    def _store_body_states(self, idx, x, q, v, w, rot) -> None:
+        """The checked states of `set_body_states` (rot: the matrices of the unit quaternions q) into
+        the bodies, and the mesh update (at the step's `_update_meshes` while in a step)."""
         bodies = self.bodies
         for j, k in enumerate(idx.tolist()):
             b = bodies[k]

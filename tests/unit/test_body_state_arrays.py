@@ -199,3 +199,13 @@ def test_engine_motion_path_equals_each_bodys_apply_motion():
             np.testing.assert_allclose(getattr(ba, name), getattr(bb, name), atol=1e-15, err_msg=f"{ba.name} {name}")
     assert np.linalg.norm(a.bodies[0].angular_velocity) == pytest.approx(12.0)   # the motion did act
     np.testing.assert_allclose(a._tri_world, b._tri_world, atol=1e-15)
+
+
+def test_motion_with_non_finite_transform_is_refused_with_the_body_named():
+    """A motion whose transform is not finite (a user's MotionFunction) stops the step with an
+    error naming the time and the body, instead of moving a mesh to NaN."""
+    from dembody.bodies import MotionFunction
+    sim = _sim(2)
+    sim.bodies[1].motion = MotionFunction(lambda t: (np.eye(3), [np.nan, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]))
+    with pytest.raises(ValueError, match=r"non-finite body states for the bodies \['b1'\]"):
+        sim._apply_motions()
