@@ -7,9 +7,11 @@ array element the kernels read or write, once; partner rows re-read from cache a
   per particle  x, v, w, force, torque read (120 B), force, torque, x, v, w written (120 B), radius,
                 mass, inertia, material (28 B), x_ref and displacement (32 B), per-particle
                 diagnostics (contacts, largest overlap: 32 B), wall flags (1 B per wall)
-  per listed pair  partner index (4 B), contact flag read + written (2 B), reverse index (4 B),
+  per listed pair  partner index (4 B), contact flag read + written (2 B), reverse slot (4 B),
                 flag read again by the gathering (1 B)
-  per contact   history read and written (96 B), pair load written and read (96 B)
+  per contact   history read and written (96 B); for a pair across pair blocks also its load,
+                written and read back by the gathering (96 B; a partner in the owner's block gets
+                its share added to its force and torque rows, counted per particle)
 
 The flop model counts the operations of the code (a square root or a division as one):
   per contact 236 (geometry 61, contact law 146 for Hertz-Mindlin + EPSD2 while sticking, torques and
@@ -26,6 +28,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
@@ -36,7 +40,8 @@ import stream_triad  # noqa: E402
 
 BYTES_PER_PARTICLE = 120 + 120 + 28 + 32 + 32  # + 1 per wall
 BYTES_PER_PAIR = 4 + 2 + 4 + 1
-BYTES_PER_CONTACT = 96 + 96
+BYTES_PER_CONTACT = 96
+BYTES_PER_CROSS_CONTACT = 96  # pairs across pair blocks: the partner's load row
 FLOPS_PER_CONTACT = 236
 FLOPS_PER_PAIR_OUT = 10
 FLOPS_PER_PARTICLE = 40  # + 6 per plane wall
@@ -49,15 +54,19 @@ def step_model(sim) -> dict:
     sim.step(1)
     n = sim.particles.count
     pairs = len(sim._partners)
-    contacts = int(sim._pair_active.sum())
+    active = sim._pair_active.astype(bool)
+    contacts = int(active.sum())
+    cross = int(np.sum(sim._rev_slot[active] >= 0))
     walls = sim.walls.count
-    b = n * (BYTES_PER_PARTICLE + walls) + pairs * BYTES_PER_PAIR + contacts * BYTES_PER_CONTACT
+    b = (n * (BYTES_PER_PARTICLE + walls) + pairs * BYTES_PER_PAIR + contacts * BYTES_PER_CONTACT
+         + cross * BYTES_PER_CROSS_CONTACT)
     f = (n * (FLOPS_PER_PARTICLE + FLOPS_PER_WALL * walls) + contacts * FLOPS_PER_CONTACT
          + (pairs - contacts) * FLOPS_PER_PAIR_OUT)
-    return {"particles": n, "listed_pairs": pairs, "contacts": contacts, "walls": walls,
+    return {"particles": n, "listed_pairs": pairs, "contacts": contacts, "contacts_across_blocks": cross,
+            "walls": walls,
             "bytes_per_step": b, "flops_per_step": f, "bytes_per_particle_step": b / n,
             "flops_per_particle_step": f / n, "flops_per_byte": f / b,
-            "bytes_per_contact": BYTES_PER_CONTACT + 2 * BYTES_PER_PAIR,
+            "bytes_per_contact": BYTES_PER_CONTACT + 2 * BYTES_PER_PAIR + BYTES_PER_CROSS_CONTACT * cross / max(contacts, 1),
             "flops_per_contact": FLOPS_PER_CONTACT}
 
 
