@@ -27,15 +27,42 @@ def grid_for(positions: np.ndarray, cell_size: float) -> tuple[np.ndarray, float
     every pair within CELL_REACH cells of each other when cell_size is the cutoff / CELL_REACH."""
     n = len(positions)
     if n == 0:
+        return grid_for_box(np.zeros(3), np.zeros(3), 0, cell_size)
+    return grid_for_box(positions.min(axis=0), positions.max(axis=0), n, cell_size)
+
+
+def grid_for_box(lo: np.ndarray, hi: np.ndarray, n: int, cell_size: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """`grid_for` of n particles whose centres span the box lo ... hi [m]."""
+    if n == 0:
         return np.zeros(3), cell_size, np.ones(3, dtype=np.int64)
-    lo = positions.min(axis=0)
-    hi = positions.max(axis=0)
     size = cell_size
     while True:
         dims = np.maximum(1, np.floor((hi - lo) / size).astype(np.int64) + 1)
         if np.prod(dims) <= MAX_CELLS_PER_PARTICLE * n + 64:
             return lo, size, dims
         size *= 1.26
+
+
+@njit(cache=True)
+def inside_box(x, lo, hi):
+    """(mask [N] of the centres x inside lo ... hi [m], boundary included; lower and upper corner [m]
+    of the box those centres span). One compiled pass for the rebuild, where numpy's reductions over
+    [N, 3] were serial and slow."""
+    n = x.shape[0]
+    inside = np.empty(n, np.bool_)
+    box_lo = np.full(3, np.inf)
+    box_hi = np.full(3, -np.inf)
+    for i in range(n):
+        ok = True
+        for a in range(3):
+            if not (x[i, a] >= lo[a] and x[i, a] <= hi[a]):
+                ok = False
+        inside[i] = ok
+        if ok:
+            for a in range(3):
+                box_lo[a] = min(box_lo[a], x[i, a])
+                box_hi[a] = max(box_hi[a], x[i, a])
+    return inside, box_lo, box_hi
 
 
 @njit(cache=True)

@@ -26,7 +26,7 @@ from dembody.geometry.rotation import quaternions_to_matrices
 from dembody.materials import MaterialTable, effective_mass
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
-from dembody.particles.state import ParticleState
+from dembody.particles.state import ParticleState, permute_rows
 from dembody.physics import contact as laws
 from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, hertz_contact_time,
                                       hertz_impact_overlap, hooke_contact_time, rayleigh_time,
@@ -603,23 +603,27 @@ class Simulation:
             self.skin = self._default_skin()  # fixed by the first particles present
         n = p.count
         x = p.position
-        keep = np.ones(n, dtype=bool)
         lo, hi = self.domain
-        inside = np.all((x >= lo) & (x <= hi), axis=1)
+        inside, box_lo, box_hi = neighbours.inside_box(x, lo, hi)
+        keep = inside.copy()
         if not inside.all():
             self.lost_mass += float(p.mass[~inside].sum())
             self.lost_count += int((~inside).sum())
-            keep &= inside
+        deleted = False
         for region in self.deletion_regions:
             hit = region.region.contains(x) & keep
             if hit.any():
                 region.deleted_mass += float(p.mass[hit].sum())
                 region.deleted_count += int(hit.sum())
                 keep &= ~hit
+                deleted = True
+        n_kept = int(keep.sum())
+        if deleted and n_kept:
+            box_lo, box_hi = x[keep].min(axis=0), x[keep].max(axis=0)
         r_max = float(p.radius.max(initial=0.0))
         skin = self.skin or 0.0
         cutoff = max(2.0 * r_max + skin, 1e-9)
-        origin, cell_size, dims = neighbours.grid_for(x[keep] if n else x, cutoff / neighbours.CELL_REACH)
+        origin, cell_size, dims = neighbours.grid_for_box(box_lo, box_hi, n_kept, cutoff / neighbours.CELL_REACH)
         cells = neighbours.cell_indices(x, origin, cell_size, dims)
         order, cell_start = neighbours.counting_sort(cells, keep, int(np.prod(dims)))
 
@@ -633,8 +637,8 @@ class Simulation:
             old_partner_ids = np.zeros(0, np.int64)
             old_hist = np.zeros((0, laws.HISTORY_SLOTS))
         n_keep = len(order)
-        self._wall_hist[:n_keep] = self._wall_hist[order]
-        self._wall_active[:n_keep] = self._wall_active[order]
+        permute_rows(self._wall_hist, order)
+        permute_rows(self._wall_active, order)
         if self.bodies:
             self._mesh_slots.permute(order)
         p.permute(order, n_keep)

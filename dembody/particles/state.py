@@ -10,6 +10,7 @@ separate clump state (centre of mass, quaternion); the sphere arrays stay as the
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 
 # name -> (trailing shape, dtype); one place that says what a particle carries.
 FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
@@ -24,6 +25,26 @@ FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
     "material": ((), np.int32),              # index into the material table
     "ids": ((), np.int64),                   # persistent id
 }
+
+
+@njit(cache=True, parallel=True)
+def _gather_rows(source, order, out):
+    for r in prange(order.shape[0]):
+        o = order[r]
+        for c in range(source.shape[1]):
+            out[r, c] = source[o, c]
+
+
+def permute_rows(array: np.ndarray, order: np.ndarray) -> None:
+    """array[:len(order)] = array[order] in place, rows of any trailing shape (a compiled parallel
+    gather: numpy's fancy indexing of the particle arrays was a serial part of every rebuild)."""
+    if not array.flags.c_contiguous:   # reshape would copy, and the permutation be lost
+        array[: len(order)] = array[order]
+        return
+    flat = array.reshape(array.shape[0], -1)   # a view
+    out = np.empty((len(order), flat.shape[1]), array.dtype)
+    _gather_rows(flat, np.ascontiguousarray(order, np.int64), out)
+    flat[: len(order)] = out
 
 
 class ParticleState:
@@ -85,7 +106,7 @@ class ParticleState:
         """Reorder the live rows as `order` (row indices, the first `keep` of them are kept)."""
         order = order[:keep]
         for arr in self.arrays.values():
-            arr[:keep] = arr[order]
+            permute_rows(arr, order)
         self.count = keep
 
     def kinetic_energy(self) -> float:

@@ -95,3 +95,41 @@ def test_overfull_region_is_refused_clearly():
     with pytest.raises(ValueError, match="placed only"):
         pack_region(region, np.full(2000, 0.004), seed=1, existing_positions=np.zeros((0, 3)),
                     existing_radii=np.zeros(0))
+
+
+def test_permute_rows_equals_numpy_fancy_indexing():
+    """`permute_rows` (the rebuild's compiled gather) gives array[:k] = array[order] for each dtype and
+    trailing shape the engine permutes, and leaves the rows beyond k alone; a non-contiguous view is
+    permuted too."""
+    from dembody.particles.state import permute_rows
+    rng = np.random.default_rng(3)
+    order = rng.permutation(50)[:40]
+    for shape, dtype in (((50, 3), np.float64), ((50,), np.int32), ((50,), np.int64), ((50, 4, 6), np.float64),
+                         ((50, 4), np.uint8), ((50, 0, 6), np.float64)):
+        a = (rng.normal(size=shape) * 100).astype(dtype)
+        want = a.copy()
+        want[:40] = a[order]
+        permute_rows(a, order)
+        assert np.array_equal(a, want), (shape, dtype)
+    base = rng.normal(size=(50, 6))
+    view, want = base[:, ::2], base[:, ::2].copy()
+    want[:40] = want[order]
+    permute_rows(view, order)
+    assert np.array_equal(base[:, ::2], want)
+
+
+def test_inside_box_matches_numpy():
+    """`neighbours.inside_box` (the rebuild's domain test and grid box in one pass) equals numpy's
+    mask and min/max, with points on the boundary (kept), outside and NaN (dropped)."""
+    rng = np.random.default_rng(4)
+    x = rng.uniform(-1.2, 1.2, size=(500, 3))
+    x[0] = [1.0, -1.0, 0.3]        # on the boundary
+    x[1, 2] = np.nan
+    lo, hi = np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])
+    inside, box_lo, box_hi = neighbours.inside_box(x, lo, hi)
+    want = np.all((x >= lo) & (x <= hi), axis=1)
+    assert np.array_equal(inside, want) and inside[0] and not inside[1]
+    assert np.array_equal(box_lo, x[want].min(axis=0)) and np.array_equal(box_hi, x[want].max(axis=0))
+    origin, cell, dims = neighbours.grid_for_box(box_lo, box_hi, int(want.sum()), 0.1)
+    o2, c2, d2 = neighbours.grid_for(x[want], 0.1)
+    assert np.array_equal(origin, o2) and cell == c2 and np.array_equal(dims, d2)
