@@ -28,6 +28,8 @@ except ImportError:  # pragma: no cover - the code before it
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ["settling_bed", "hopper_discharge", "rotating_drum", "pendulum_impact"]
+# The pendulum strikes at 0.59 s: 13,000 steps of 5e-5 s carry it through the contact.
+CASE_STEPS = {"pendulum_impact": 13000}
 
 
 def fingerprint(sim) -> tuple[str, str]:
@@ -58,14 +60,14 @@ def run_case(name: str, steps: int) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=600)
+    parser.add_argument("--steps", type=int, default=None, help="steps per case (default 600, 13,000 for the pendulum)")
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--cases", nargs="+", default=CASES)
     args = parser.parse_args()
     for threads in args.threads:
         numba.set_num_threads(threads)
         for name in args.cases:
-            print(run_case(name, args.steps), flush=True)
+            print(run_case(name, args.steps or CASE_STEPS.get(name, 600)), flush=True)
 
 
 if __name__ == "__main__":
