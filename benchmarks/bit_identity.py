@@ -28,6 +28,10 @@ except ImportError:  # pragma: no cover - the code before it
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ["settling_bed", "hopper_discharge", "rotating_drum", "pendulum_impact"]
+# The time step the fingerprints were first taken with; the example cases have since lowered theirs
+# (no time-step warning at their own settings), and the fingerprint keeps the old step so that
+# fingerprints from before and after that change stay comparable.
+FINGERPRINT_STEP = 5.0e-5
 
 
 def fingerprint(sim) -> tuple[str, str]:
@@ -45,6 +49,7 @@ def fingerprint(sim) -> tuple[str, str]:
 
 def run_case(name: str, steps: int) -> str:
     case = load_case(ROOT / "cases" / f"{name}.yaml")
+    case = case.model_copy(update={"time": case.time.model_copy(update={"step": FINGERPRINT_STEP})})
     sim = build_simulation(case)
     coupled = build_coupled(case, sim)
     runner = coupled if coupled is not None else sim

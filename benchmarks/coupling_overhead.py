@@ -1,6 +1,6 @@
 """Coupling overhead of the machine side: microseconds per coupling step for the built-in pendulum,
 the co-simulation FMU and the model-exchange FMU, each exchanging loads and body states every step
-(apply_loads -> step -> body_states), as the DEM coupling loop will (DESIGN.md, "The coupled step").
+(apply_loads -> step -> body_states), as the DEM coupling loop will (docs/theory.md, section Coupling).
 
 For reference it also times FMPy's high-level API (setReal / doStep / getReal per step) and a bare
 ctypes loop on the same co-simulation FMU, i.e. the floor of any Python driver.

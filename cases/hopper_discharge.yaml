@@ -1,5 +1,7 @@
 # A flat-bottomed PVC hopper with a 20 mm slot: filled, settled behind a shutter that slides away at
 # t = 0.3 s, then discharging into a deletion region that counts the mass leaving.
+# dt = 2.5e-5 s, below the stable step of a sticking contact's tangential mode for the 3 mm grains on
+# steel (2.53e-5 s, `dembody check`); the dissertation's 5e-5 s is above it.
 name: hopper_discharge
 description: 3,000 PVC spheres of 3-5 mm discharge through a 20 mm x 30 mm slot
 domain: {min: [-0.06, -0.005, 0.0], max: [0.16, 0.035, 0.26]}
@@ -29,5 +31,5 @@ walls:
 deletion:
   - name: outlet
     region: {type: box, min: [-0.06, -0.005, 0.0], max: [0.16, 0.035, 0.02]}
-time: {step: 5.0e-5, end: 1.0}
+time: {step: 2.5e-5, end: 1.0}
 output: {interval: 0.02, vtk: true, checkpoint_interval: 0.25}

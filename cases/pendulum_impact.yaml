@@ -1,9 +1,11 @@
-# Pendulum impact (section 4.4.2 of the dissertation, REFERENCE.md section 4): a 1 m MBS pendulum
+# Pendulum impact (section 4.4.2 of the dissertation, docs/reference_dissertation.md section 4): a 1 m MBS pendulum
 # released from horizontal carries a DEM steel sphere (r = 0.125 m, 64.22 kg) into a resting sphere
 # of equal mass; no damping, no friction. m g L = 630.1 J passes to the struck sphere (4.43 m/s).
 # The struck sphere sits 22.5 mm closer than touching at the bottom (half the Hertz maximum overlap),
 # so that the contact is centred on the lowest point. `dembody verify pendulum-impact` runs the same
 # with the FMU machines and checks the numbers.
+# dt = 5e-5 s is the dissertation's choice (section 4.4.2); for 0.25 m spheres with a 1e7 Pa modulus it
+# is far below every time-step estimate (`dembody check`: about 800 steps per contact).
 name: pendulum_impact
 domain: {min: [-3.0, -3.0, -1.0], max: [3.0, 3.0, 1.0]}
 gravity: [0.0, 0.0, 0.0]          # the pendulum's gravity is in the machine; the struck sphere floats

@@ -1,5 +1,7 @@
 # A rotating drum (triangle mesh with four lifters) at 20 rpm tumbling 2,500 PVC spheres.
 # The drum torque about its axis is written to bodies.csv (column ty: the axis is y).
+# dt = 3.125e-5 s (640 steps per output frame), below the stable step of a sticking contact's
+# tangential mode for the 4 mm grains (3.9e-5 s, `dembody check`); the dissertation's 5e-5 s is above it.
 name: rotating_drum
 description: drum 200 mm x 60 mm, 4 lifters of 15 mm, 20 rpm, 2,500 PVC spheres of 4-6 mm
 domain: {min: [-0.12, -0.04, -0.12], max: [0.12, 0.04, 0.12]}
@@ -24,5 +26,5 @@ particles:
     region: {type: box, min: [-0.06, -0.028, -0.06], max: [0.06, 0.028, 0.06]}
     count: 2500
     seed: 5
-time: {step: 5.0e-5, end: 2.0}
+time: {step: 3.125e-5, end: 2.0}
 output: {interval: 0.02, vtk: true, checkpoint_interval: 0.5}

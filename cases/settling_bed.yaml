@@ -1,5 +1,8 @@
-# A bed of PVC granulate (REFERENCE.md section 5) poured into a steel box and settled.
-# Hertz-Mindlin with EPSD2 rolling resistance at the dissertation's dt = 5e-5 s.
+# A bed of PVC granulate (docs/reference_dissertation.md section 5) poured into a steel box and settled.
+# Hertz-Mindlin with EPSD2 rolling resistance. The dissertation's dt = 5e-5 s is 63 % of the Rayleigh
+# time of the 2.5 mm grains and above the stable step of a sticking contact's tangential mode
+# (2.1e-5 s, `dembody check`; docs/theory.md, time-step estimates): a settled bed boils at 5e-5 s,
+# so this case runs at 2e-5 s.
 name: settling_bed
 description: 4,000 PVC spheres of 2.5-6 mm poured into a 70 mm steel box and settled for 0.4 s
 domain: {min: [0.0, 0.0, 0.0], max: [0.07, 0.07, 0.25]}
@@ -16,5 +19,5 @@ particles:
     seed: 1
 walls:
   - {type: box, name: bin, material: steel, min: [0.0, 0.0, 0.0], max: [0.07, 0.07, 0.25], open_top: true}
-time: {step: 5.0e-5, end: 0.4}
+time: {step: 2.0e-5, end: 0.4}
 output: {interval: 0.02, vtk: true, checkpoint_interval: 0.1}

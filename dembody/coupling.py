@@ -1,5 +1,5 @@
 """The coupling loop: a machine model and the DEM engine in one program, exchanging body states and
-contact loads every coupling interval (REFERENCE.md section 1; DESIGN.md, the coupled step).
+contact loads every coupling interval (docs/reference_dissertation.md section 1; docs/theory.md, section Coupling).
 
 Per DEM step from t to t + dt (coupling interval = `every` DEM steps, 1 by default):
 1. particles: half kick with the loads at t, drift;

@@ -1,9 +1,9 @@
-"""Materials, pair mixing (REFERENCE.md section 2, Eq. 114-120) and presets.
+"""Materials, pair mixing (docs/reference_dissertation.md section 2, Eq. 114-120) and presets.
 
 A `Material` holds the solid's elastic data; a contact between two materials uses the pair values
 from `mix_pair`. Friction, rolling friction, restitution and cohesion are pair properties: by default
 the smaller of the two materials' values (the weaker surface limits the contact), unless the case or
-a preset gives the pair explicitly (PVC on steel: friction 0.377, REFERENCE.md section 5).
+a preset gives the pair explicitly (PVC on steel: friction 0.377, docs/reference_dissertation.md section 5).
 """
 
 from __future__ import annotations
@@ -139,7 +139,7 @@ def mix_pair(a: Material, b: Material, override: PairOverride | None = None) -> 
     )
 
 
-# Presets. PVC granulate: REFERENCE.md section 5 (Tables 4-2, 4-4, 5-4). The dissertation's modulus
+# Presets. PVC granulate: docs/reference_dissertation.md section 5 (Tables 4-2, 4-4, 5-4). The dissertation's modulus
 # 1e7 Pa is read as Young's modulus: at shear modulus 1e7 Pa its dt = 5e-5 s is about 63 % of the
 # Rayleigh time and a settled bed became unstable when the project was prepared.
 PVC = Material(name="pvc", density=1350.0, poisson_ratio=0.30, youngs_modulus=1.0e7, restitution=0.20,

@@ -17,7 +17,7 @@ DT_HALVINGS = 2
 
 @dataclass(frozen=True)
 class BulkParameters:
-    """DEM parameters of the PVC granulate being calibrated (REFERENCE.md section 5).
+    """DEM parameters of the PVC granulate being calibrated (docs/reference_dissertation.md section 5).
 
     friction: particle-particle sliding friction; rolling_friction: particle-particle (and wall) rolling
     friction (EPSD2); youngs_modulus [Pa]; restitution; wall_friction: PVC-steel sliding friction;

@@ -1,4 +1,4 @@
-"""Virtual cylinder-lift test (angle of repose, REFERENCE.md section 5, Table 4-3).
+"""Virtual cylinder-lift test (angle of repose, docs/reference_dissertation.md section 5, Table 4-3).
 
 A steel cylinder standing on a steel floor is filled with PVC spheres (random packing, then settled),
 lifted at `lift_speed` (8 mm/s in the experiment) until all bulk has run out of its lower end, and the

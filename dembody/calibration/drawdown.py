@@ -1,4 +1,4 @@
-"""Virtual draw-down test (REFERENCE.md section 5, Table 4-3): two stacked boxes, an orifice with a
+"""Virtual draw-down test (docs/reference_dissertation.md section 5, Table 4-3): two stacked boxes, an orifice with a
 shutter between them; the upper box is weighed while it drains.
 
 The dissertation does not give the rig's dimensions, so this geometry is our choice

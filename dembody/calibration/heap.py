@@ -2,7 +2,7 @@
 
 Method (docs/calibration.md, "Heap angle"):
 1. The heap axis is the cylinder axis (x0, y0); particle azimuths are split into `directions` equal
-   sectors (32 by default, as in the dissertation's measurement, REFERENCE.md section 5) centred on
+   sectors (32 by default, as in the dissertation's measurement, docs/reference_dissertation.md section 5) centred on
    the directions theta_k = 2 pi k / directions.
 2. In each sector the surface height h(r) is the top of the highest particle (z + radius) in radial
    bins of width `bin_width` (default one mean particle diameter).

@@ -1,6 +1,6 @@
 """Calibration report: contour maps of the measured angles over particle friction x rolling friction
 (Fig. 4-16), the target bands from the experiments, their intersection and the chosen pair
-(Table 4-3, REFERENCE.md section 5).
+(Table 4-3, docs/reference_dissertation.md section 5).
 
 Targets (experiment +- scatter of the dissertation): cylinder-lift angle 31.19 +- 2 deg; draw-down
 shear angle 36.3 +- 1.5 deg and lower-box angle 32.8 +- 1.5 deg. A grid point is in the intersection

@@ -1,4 +1,4 @@
-"""Parameter sweeps of the calibration tests on Dask (REFERENCE.md section 5, Fig. 4-16).
+"""Parameter sweeps of the calibration tests on Dask (docs/reference_dissertation.md section 5, Fig. 4-16).
 
 A sweep is a grid of (particle friction, rolling friction) points, each one independent run of a
 study ('aor' cylinder lift, 'drawdown', or 'synthetic', a cheap closed-form stand-in for tests). The

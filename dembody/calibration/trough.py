@@ -1,4 +1,4 @@
-"""Virtual rotating trough with a fixed blade (REFERENCE.md section 5, Fig. 4-18).
+"""Virtual rotating trough with a fixed blade (docs/reference_dissertation.md section 5, Fig. 4-18).
 
 An annular steel trough of outer diameter 1000 mm (channel width `width`, inner radius
 0.5 m - width) turns about the vertical axis and carries the bulk on a circle against a fixed steel

@@ -1,6 +1,6 @@
 """Bucket-belt model (Fig. 5-3/5-4): all buckets at once, one pitching DOF each, vectorised numpy.
 
-Model (REFERENCE.md section 7). Belt point k moves on the trajectory (see
+Model (docs/reference_dissertation.md section 7). Belt point k moves on the trajectory (see
 `dembody.elevator.trajectory`) at s_k(t) = s0 + k * pitch + v t (mod belt length); its motion is
 prescribed. Bucket k hangs on it by a revolute joint (axis y) with a torsion spring-damper on the
 relative angle theta_k = beta_k - phi(s_k), beta_k the bucket's absolute angle and phi the belt
@@ -35,7 +35,7 @@ k_M = m_B r_B (g + v^2 kappa_max) (<= 0.1 rad per sub-step), and less than half 
 segment (at most one crossing per sub-step). The natural frequency omega_n sets the output
 sampling of `revolution_kinematics` (T_d / 60 or log-spaced from 1 / (20 |lambda_max|)).
 
-Bucket mass and inertia default: the dissertation does not give m_B (REFERENCE.md section 7). The
+Bucket mass and inertia default: the dissertation does not give m_B (docs/reference_dissertation.md section 7). The
 default is the sheet of the parametric 125 x 106 - C bucket (`dembody.geometry.bucket`, docs/bucket.md,
 1 mm steel): m_B = `ElevatorDescription().bucket_mass` = 0.361 kg and its own inertia about the
 centre of mass, about the pitching axis, I = 7.56e-4 kg m^2 (scaled with m_B when m_B is given), so

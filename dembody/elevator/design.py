@@ -1,6 +1,6 @@
 """Elevator design numbers by the standard hand methods (VDI 2324, Beumer-Wehmeier, Dilefeld).
 
-Equation numbers are those of the dissertation (seed/000_dc6a111c26a869a0.txt, section 2.2.3):
+Equation numbers are those of the dissertation (section 2.2.3; summary in docs/reference_dissertation.md section 9):
 Eq. 8-9 pole height and Froude number with the discharge classes of Table 2-2, Eq. 10 mass flow,
 Eq. 11-22 strand resistances and the maximum belt force, Eq. 25-27 impact loss and scooping work,
 Eq. 28 scooping resistance with W_SS(v) and K(t_F), Eq. 29 relative bucket sequence time,

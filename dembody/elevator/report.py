@@ -29,7 +29,7 @@ def _table(quantities: list["Quantity"], with_note: bool = True) -> list[str]:
 def render_text(r: "DesignResult") -> str:
     """Report as plain text: inputs, common results, and one column per scooping variant."""
     out = ["dembody elevator design - standard hand methods (VDI 2324, Beumer-Wehmeier, Dilefeld)",
-           "Equation numbers: dissertation section 2.2.3 (seed/000_dc6a111c26a869a0.txt). SI units.",
+           "Equation numbers: dissertation section 2.2.3 (docs/reference_dissertation.md section 9). SI units.",
            ""]
     if r.title:
         out[1:1] = [f"Case: {r.title}"]

@@ -1,4 +1,4 @@
-"""The belt trajectory: a closed, piecewise planar curve in the x-z plane (REFERENCE.md section 7).
+"""The belt trajectory: a closed, piecewise planar curve in the x-z plane (docs/reference_dissertation.md section 7).
 
 Frame: x horizontal, z up, y = z x x points *into* the x-z picture (x right, z up). The elevator
 axis is z; the tail (boot) drum centre is at (0, 0), the head drum centre at (0, H).

@@ -22,7 +22,7 @@ at z = -mount_height, the rim at z = h - mount_height.
 
 Default: the 125 x 106 - C centrifugal bucket of the test elevator, b = 0.125 m, e1 = 0.106 m,
 with the unknown dimensions chosen so that the water-fill volume is about 0.9 dm^3 (what the
-dissertation's fill grades imply, REFERENCE.md section 7); see docs/bucket.md for each choice.
+dissertation's fill grades imply, docs/reference_dissertation.md section 7); see docs/bucket.md for each choice.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ once with the loads held constant; fixed-step methods split `dt` into equal sub-
 their `step`, adaptive methods control their own step inside the interval and carry the last good
 step size to the next interval.
 
-Methods (REFERENCE.md section 3, thesis section 3.1):
+Methods (docs/reference_dissertation.md section 3, thesis section 3.1):
 - `euler`: explicit Euler, Eq. 80, y1 = y0 + h f(t0, y0);
 - `heun`: Heun / explicit trapezoid, Eq. 81;
 - `rk4`: classical 4th-order Runge-Kutta;

@@ -1,6 +1,6 @@
 """`MachineMotorRotor`: Kloss induction motor -> belt ratio -> rotor with bearing friction.
 
-The drive of the simplified test rig (thesis section 4.4.3, REFERENCE.md section 6): an inverter-fed
+The drive of the simplified test rig (thesis section 4.4.3, docs/reference_dissertation.md section 6): an inverter-fed
 induction motor (Eq. 131-133, Table 4-6) drives the rotor (the cross with the bucket) through a belt
 with speed ratio i = w_motor / w_rotor. Minimal coordinate: the rotor angle theta about the axis a.
 

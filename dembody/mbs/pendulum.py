@@ -1,7 +1,7 @@
 """`MachinePendulum`: a point mass on a massless rod, free revolute joint at a fixed pivot.
 
 Plane pendulum of thesis section 3.1.4 and the pendulum-impact verification (section 4.4.2,
-REFERENCE.md section 4): pivot p, rotation axis a (unit), "down" direction d (unit, normal to a; the
+docs/reference_dissertation.md section 4): pivot p, rotation axis a (unit), "down" direction d (unit, normal to a; the
 direction of gravity), side direction s = a x d. With the angle phi from the downward vertical
 (positive about a) the bob, which is the body's reference point, is at
 

@@ -3,12 +3,12 @@
 The DEM engine stays free of FMI and joints. Each coupling step it (1) reads the body states for the
 new time and moves the meshes, (2) sums the particle loads on each body about the body's reference
 point and (3) hands them back with `apply_loads`, after which the machine advances with `step`
-(see docs/machine_models.md and REFERENCE.md section 1).
+(see docs/machine_models.md and docs/reference_dissertation.md section 1).
 
 Conventions (all SI, float64, world frame):
 - a body's *reference point* is the point whose position and velocity `BodyState` gives and about
   which the torque in `BodyLoad` is taken; the engine and the machine must use the same point
-  (REFERENCE.md section 1, Fig. 4-9);
+  (docs/reference_dissertation.md section 1, Fig. 4-9);
 - quaternions are (w, x, y, z), unit length, rotating body-frame vectors into the world frame;
 - loads are held constant over `step(t, dt)` (zero-order hold).
 """

@@ -1,4 +1,4 @@
-"""Contact laws (REFERENCE.md section 2, Eq. 109-126), written once for particle-particle and
+"""Contact laws (docs/reference_dissertation.md section 2, Eq. 109-126), written once for particle-particle and
 particle-wall contacts.
 
 `contact_response` is a Numba function of one contact: the caller gives the unit normal n (pointing

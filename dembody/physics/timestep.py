@@ -1,4 +1,4 @@
-"""Time-step estimates (REFERENCE.md section 2, Eq. 106-108): Rayleigh time, contact durations and the
+"""Time-step estimates (docs/reference_dissertation.md section 2, Eq. 106-108): Rayleigh time, contact durations and the
 critical step of a sticking contact's tangential mode (docs/calibration.md)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The drive of the simplified test rig (thesis section 4.4.3.4, REFERENCE.md section 6).
+"""The drive of the simplified test rig (thesis section 4.4.3.4, docs/reference_dissertation.md section 6).
 
 Inverter -> induction motor (Kloss, Table 4-6) -> belt (ratio i = w_motor / w_cross, 1:4.8 by default,
 1:4.48 the Simulink figure's alternative) -> cross with the bucket, bearing and belt friction at the

@@ -1,4 +1,4 @@
-"""Geometry of the simplified test rig (thesis section 4.4.3.2, REFERENCE.md section 6).
+"""Geometry of the simplified test rig (thesis section 4.4.3.2, docs/reference_dissertation.md section 6).
 
 World frame [m]: the bin's inner floor is z = 0, its inner walls x = +-bin_width/2 and
 y = +-bin_depth/2; the cross turns about the +y axis through (0, 0, axis_height). Body frame of the

@@ -39,7 +39,7 @@ class ScoopSettings:
     dt [s]; overfill [-]: the bed is generated this much above the fill height before the cut;
     settle_time [s] before and after the cut; revolutions of the cross after the drive starts;
     record_every [steps] for the time series; seed of the packing; youngs_modulus [Pa] of PVC
-    (REFERENCE.md section 5: 1e7 Pa read as Young's modulus).
+    (docs/reference_dissertation.md section 5: 1e7 Pa read as Young's modulus).
     """
 
     particle_scale: float = 4.0

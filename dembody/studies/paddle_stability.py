@@ -1,6 +1,6 @@
 """Stability at the dissertation's step: a paddle driven fast through a settled PVC bed.
 
-REFERENCE.md section 5: with the 1e7 Pa read as *shear* modulus, dt = 5e-5 s is about 63 % of the
+docs/reference_dissertation.md section 5: with the 1e7 Pa read as *shear* modulus, dt = 5e-5 s is about 63 % of the
 Rayleigh time of a 4 mm sphere and LIGGGHTS 3.8 blew up when a paddle moved fast through the bed;
 read as *Young's* modulus it is 39 %. This study runs both readings and reports what our engine does.
 """

@@ -1,4 +1,4 @@
-"""Verification of the coupling by the pendulum impact (REFERENCE.md section 4, section 4.4.2 of the
+"""Verification of the coupling by the pendulum impact (docs/reference_dissertation.md section 4, section 4.4.2 of the
 text): an MBS pendulum (L = 1 m, from horizontal) carries a DEM steel sphere (r = 0.125 m,
 64.23 kg); at the bottom it hits a resting sphere of equal mass; no damping, no friction. All of the
 pendulum's energy m g L = 630.1 J (Eq. 130) must pass through the DEM contact to the struck sphere,
