@@ -52,8 +52,8 @@ _KNOWN_UNITS = ("kg/m^3", "kg m^2", "m/s^2", "m/s", "rad/s", "1/min", "J/m^3", "
 # "ModelClass.field": (unit, description). Unit "" = not a number (text, flag, choice, section).
 FIELD_NOTES: dict[str, tuple[str, str]] = {
     # case
-    "Case.name": ("", "Name of the case, used in output file names and reports."),
-    "Case.description": ("", "Free text shown in the run summary."),
+    "Case.name": ("", "Name of the case, shown in the messages and in run.json."),
+    "Case.description": ("", "Free text describing the case (kept in the run's case.yaml)."),
     "Case.domain": ("", "Simulation box; particles leaving it are removed and counted as lost."),
     "Case.gravity": ("m/s^2", "Gravitational acceleration vector."),
     "Case.materials": ("", "Materials by name; every `material:` key elsewhere names one of them."),
@@ -70,7 +70,7 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "Case.time": ("", "Time step and end time."),
     "Case.output": ("", "What is written and how often."),
     "Case.neighbour": ("", "Neighbour-list settings."),
-    "Case.threads": (NO_UNIT, "Numba threads (default: all cores, or the `--threads` option)."),
+    "Case.threads": (NO_UNIT, "Worker threads (`--threads` overrides it; default: all cores)."),
     "DomainSpec.min": ("m", "Lower corner."),
     "DomainSpec.max": ("m", "Upper corner; must exceed `min` in every coordinate."),
     # materials
@@ -138,7 +138,8 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "RateInsertionSpec.velocity": ("m/s", "Initial velocity of the inserted particles."),
     "RateInsertionSpec.start": ("s", "Time of the first insertion."),
     "RateInsertionSpec.end": ("s", "Time after which nothing is inserted."),
-    "RateInsertionSpec.interval": ("s", "Time between insertion events (default: chosen from the region size)."),
+    "RateInsertionSpec.interval": ("s", "Time between insertion batches (default: the time the grains need to cross the region at "
+                                         "their velocity; 10 ms at rest)."),
     "RateInsertionSpec.seed": (NO_UNIT, "Random seed."),
     # walls
     "MotionSpec.velocity": ("m/s", "Translation velocity of the wall."),
@@ -281,7 +282,7 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "MotorRotorSpec.rotor_inertia": ("kg m^2", "Inertia of the driven rotor."),
     "MotorRotorSpec.viscous_friction": ("N m s/rad", "Viscous bearing friction."),
     "MotorRotorSpec.coulomb_friction": ("N m", "Coulomb bearing friction torque."),
-    "MotorRotorSpec.friction_speed": ("rad/s", "Speed over which the Coulomb friction is smoothed."),
+    "MotorRotorSpec.friction_speed": ("rad/s", "Speed scale w_eps of the smoothed Coulomb friction, T_c tanh(w / w_eps)."),
     "MotorRotorSpec.theta0": ("rad", "Initial rotor angle."),
     "MotorRotorSpec.omega0": ("rad/s", "Initial rotor angular velocity."),
     "MotorRotorSpec.center": ("m", "Point on the rotor axis."),
@@ -298,7 +299,7 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "FmuMachineSpec.parameters": ("", "FMU parameters set before initialisation (name -> value, FMU units)."),
     "FmuMachineSpec.variables": ("", "Which FMU variables take the loads and give the body states."),
     "FmuMachineSpec.integrator": ("", "Integrator for model exchange (not allowed with co-simulation)."),
-    "FmuMachineSpec.tolerance": (NO_UNIT, "Relative tolerance handed to the FMU."),
+    "FmuMachineSpec.tolerance": (NO_UNIT, "Tolerance passed to fmi2SetupExperiment."),
     "FmuMachineSpec.logging_on": ("", "Let the FMU log."),
     "FmuMachineSpec.instance_name": ("", "Instance name handed to the FMU."),
     "FmuVariableMap.bodies": ("", "Machine body name -> its inputs and outputs."),

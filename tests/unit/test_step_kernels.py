@@ -75,7 +75,7 @@ def test_drum_case_same_result_for_one_and_two_threads(tmp_path, monkeypatch):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 sim = build_simulation(load_case(case_file))
-            sim.step(2000)   # 0.1 s: the grains land on the drum and it turns
+            sim.step(int(round(0.1 / sim.dt)))   # 0.1 s: the grains land on the drum and it turns
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
         runs.append(sim)
