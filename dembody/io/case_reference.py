@@ -611,6 +611,27 @@ def _doc(model: type[BaseModel]) -> str:
     return " ".join(doc.split())
 
 
+def unused_notes(root: type[BaseModel] | None = None) -> list[str]:
+    """Keys of `FIELD_NOTES` that no field reachable from `root` uses (a renamed or removed field)."""
+    if root is None:
+        from dembody.io.case import Case as root
+    used: set[str] = set()
+    seen: set[type] = set()
+    todo = [root]
+    while todo:
+        model = todo.pop()
+        if model in seen:
+            continue
+        seen.add(model)
+        for name, info in model.model_fields.items():
+            for cls in model.__mro__:
+                if f"{cls.__name__}.{name}" in FIELD_NOTES:
+                    used.add(f"{cls.__name__}.{name}")
+                    break
+            todo.extend(kid for _, kid in _children(info.annotation, ""))
+    return sorted(set(FIELD_NOTES) - used)
+
+
 def key_paths(root: type[BaseModel] | None = None) -> list[str]:
     """Every key path of the case file, in reference order."""
     return [e.path for s in walk(root) for e in s.entries]

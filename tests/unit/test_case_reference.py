@@ -81,10 +81,19 @@ def test_walk_sees_variants_lists_and_mappings():
         assert expected in paths, expected
 
 
-def test_every_number_has_a_unit():
-    unknown = [e.path for s in case_reference.walk() for e in s.entries if e.unit == case_reference.UNKNOWN_UNIT]
+def test_every_key_has_a_unit_and_a_description():
+    entries = [e for s in case_reference.walk() for e in s.entries]
+    unknown = [e.path for e in entries if e.unit == case_reference.UNKNOWN_UNIT]
     assert not unknown, (f"numeric keys without a unit: {unknown}; add them to FIELD_NOTES in "
                          "dembody/io/case_reference.py")
+    undescribed = [e.path for e in entries if not e.description]
+    assert not undescribed, (f"keys without a description: {undescribed}; add them to FIELD_NOTES in "
+                             "dembody/io/case_reference.py")
+
+
+def test_unit_table_names_only_fields_of_the_schema():
+    stale = case_reference.unused_notes()
+    assert not stale, f"FIELD_NOTES entries for fields the schema no longer has (renamed?): {stale}"
 
 
 def test_constraints_and_defaults_are_rendered():
