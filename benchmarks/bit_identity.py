@@ -30,6 +30,10 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = ["settling_bed", "hopper_discharge", "rotating_drum", "pendulum_impact"]
 # The pendulum strikes at 0.59 s: 13,000 steps of 5e-5 s carry it through the contact.
 CASE_STEPS = {"pendulum_impact": 13000}
+# The time step the fingerprints were first taken with; the example cases have since lowered theirs
+# (no time-step warning at their own settings), and the fingerprint keeps the old step so that
+# fingerprints from before and after that change stay comparable.
+FINGERPRINT_STEP = 5.0e-5
 
 
 def fingerprint(sim) -> tuple[str, str]:
@@ -47,6 +51,7 @@ def fingerprint(sim) -> tuple[str, str]:
 
 def run_case(name: str, steps: int) -> str:
     case = load_case(ROOT / "cases" / f"{name}.yaml")
+    case = case.model_copy(update={"time": case.time.model_copy(update={"step": FINGERPRINT_STEP})})
     sim = build_simulation(case)
     coupled = build_coupled(case, sim)
     runner = coupled if coupled is not None else sim
