@@ -17,4 +17,4 @@ if "NUMBA_THREADING_LAYER" not in _os.environ:
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
     _numba.config.THREADING_LAYER = "default"
 
-__version__ = "0.1.0"
+from dembody._version import __version__  # noqa: E402  (after the threading layer is set)

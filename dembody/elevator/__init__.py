@@ -9,8 +9,9 @@ Design by VDI 2324 / Beumer-Wehmeier / Dilefeld (dissertation section 2.2.3, Eq.
 
 from dembody.elevator.buckets import check_bucket_tables, lookup_bucket
 from dembody.elevator.description import BucketSpec, ElevatorDescription
-from dembody.elevator.design import DesignResult, design_elevator
+from dembody.elevator.design import design_elevator
 from dembody.elevator.design_inputs import BeltTraction, ChainTraction, DesignInputs
+from dembody.elevator.result import DesignResult
 from dembody.elevator.simulated import SimulatedScoopingWork, load_simulated_wss
 
 __all__ = ["BeltTraction", "BucketSpec", "ChainTraction", "DesignInputs", "DesignResult",

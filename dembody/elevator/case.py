@@ -9,7 +9,8 @@
         wss_curve: wss.csv    # paths relative to the case file
     simulated_wss: sim.json   # optional: a scooping study's result (see simulated.py)
 
-Errors name the field (with its section), the value given and what is allowed.
+Errors name the field (with its section), the value given and what is allowed (one `CaseError` and
+one formatter for all input files: `dembody.io.schema`).
 """
 
 from __future__ import annotations
@@ -17,34 +18,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
 from pydantic import ValidationError
 
 from dembody.elevator.description import ElevatorDescription
 from dembody.elevator.design_inputs import DesignInputs
 from dembody.elevator.simulated import SimulatedScoopingWork, load_simulated_wss
+from dembody.io.schema import CaseError, format_validation_error, read_document
 
 _SECTIONS = {"elevator", "design", "simulated_wss", "title"}
-
-
-class CaseError(ValueError):
-    """A case file that cannot be used; the message says what and where."""
-
-
-def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
-    """One line per problem: 'section.field = value: what is allowed'."""
-    lines = []
-    for e in exc.errors(include_url=False):
-        loc = ".".join(str(x) for x in (prefix, *e["loc"]) if x != "")
-        msg = e["msg"]
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
-        given = e.get("input")
-        if e["type"] in ("value_error", "assertion_error") or isinstance(given, dict):
-            lines.append(f"{loc or prefix or 'input'}: {msg}")
-        else:
-            lines.append(f"{loc} = {given!r}: {msg}")
-    return "\n".join(lines)
 
 
 @dataclass
@@ -90,12 +71,9 @@ def parse_case(data: dict, base_dir: Path | str = ".") -> DesignCase:
 
 
 def load_case(path: str | Path) -> DesignCase:
-    """Read a YAML case file."""
+    """Read an elevator design case file (YAML, or TOML for .toml); paths in it are relative to it."""
     p = Path(path)
-    if not p.is_file():
-        raise CaseError(f"case file {str(p)!r} does not exist")
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise CaseError(f"case file {str(p)!r} is not valid YAML: {exc}") from None
-    return parse_case(data, base_dir=p.parent)
+    return parse_case(read_document(p, "case file"), base_dir=p.parent)
+
+
+__all__ = ["CaseError", "DesignCase", "load_case", "parse_case"]

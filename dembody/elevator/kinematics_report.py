@@ -100,7 +100,7 @@ class KinematicsSummary:
 def _discharge(params: BucketBeltParams, fr2: float) -> tuple[float | None, str | None]:
     try:
         from dembody.elevator.description import ElevatorDescription
-        from dembody.elevator.design import discharge_from_froude, tip_radius_ratio
+        from dembody.elevator.equations import discharge_from_froude, tip_radius_ratio
         ratio = tip_radius_ratio(params.pitch_radius_m, ElevatorDescription().bucket.projection_m)
         return ratio, str(discharge_from_froude(fr2, ratio))
     except Exception:  # pragma: no cover - design helpers missing

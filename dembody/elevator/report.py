@@ -1,12 +1,11 @@
-"""Text table and one-page figure of a `DesignResult`."""
+"""Text table and one-page figure of a `DesignResult` (it knows the result types only, not the
+design calculation)."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # pragma: no cover
-    from dembody.elevator.design import DesignResult, Quantity
+from dembody.elevator.result import DesignResult, Quantity
 
 _COLS = (("quantity", 44), ("symbol", 18), ("value", 12), ("unit", 8), ("equation", 14))
 
@@ -16,7 +15,7 @@ def _row(cells: list[str], widths: list[int]) -> str:
                      for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
 
 
-def _table(quantities: list["Quantity"], with_note: bool = True) -> list[str]:
+def _table(quantities: list[Quantity], with_note: bool = True) -> list[str]:
     widths = [w for _, w in _COLS]
     head = [n for n, _ in _COLS] + (["note"] if with_note else [])
     lines = [_row(head, widths + [0]), "-" * (sum(widths) + 2 * len(widths) + (20 if with_note else 0))]
@@ -26,7 +25,7 @@ def _table(quantities: list["Quantity"], with_note: bool = True) -> list[str]:
     return lines
 
 
-def render_text(r: "DesignResult") -> str:
+def render_text(r: DesignResult) -> str:
     """Report as plain text: inputs, common results, and one column per scooping variant."""
     out = ["dembody elevator design - standard hand methods (VDI 2324, Beumer-Wehmeier, Dilefeld)",
            "Equation numbers: dissertation section 2.2.3 (seed/000_dc6a111c26a869a0.txt). SI units.",
@@ -39,7 +38,7 @@ def render_text(r: "DesignResult") -> str:
     out += _table(r.results)
     out += ["", f"SCOOPING RESISTANCE, BELT FORCES, DRIVE POWER  (design basis: {r.primary.label})"]
     keys: list[str] = []
-    meta: dict[str, "Quantity"] = {}
+    meta: dict[str, Quantity] = {}
     for v in r.variants:
         for q in v.quantities:
             if q.key not in meta:
@@ -68,7 +67,7 @@ def render_text(r: "DesignResult") -> str:
     return "\n".join(out) + "\n"
 
 
-def render_figure(r: "DesignResult", path: Path) -> Path:
+def render_figure(r: DesignResult, path: Path) -> Path:
     """One page: strand tensions over the height, power split per variant, key numbers."""
     import matplotlib
     matplotlib.use("Agg")

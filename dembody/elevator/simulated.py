@@ -27,6 +27,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from dembody.io.schema import CaseError, format_validation_error
+
 FORMAT_ID = "dembody.scooping-wss/1"
 
 
@@ -51,19 +53,18 @@ class SimulatedScoopingWork(BaseModel):
 
 
 def load_simulated_wss(path: str | Path) -> SimulatedScoopingWork:
-    """Read and validate a simulated-W_SS result file; errors name the file and the field."""
+    """Read and validate a simulated-W_SS result file; errors (`CaseError`) name the file and the field."""
     p = Path(path)
     if not p.is_file():
-        raise ValueError(f"simulated W_SS file {str(p)!r} does not exist")
+        raise CaseError(f"simulated W_SS file {str(p)!r} does not exist")
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
-        raise ValueError(f"simulated W_SS file {str(p)!r} is not valid JSON: {exc}") from None
+        raise CaseError(f"simulated W_SS file {str(p)!r} is not valid JSON: {exc}") from None
     try:
         out = SimulatedScoopingWork.model_validate(data)
     except ValidationError as exc:
-        from dembody.elevator.case import format_validation_error
-        raise ValueError(f"simulated W_SS file {str(p)!r}:\n{format_validation_error(exc)}") from None
+        raise CaseError(f"simulated W_SS file {str(p)!r}:\n{format_validation_error(exc)}") from None
     if not out.source:
         out = out.model_copy(update={"source": p.name})
     return out

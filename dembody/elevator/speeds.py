@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 
 from dembody.elevator.buckets import _half_unit, printed_test_elevator_tables
 from dembody.elevator.description import ElevatorDescription
-from dembody.elevator.design import discharge_from_froude, froude_squared, tip_radius_ratio
+from dembody.elevator.equations import discharge_from_froude, froude_squared, tip_radius_ratio
 
 G_TABLE = 9.81
 _OMEGA_191 = 2.0 * math.pi * 191.0 / 60.0

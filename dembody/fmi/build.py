@@ -87,7 +87,7 @@ def model_header(spec: FmuModelSpec, guid: str) -> str:
 
 def model_description(spec: FmuModelSpec, guid: str) -> str:
     """FMI 2.0 modelDescription.xml for a model spec (ME and CS interfaces)."""
-    from dembody import __version__
+    from dembody._version import __version__
 
     ident = spec.identifier
     idx = {v.name: i + 1 for i, v in enumerate(spec.variables)}  # 1-based ScalarVariable index

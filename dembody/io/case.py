@@ -1,38 +1,25 @@
-"""Case files (YAML or TOML) validated by a schema, and the builder that turns a case into a
-`Simulation`. An error names the field, the value and what is allowed."""
+"""Case files (YAML or TOML) validated by a schema (`Case`); `dembody.io.build` turns a case into a
+`Simulation`. An error names the field, the value and what is allowed (`dembody.io.schema`)."""
 
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
-import numpy as np
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid, MotionSuperposition, RigidBody
-from dembody.engine.simulation import ContactSettings, DeletionRegion, Simulation
+from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
 from dembody.geometry import mesh as meshes
 from dembody.geometry.rotation import axis_angle_matrix, matrix_to_quaternion
-from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
-from dembody.materials import FRICTION_MAX, PRESETS, Material, MaterialTable, PairOverride, preset
-from dembody.mbs.spec import MachineSpec
+from dembody.io.machine_spec import MachineSpec
+from dembody.io.schema import CaseError, Strict, format_validation_error, read_document
+from dembody.materials import FRICTION_MAX, PRESETS, Material, preset
 from dembody.particles.distributions import SizeFixed, SizeSieve, SizeUniform
 from dembody.particles.insertion import RateInsertion, RegionBox, RegionCylinder
 
 Vector = tuple[float, float, float]
-
-
-class CaseError(ValueError):
-    """A case file that cannot be used; the message says which field and why."""
-
-
-class Strict(BaseModel):
-    """Base of all case sections: unknown fields are errors."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 # ---------------------------------------------------------------- materials
@@ -590,21 +577,6 @@ class Case(Strict):
         return self
 
 
-def _format_validation_error(err: ValidationError, source: str) -> str:
-    lines = [f"{source}: invalid case"]
-    for e in err.errors():
-        loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
-        value = e.get("input")
-        shown = repr(value)
-        if len(shown) > 80:
-            shown = shown[:77] + "..."
-        msg = e["msg"]
-        if e["type"] == "extra_forbidden":
-            msg = "unknown field"
-        lines.append(f"  field '{loc}' = {shown}: {msg}")
-    return "\n".join(lines)
-
-
 def parse_case(data: dict, source: str = "case") -> Case:
     """Validate a case given as a dict; raises CaseError naming field, value and what is allowed."""
     if not isinstance(data, dict):
@@ -612,7 +584,7 @@ def parse_case(data: dict, source: str = "case") -> Case:
     try:
         case = Case.model_validate(data)
     except ValidationError as err:
-        raise CaseError(_format_validation_error(err, source)) from None
+        raise CaseError(f"{source}: invalid case\n" + format_validation_error(err, indent="  ")) from None
     try:
         for name, spec in case.materials.items():
             spec.build(name)
@@ -635,89 +607,22 @@ def _resolve_mesh_paths(data, base: Path) -> None:
 
 
 def load_case(path: str | Path) -> Case:
-    """Read and validate a YAML (.yaml/.yml) or TOML (.toml) case file."""
+    """Read and validate a YAML (.yaml/.yml) or TOML (.toml) case file; STL and FMU paths in it are
+    taken relative to the file."""
     path = Path(path)
-    if not path.is_file():
-        raise CaseError(f"case file {str(path)!r} does not exist")
-    text = path.read_text(encoding="utf-8")
-    try:
-        data = tomllib.loads(text) if path.suffix == ".toml" else yaml.safe_load(text)
-    except (yaml.YAMLError, tomllib.TOMLDecodeError) as err:
-        raise CaseError(f"{path}: not valid {'TOML' if path.suffix == '.toml' else 'YAML'}: {err}") from None
+    data = read_document(path, "case file")
     _resolve_mesh_paths(data, path.parent)
     return parse_case(data, str(path))
 
 
-def _build_body(k: int, spec: BodySpec) -> RigidBody:
-    try:
-        return spec.build()
-    except ValueError as err:
-        raise CaseError(f"bodies.{k} ('{spec.name}'): {err}") from None
+def __getattr__(name: str):
+    # build_simulation and build_coupled moved to dembody.io.build (which imports this module); they
+    # stay reachable here, loaded on first use, for callers of the old path.
+    if name in ("build_simulation", "build_coupled"):
+        from dembody.io import build
+
+        return getattr(build, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def build_coupled(case: Case, sim: Simulation):
-    """The `CoupledSimulation` of a case with a machine (FMU paths already absolute), or None."""
-    if case.machine is None:
-        return None
-    from dembody.coupling import CoupledSimulation
-    from dembody.mbs.spec import build_machine
-
-    try:
-        machine = build_machine(case.machine)
-    except (ValueError, OSError, RuntimeError) as err:  # FmuError is a RuntimeError
-        raise CaseError(f"machine: {err}") from None
-    try:
-        return CoupledSimulation(sim, machine, case.coupling.bodies, every=case.coupling.every,
-                                 extrapolate=case.coupling.extrapolate_loads)
-    except (ValueError, KeyError) as err:
-        machine.terminate()
-        raise CaseError(f"coupling: {err}") from None
-
-
-def build_simulation(case: Case, insert: bool = True) -> Simulation:
-    """A ready-to-run `Simulation` of `case`: particles inserted and the time step checked (with
-    `insert` False the particles come later, from a checkpoint)."""
-    table = MaterialTable()
-    for name, spec in case.materials.items():
-        table.add(spec.build(name), spec.preset)
-    for inter in case.interactions:
-        table.overrides[frozenset(inter.materials)] = PairOverride(
-            restitution=inter.restitution, friction=inter.friction, rolling_friction=inter.rolling_friction,
-            cohesion_energy_density=inter.cohesion_energy_density)
-    c = case.contact
-    try:
-        contact = ContactSettings(normal=c.normal, rolling=c.rolling, limit_normal_force=c.limit_normal_force,
-                                  friction_convention=c.friction_convention, epsd_damping_ratio=c.epsd_damping_ratio,
-                                  hooke_normal_stiffness=c.hooke_normal_stiffness,
-                                  hooke_tangential_stiffness=c.hooke_tangential_stiffness)
-        sim = Simulation(table, contact, dt=case.time.step, gravity=case.gravity,
-                         domain=(case.domain.min, case.domain.max), walls=[w.build() for w in case.walls],
-                         skin=case.neighbour.skin,
-                         deletion_regions=[DeletionRegion(d.region.build(), d.name) for d in case.deletion],
-                         max_impact_speed=case.time.max_impact_speed,
-                         allow_unsafe_time_step=case.time.allow_unsafe_step,
-                         bodies=[_build_body(k, b) for k, b in enumerate(case.bodies)],
-                         insertions=[i.build() for i in case.insertions])
-        for body_spec in case.bodies:
-            if body_spec.spheres and insert:
-                body = sim.body(body_spec.name)
-                first = sim.particles.count
-                points = [body.position + body.rotation @ np.asarray(s.offset) for s in body_spec.spheres]
-                sim.insert_spheres(points, [s.diameter for s in body_spec.spheres], body_spec.material)
-                sim.attach_particles(sim.particles.ids[first:], body_spec.name)
-        for sp in case.spheres if insert else []:
-            sim.insert_spheres([sp.position], [sp.diameter], sp.material, velocity=[sp.velocity])
-        for k, ins in enumerate(case.particles if insert else []):
-            try:
-                sim.insert_packed(ins.region.build(), ins.size.build(), ins.material, seed=ins.seed, count=ins.count,
-                                  mass=ins.mass, fill_height=ins.fill_height, velocity=ins.velocity,
-                                  packing_fraction=ins.packing_fraction)
-            except ValueError as err:
-                raise CaseError(f"particles.{k}: {err}") from None
-    except CaseError:
-        raise
-    except ValueError as err:
-        raise CaseError(str(err)) from None
-    if insert:
-        sim.check_time_step()
-    return sim
+__all__ = ["Case", "CaseError", "Strict", "load_case", "parse_case"]

@@ -24,9 +24,10 @@ from pathlib import Path
 import numba
 import yaml
 
-from dembody import __version__
+from dembody._version import __version__
 from dembody.engine.simulation import Simulation
-from dembody.io.case import Case, build_coupled, build_simulation
+from dembody.io.build import build_coupled, build_simulation
+from dembody.io.case import Case
 from dembody.io.plots import plot_timeseries
 from dembody.io.files import OutputError, atomic_write_text, check_writable_folder, ensure_writable_folder
 from dembody.io.output import (BODY_COLUMNS, TimeSeries, body_rows, latest_checkpoint, read_checkpoint,

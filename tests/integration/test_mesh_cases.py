@@ -8,7 +8,8 @@ from typer.testing import CliRunner
 
 from dembody.cli import app
 from dembody.geometry.mesh import MeshError, box, load_stl, plate
-from dembody.io.case import CaseError, build_simulation, load_case, parse_case
+from dembody.io.build import build_simulation
+from dembody.io.case import CaseError, load_case, parse_case
 
 CASES = __import__("pathlib").Path(__file__).resolve().parents[2] / "cases"
 

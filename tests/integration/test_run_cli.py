@@ -172,7 +172,8 @@ end = 0.01
 
 def test_friction_convention_reaches_the_engine(tmp_path):
     """contact.friction_convention in a case file sets the engine's convention; a bad one is named."""
-    from dembody.io.case import build_simulation, parse_case
+    from dembody.io.build import build_simulation
+    from dembody.io.case import parse_case
 
     case = parse_case({**SMALL_CASE, "contact": {"rolling": "epsd2", "friction_convention": "liggghts"}})
     sim = build_simulation(case, insert=False)

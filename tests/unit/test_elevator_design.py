@@ -10,6 +10,7 @@ import math
 import pytest
 
 from dembody.elevator import design as D
+from dembody.elevator import equations as E
 from dembody.elevator.buckets import printed_test_elevator_tables
 from dembody.elevator.description import ElevatorDescription
 from dembody.elevator.design_inputs import BeltTraction, ChainTraction, DesignInputs
@@ -29,7 +30,7 @@ def test_mass_flow_eq10_reproduces_table_5_2_at_4_22():
     * 675) = 0.79365) gives m_dot = 4.22/0.138 * 0.3 = 9.1739 kg/s; printed 9.15 kg/s ("about 0.3 kg
     per bucket"), tolerance 0.5 %."""
     eta = 0.3 / (V_B * RHO_PVC)
-    m_dot = D.nominal_mass_flow(4.22, L_T, V_B, RHO_PVC, eta)
+    m_dot = E.nominal_mass_flow(4.22, L_T, V_B, RHO_PVC, eta)
     assert m_dot == pytest.approx(4.22 / 0.138 * 0.3, rel=1e-12)
     assert m_dot == pytest.approx(9.1739, abs=1e-4)
     assert m_dot == pytest.approx(9.15, rel=5e-3)
@@ -42,60 +43,60 @@ def test_mass_flow_eq10_all_rows_of_table_5_2():
     rows = printed_test_elevator_tables()["table_5_2"]["rows"]
     assert len(rows) == 4
     for _, m_print, v, _, _ in rows:
-        assert D.nominal_mass_flow(float(v), L_T, V_B, RHO_PVC, eta) == pytest.approx(
+        assert E.nominal_mass_flow(float(v), L_T, V_B, RHO_PVC, eta) == pytest.approx(
             float(m_print), rel=5e-3)
 
 
 def test_fill_mass_eq16():
     """Eq. 16: m0 = V_B rho eta_F = 0.56e-3 * 675 * 0.79 = 0.298620 kg."""
-    assert D.bucket_fill_mass(V_B, RHO_PVC, 0.79) == pytest.approx(0.29862, rel=1e-9)
+    assert E.bucket_fill_mass(V_B, RHO_PVC, 0.79) == pytest.approx(0.29862, rel=1e-9)
 
 
 # --- Eq. 8-9, Table 2-2: pole height, Froude number, discharge class --------------------------
 
 def test_froude_eq9_test_elevator_4_22():
     """Eq. 9: Fr^2 = v^2/(g r_T) = 4.22^2 / (9.81 * 0.205) = 17.8084 / 2.01105 = 8.8553."""
-    assert D.froude_squared(4.22, R_T, G) == pytest.approx(8.8553, rel=1e-4)
+    assert E.froude_squared(4.22, R_T, G) == pytest.approx(8.8553, rel=1e-4)
 
 
 def test_pole_height_eq8_and_both_forms_of_eq9_agree():
     """Eq. 8-9: omega = 4.22/0.205 = 20.585 rad/s, h_p = g/omega^2 = 0.023150 m, and
     Fr^2 = omega^2 r_T / g = r_T / h_p equals v^2/(g r_T)."""
-    w = D.drum_angular_velocity(4.22, R_T)
-    h_p = D.pole_height(w, G)
+    w = E.drum_angular_velocity(4.22, R_T)
+    h_p = E.pole_height(w, G)
     assert w == pytest.approx(20.5854, rel=1e-4)
     assert h_p == pytest.approx(0.023150, rel=1e-4)
-    assert R_T / h_p == pytest.approx(D.froude_squared(4.22, R_T, G), rel=1e-12)
+    assert R_T / h_p == pytest.approx(E.froude_squared(4.22, R_T, G), rel=1e-12)
 
 
 def test_discharge_class_table_5_1_all_rows():
     """Table 2-2 applied to Table 5-1: with r_T = 0.205 m and r_T/r_a = 0.205/0.311 = 0.659 the
     printed class (gravity/mixed/centrifugal) of all 8 speed series is reproduced."""
-    ratio = D.tip_radius_ratio(R_T, 0.106)
+    ratio = E.tip_radius_ratio(R_T, 0.106)
     rows = printed_test_elevator_tables()["table_5_1"]["rows"]
     assert len(rows) == 8
     for _, _, v, _, cls in rows:
-        assert D.discharge_from_froude(D.froude_squared(float(v), R_T, G), ratio) == cls
+        assert E.discharge_from_froude(E.froude_squared(float(v), R_T, G), ratio) == cls
 
 
 def test_discharge_pole_height_column_agrees_with_froude_column():
     """Table 2-2: the pole-height column (h_p vs r_a and r_i = r_T) and the Froude column
     (Fr^2 vs r_T/r_a and 1) give the same class over a sweep of speeds 0.1 ... 6 m/s."""
     e1 = 0.106
-    ratio, r_a = D.tip_radius_ratio(R_T, e1), R_T + e1
+    ratio, r_a = E.tip_radius_ratio(R_T, e1), R_T + e1
     for i in range(1, 120):
         v = 0.05 * i
-        h_p = D.pole_height(D.drum_angular_velocity(v, R_T), G)
-        assert D.discharge_from_pole_height(h_p, r_a, R_T) == D.discharge_from_froude(
-            D.froude_squared(v, R_T, G), ratio)
+        h_p = E.pole_height(E.drum_angular_velocity(v, R_T), G)
+        assert E.discharge_from_pole_height(h_p, r_a, R_T) == E.discharge_from_froude(
+            E.froude_squared(v, R_T, G), ratio)
 
 
 def test_discharge_class_boundaries():
     """Table 2-2 limits: Fr^2 < r_T/r_a gravity, r_T/r_a <= Fr^2 <= 1 mixed, Fr^2 > 1 centrifugal."""
-    assert D.discharge_from_froude(0.5, 0.6) == "gravity"
-    assert D.discharge_from_froude(0.6, 0.6) == "mixed"
-    assert D.discharge_from_froude(1.0, 0.6) == "mixed"
-    assert D.discharge_from_froude(1.0001, 0.6) == "centrifugal"
+    assert E.discharge_from_froude(0.5, 0.6) == "gravity"
+    assert E.discharge_from_froude(0.6, 0.6) == "mixed"
+    assert E.discharge_from_froude(1.0, 0.6) == "mixed"
+    assert E.discharge_from_froude(1.0001, 0.6) == "centrifugal"
 
 
 # --- Eq. 29, 32, 33 -----------------------------------------------------------------------------
@@ -103,13 +104,13 @@ def test_discharge_class_boundaries():
 def test_dilefeld_ratios_eq32_eq33_test_elevator():
     """Eq. 32-33 for the test elevator: r_T/r_a = 0.205/(0.205 + 0.106) = 0.659164,
     theta = 0.138/0.205 = 0.673171 rad."""
-    assert D.tip_radius_ratio(R_T, 0.106) == pytest.approx(0.659164, rel=1e-6)
-    assert D.pitch_angle(L_T, R_T) == pytest.approx(0.673171, rel=1e-6)
+    assert E.tip_radius_ratio(R_T, 0.106) == pytest.approx(0.659164, rel=1e-6)
+    assert E.pitch_angle(L_T, R_T) == pytest.approx(0.673171, rel=1e-6)
 
 
 def test_relative_bucket_sequence_time_eq29():
     """Eq. 29: t_F = e0 l_T / (e1 v) = 0.224 * 0.138 / (0.106 * 4.22) = 0.030912/0.44732 = 0.069105 s."""
-    assert D.relative_bucket_sequence_time(0.224, L_T, 0.106, 4.22) == pytest.approx(0.069105, rel=1e-5)
+    assert E.relative_bucket_sequence_time(0.224, L_T, 0.106, 4.22) == pytest.approx(0.069105, rel=1e-5)
 
 
 # --- Eq. 11-22: strand resistances and belt force (g = 10, round numbers) -----------------------
@@ -117,67 +118,67 @@ def test_relative_bucket_sequence_time_eq29():
 def test_lifting_resistances_eq16_to_18():
     """Eq. 16-18 with h = 10 m, l_T = 0.5 m, m0 = 2 kg, m_B = 1 kg, m'_Z = 2 kg/m, g = 10:
     F_F = 2*10*10/0.5 = 400 N, F_T = 1*10*10/0.5 = 200 N, F_Z = 2*10*10 = 200 N."""
-    assert D.lifting_resistance_bulk(2.0, 0.5, 10.0, 10.0) == pytest.approx(400.0)
-    assert D.lifting_resistance_buckets(1.0, 0.5, 10.0, 10.0) == pytest.approx(200.0)
-    assert D.lifting_resistance_traction(2.0, 10.0, 10.0) == pytest.approx(200.0)
+    assert E.lifting_resistance_bulk(2.0, 0.5, 10.0, 10.0) == pytest.approx(400.0)
+    assert E.lifting_resistance_buckets(1.0, 0.5, 10.0, 10.0) == pytest.approx(200.0)
+    assert E.lifting_resistance_traction(2.0, 10.0, 10.0) == pytest.approx(200.0)
 
 
 def test_strand_resistances_eq12_13_and_circumferential_force_eq30():
     """Eq. 12, 13, 30: F_T = F_Z = 200, F_F = 400, F_Sp = 1000, F_WS = 100 N:
     F_W(Leer) = -(200 + 200 + 1000 - 50) = -1350 N, F_W(Last) = 400+200+200+1000+50 = 1850 N;
     their sum 500 N = F_F + F_WS = F_U of Eq. 30 (no chain/deflection losses)."""
-    leer = D.return_strand_resistance(200.0, 200.0, 1000.0, 100.0)
-    last = D.loaded_strand_resistance(400.0, 200.0, 200.0, 1000.0, 100.0)
+    leer = E.return_strand_resistance(200.0, 200.0, 1000.0, 100.0)
+    last = E.loaded_strand_resistance(400.0, 200.0, 200.0, 1000.0, 100.0)
     assert leer == pytest.approx(-1350.0)
     assert last == pytest.approx(1850.0)
-    assert leer + last == pytest.approx(D.circumferential_force(400.0, 0.0, 0.0, 100.0))
-    assert D.circumferential_force(400.0, 0.0, 0.0, 100.0) == pytest.approx(500.0)
+    assert leer + last == pytest.approx(E.circumferential_force(400.0, 0.0, 0.0, 100.0))
+    assert E.circumferential_force(400.0, 0.0, 0.0, 100.0) == pytest.approx(500.0)
 
 
 def test_gradient_resistances_eq14_15_and_max_belt_force_eq11():
     """Eq. 14, 15, 11: F_WSt(Leer) = -(200+200) = -400 N, F_WSt(Last) = 400+200+200 = 800 N;
     F1max = 800 + 100 + 32 + 73 + 1000 + 5 = 2010 N."""
-    assert D.gradient_resistance_return(200.0, 200.0) == pytest.approx(-400.0)
-    assert D.gradient_resistance_loaded(400.0, 200.0, 200.0) == pytest.approx(800.0)
-    assert D.max_belt_force(800.0, 100.0, 32.0, 73.0, 1000.0, 5.0) == pytest.approx(2010.0)
+    assert E.gradient_resistance_return(200.0, 200.0) == pytest.approx(-400.0)
+    assert E.gradient_resistance_loaded(400.0, 200.0, 200.0) == pytest.approx(800.0)
+    assert E.max_belt_force(800.0, 100.0, 32.0, 73.0, 1000.0, 5.0) == pytest.approx(2010.0)
 
 
 def test_chain_resistance_eq19():
     """Eq. 19: f = 0.01, h = 10, q_F = 40, q_Z = 20, q_T = 20 N/m, F_Sp = 1000 N:
     0.01 * (10 * (40 + 40 + 40) + 2000) = 0.01 * 3200 = 32 N."""
-    assert D.chain_resistance(0.01, 10.0, 40.0, 20.0, 20.0, 1000.0) == pytest.approx(32.0)
+    assert E.chain_resistance(0.01, 10.0, 40.0, 20.0, 20.0, 1000.0) == pytest.approx(32.0)
 
 
 def test_belt_bending_eq21_and_deflection_eq20():
     """Eq. 21: B = 0.5 m, xi = 1.2e4 N/m, F = 1600 N, s_G = 0.01 m, d_T = 0.5 m:
     F_Bi = 0.12 * 0.5 * (12000 + 3200) * 0.02 = 18.24 N; Eq. 20: F_WU = 4 * 18.24 = 72.96 N (textile);
     steel cord xi = 2e4: F_Bi = 0.06 * 23200 * 0.02 = 27.84 N, F_WU = 3 * 27.84 = 83.52 N."""
-    f_bi = D.bending_resistance(0.5, 1.2e4, 1600.0, 0.01, 0.5)
+    f_bi = E.bending_resistance(0.5, 1.2e4, 1600.0, 0.01, 0.5)
     assert f_bi == pytest.approx(18.24)
-    assert D.deflection_resistance(f_bi, "textile") == pytest.approx(72.96)
-    f_sc = D.bending_resistance(0.5, 2.0e4, 1600.0, 0.01, 0.5)
+    assert E.deflection_resistance(f_bi, "textile") == pytest.approx(72.96)
+    f_sc = E.bending_resistance(0.5, 2.0e4, 1600.0, 0.01, 0.5)
     assert f_sc == pytest.approx(27.84)
-    assert D.deflection_resistance(f_sc, "steel_cord") == pytest.approx(83.52)
+    assert E.deflection_resistance(f_sc, "steel_cord") == pytest.approx(83.52)
 
 
 def test_guide_friction_eq22():
     """Eq. 22: mu = 0.3, delta = 60 deg, L = 10 m, q_F + q_T + q_Z = 100 N/m:
     F_R = 0.3 * 0.5 * 10 * 100 = 150 N; vertical (delta = 90 deg): 0 N."""
-    assert D.guide_friction(0.3, math.radians(60.0), 10.0, 40.0, 40.0, 20.0) == pytest.approx(150.0)
-    assert D.guide_friction(0.3, math.radians(90.0), 10.0, 40.0, 40.0, 20.0) == pytest.approx(0.0, abs=1e-12)
+    assert E.guide_friction(0.3, math.radians(60.0), 10.0, 40.0, 40.0, 20.0) == pytest.approx(150.0)
+    assert E.guide_friction(0.3, math.radians(90.0), 10.0, 40.0, 40.0, 20.0) == pytest.approx(0.0, abs=1e-12)
 
 
 # --- Eq. 25-28, 34: scooping ------------------------------------------------------------------
 
 def test_impact_loss_eq25():
     """Eq. 25: m1 = 1 kg, m2 = 3 kg, v = 2 m/s: 0.5 * 1 * 3 * 4 / 4 = 1.5 J."""
-    assert D.impact_loss(1.0, 3.0, 2.0) == pytest.approx(1.5)
+    assert E.impact_loss(1.0, 3.0, 2.0) == pytest.approx(1.5)
 
 
 def test_scooping_work_eq26_terms():
     """Eq. 26 as printed: friction 5 J + 0.5 (1 + 3) 2^2 = 8 J + 2 * 0.5 * 10 = 10 J
     + 1 * 0.2 * 10 = 2 J + impact 1.5 J = 26.5 J (g = 10)."""
-    t = D.scooping_work_eq26(5.0, 1.0, 3.0, 2.0, 2.0, 0.5, 1.0, 0.2, g=10.0)
+    t = E.scooping_work_eq26(5.0, 1.0, 3.0, 2.0, 2.0, 0.5, 1.0, 0.2, g=10.0)
     assert t["acceleration"] == pytest.approx(8.0)
     assert t["lift_conveyed"] == pytest.approx(10.0)
     assert t["lift_displaced"] == pytest.approx(2.0)
@@ -187,30 +188,30 @@ def test_scooping_work_eq26_terms():
 
 def test_scooping_work_eq27_triangle():
     """Eq. 27: W_S = 0.5 * F_Smax * s' = 0.5 * 20 N * 0.5 m = 5 J, and back: F_Smax = 2 * 5 / 0.5 = 20 N."""
-    assert D.scooping_work_eq27(20.0, 0.5) == pytest.approx(5.0)
-    assert D.peak_scooping_force_eq27(5.0, 0.5) == pytest.approx(20.0)
+    assert E.scooping_work_eq27(20.0, 0.5) == pytest.approx(5.0)
+    assert E.peak_scooping_force_eq27(5.0, 0.5) == pytest.approx(20.0)
 
 
 def test_scooping_resistance_eq28_and_eq34():
     """Eq. 28: K = 0.8, W_SS = 50 J/kg, q_F = m0/l_T = 2/0.5 = 4 kg/m: F_WS = 160 N.
     Eq. 34: W_SS V_B eta_F rho / l_T = 50 * 0.004 * 0.5 * 1000 / 0.5 = 200 N (= Eq. 28 with K = 1)."""
-    assert D.scooping_resistance_eq28(0.8, 50.0, 2.0, 0.5) == pytest.approx(160.0)
-    assert D.scooping_resistance_eq34(50.0, 0.004, 0.5, 1000.0, 0.5) == pytest.approx(200.0)
-    assert D.scooping_resistance_eq28(1.0, 50.0, 2.0, 0.5) == pytest.approx(200.0)
+    assert E.scooping_resistance_eq28(0.8, 50.0, 2.0, 0.5) == pytest.approx(160.0)
+    assert E.scooping_resistance_eq34(50.0, 0.004, 0.5, 1000.0, 0.5) == pytest.approx(200.0)
+    assert E.scooping_resistance_eq28(1.0, 50.0, 2.0, 0.5) == pytest.approx(200.0)
 
 
 def test_eq34_scooping_power_equals_wss_times_mass_flow():
     """Eq. 10 and 34: F_WS v = W_SS m_dot (the specific work per kg times the kg per second), for
     the test elevator with W_SS = 63.16 J/kg (Table 5-3): 63.16 * 9.1317 = 576.76 W."""
-    f_ws = D.scooping_resistance_eq34(63.16, V_B, 0.79, RHO_PVC, L_T)
-    m_dot = D.nominal_mass_flow(4.22, L_T, V_B, RHO_PVC, 0.79)
+    f_ws = E.scooping_resistance_eq34(63.16, V_B, 0.79, RHO_PVC, L_T)
+    m_dot = E.nominal_mass_flow(4.22, L_T, V_B, RHO_PVC, 0.79)
     assert f_ws * 4.22 == pytest.approx(63.16 * m_dot, rel=1e-12)
     assert f_ws * 4.22 == pytest.approx(576.76, rel=1e-4)
 
 
 def test_drive_power_eq31():
     """Eq. 31: P = F_U v / eta = 500 N * 2 m/s / 0.8 = 1250 W."""
-    assert D.drive_power(500.0, 2.0, 0.8) == pytest.approx(1250.0)
+    assert E.drive_power(500.0, 2.0, 0.8) == pytest.approx(1250.0)
 
 
 # --- design_elevator end to end (hand-computed, g = 10) ------------------------------------------

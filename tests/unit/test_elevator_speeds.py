@@ -75,7 +75,7 @@ def test_table_5_1_froude_from_rpm_reproduced_with_0_2379_m():
 def test_table_5_1_row_VIII_9_70_within_1_percent_with_the_print_radius():
     """Issue 5: 4.22 m/s gives Fr^2 = 9.70 within 1 % -- only with the radius the print implies,
     r = 0.18713 m (Eq. 9 form v^2 / (g r)); with r_T = 0.205 m it is 8.855 (-8.7 %)."""
-    from dembody.elevator.design import froude_squared
+    from dembody.elevator.equations import froude_squared
     from dembody.elevator.speeds import TABLE_5_1_FROUDE_RADIUS_M
 
     assert froude_squared(4.22, TABLE_5_1_FROUDE_RADIUS_M, 9.81) == pytest.approx(9.70, rel=0.01)

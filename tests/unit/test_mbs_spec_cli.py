@@ -1,4 +1,4 @@
-"""Machine sections of a case (dembody.mbs.spec) and the `dembody verify pendulum` command."""
+"""Machine sections of a case (dembody.io.machine_spec) and the `dembody verify pendulum` command."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from typer.testing import CliRunner
 
 from dembody.mbs import MachineMotorRotor, MachinePendulum
 from dembody.mbs.integrators import IntegratorRK45
-from dembody.mbs.spec import MachineSpecError, build_machine, parse_machine
+from dembody.io.build import build_machine
+from dembody.io.machine_spec import MachineSpecError, parse_machine
 from dembody.verify_cli import app as verify_app
 
 
@@ -29,8 +30,8 @@ def test_machine_sections_build_the_models():
 @pytest.mark.parametrize("data, message", [
     ({"type": "pendulm"}, "unknown machine type; allowed: pendulum, motor_rotor, fmu"),
     ({"length": 1.0}, "missing 'type'"),
-    ({"type": "pendulum", "lenght": 1.0}, "field 'machine.lenght' = 1.0: unknown field"),
-    ({"type": "pendulum", "length": -1.0}, "field 'machine.length' = -1.0"),
+    ({"type": "pendulum", "lenght": 1.0}, "machine.lenght = 1.0: unknown field"),
+    ({"type": "pendulum", "length": -1.0}, "machine.length = -1.0"),
     ({"type": "pendulum", "integrator": {"method": "rk4", "rtol": 1e-6}}, "fixed-step: give 'step'"),
     ({"type": "pendulum", "integrator": {"method": "ode45"}}, "machine.integrator.method"),
     ({"type": "fmu", "fmu": "x.fmu", "variables": {"bodies": {"b": {"inputs": {"force_w": "f"}}}}},

@@ -9,7 +9,8 @@ import numpy as np
 
 from dembody.engine import kernels, simulation
 from dembody.engine.balance import spread_stride
-from dembody.io.case import build_simulation, load_case
+from dembody.io.build import build_simulation
+from dembody.io.case import load_case
 from dembody.studies.settled_bed import build_settling_bed
 
 

@@ -1,38 +1,40 @@
-"""Case-file schema of a machine model and the builder that turns it into a `MachineModel`.
+"""Case-file schema of a machine model (built into a `MachineModel` by `dembody.io.build.build_machine`).
 
-A case's `machine:` section (to be embedded by the case schema of `dembody.io.case`) is one of
+A case's `machine:` section (embedded by the case schema of `dembody.io.case`) is one of
 
     type: pendulum      -> MachinePendulum        (PendulumSpec)
     type: motor_rotor   -> MachineMotorRotor      (MotorRotorSpec)
     type: fmu           -> dembody.fmi.MachineFmu (FmuMachineSpec; path relative to the case file)
 
 `parse_machine(data)` validates a dict and raises `MachineSpecError` naming field, value and what is
-allowed; `build_machine(spec, base_dir)` returns the model. Examples in docs/machine_models.md.
+allowed; `dembody.io.build.build_machine(spec, base_dir)` returns the model. Examples in
+docs/machine_models.md. (It lives in io, not in mbs, because it knows every machine kind, FMUs
+included: fmi is a floor above mbs.)
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic import Field, TypeAdapter, ValidationError, model_validator
 
 from dembody.fmi.variable_map import FmuVariableMap
+from dembody.io.schema import CaseError, Strict, format_validation_error
 from dembody.mbs.integrators import ADAPTIVE_METHODS, FIXED_METHODS, make_integrator
 
 Vector = tuple[float, float, float]
 
 
-class MachineSpecError(ValueError):
-    """A machine section that cannot be used; the message names the field and why."""
+MACHINE_TYPES = ("pendulum", "motor_rotor", "fmu")
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class MachineSpecError(CaseError):
+    """A machine section that cannot be used; the message names the field, the value and what is
+    allowed."""
 
 
-class IntegratorSpec(_Strict):
+class IntegratorSpec(Strict):
     """Integrator: method (euler, heun, rk4, implicit_euler, rk23, rk45, bdf); `step` [s] (largest
     sub-step) for fixed-step methods; rtol, atol, max_step [s] for adaptive ones."""
 
@@ -57,7 +59,7 @@ class IntegratorSpec(_Strict):
         return make_integrator(self.method, step=self.step, rtol=self.rtol, atol=self.atol, max_step=self.max_step)
 
 
-class PendulumSpec(_Strict):
+class PendulumSpec(Strict):
     """`MachinePendulum` (units: m, kg, m/s^2, N m s/rad, rad, rad/s, kg m^2)."""
 
     type: Literal["pendulum"]
@@ -75,7 +77,7 @@ class PendulumSpec(_Strict):
     integrator: IntegratorSpec = Field(default_factory=lambda: IntegratorSpec(method="rk4", step=1e-3))
 
 
-class MotorSpec(_Strict):
+class MotorSpec(Strict):
     """`MotorKloss` data (defaults: Table 4-6, Fig. 4-25)."""
 
     rated_power: float = Field(380.0, gt=0, description="W")
@@ -86,7 +88,7 @@ class MotorSpec(_Strict):
     inertia: float = Field(0.00075, gt=0, description="kg m^2")
 
 
-class RampSpec(_Strict):
+class RampSpec(Strict):
     """`FrequencyRamp`: f_start -> f_end [Hz] over ramp_time [s] from t_start [s]."""
 
     f_end: float = Field(50.0, ge=0)
@@ -95,7 +97,7 @@ class RampSpec(_Strict):
     t_start: float = 0.0
 
 
-class MotorRotorSpec(_Strict):
+class MotorRotorSpec(Strict):
     """`MachineMotorRotor` (ratio = w_motor / w_rotor; inertia kg m^2; friction N m s/rad and N m)."""
 
     type: Literal["motor_rotor"]
@@ -120,7 +122,7 @@ class MotorRotorSpec(_Strict):
     integrator: IntegratorSpec = Field(default_factory=lambda: IntegratorSpec(method="rk4", step=1e-4))
 
 
-class FmuMachineSpec(_Strict):
+class FmuMachineSpec(Strict):
     """An FMU machine: the .fmu path (relative to the case file), interface, parameters, the
     variable map, and for model exchange the integrator."""
 
@@ -146,65 +148,18 @@ MachineSpec = Annotated[Union[PendulumSpec, MotorRotorSpec, FmuMachineSpec], Fie
 _ADAPTER = TypeAdapter(MachineSpec)
 
 
-def format_validation_error(err: ValidationError, prefix: str = "machine") -> str:
-    """One line per problem: field path, value, message (unknown fields list the allowed ones)."""
-    lines = []
-    for e in err.errors():
-        parts = list(e["loc"])
-        if parts and not e["type"].startswith("union_tag") and parts[0] in ("pendulum", "motor_rotor", "fmu"):
-            parts = parts[1:]  # the discriminator tag pydantic puts first
-        loc = ".".join(str(p) for p in (prefix, *parts) if p != "")
-        shown = repr(e.get("input"))
-        shown = shown if len(shown) <= 80 else shown[:77] + "..."
-        msg = e["msg"]
-        if e["type"] == "extra_forbidden":
-            msg = "unknown field"
-        elif e["type"] == "union_tag_invalid":
-            msg = "unknown machine type; allowed: pendulum, motor_rotor, fmu"
-        elif e["type"] == "union_tag_not_found":
-            msg = "missing 'type'; allowed: pendulum, motor_rotor, fmu"
-        lines.append(f"field '{loc}' = {shown}: {msg}")
-    return "\n".join(lines)
-
-
 def parse_machine(data: dict, prefix: str = "machine") -> PendulumSpec | MotorRotorSpec | FmuMachineSpec:
     """Validate a machine section; raises `MachineSpecError` naming field, value and what is allowed."""
+    allowed = ", ".join(MACHINE_TYPES)
     if not isinstance(data, dict):
-        raise MachineSpecError(f"{prefix}: must be a mapping with a 'type' (pendulum, motor_rotor, fmu), "
-                               f"got {type(data).__name__}")
+        raise MachineSpecError(f"{prefix}: must be a mapping with a 'type' ({allowed}), got {type(data).__name__}")
+    if "type" not in data:
+        raise MachineSpecError(f"{prefix}: missing 'type'; allowed: {allowed}")
     try:
         return _ADAPTER.validate_python(data)
     except ValidationError as err:
-        raise MachineSpecError(format_validation_error(err, prefix)) from None
+        raise MachineSpecError(format_validation_error(err, prefix, skip_tags=MACHINE_TYPES)) from None
 
 
-def build_machine(spec, base_dir: Path | str = "."):
-    """The machine model of a validated spec; FMU paths are relative to `base_dir`."""
-    from dembody.mbs.motor import FrequencyRamp, MotorKloss
-    from dembody.mbs.motor_rotor import MachineMotorRotor
-    from dembody.mbs.pendulum import MachinePendulum
-
-    if isinstance(spec, dict):
-        spec = parse_machine(spec)
-    if isinstance(spec, PendulumSpec):
-        d = spec.model_dump(exclude={"type", "integrator"})
-        return MachinePendulum(integrator=spec.integrator.build(), **d)
-    if isinstance(spec, MotorRotorSpec):
-        d = spec.model_dump(exclude={"type", "integrator", "motor", "ramp"})
-        return MachineMotorRotor(motor=MotorKloss(**spec.motor.model_dump()), ramp=FrequencyRamp(**spec.ramp.model_dump()),
-                                 integrator=spec.integrator.build(), **d)
-    if isinstance(spec, FmuMachineSpec):
-        from dembody.fmi.machine import MachineFmu
-
-        path = Path(spec.fmu)
-        if not path.is_absolute():
-            path = Path(base_dir) / path
-        integ = spec.integrator.build() if spec.integrator is not None else None
-        return MachineFmu(path, spec.variables, interface=spec.interface, parameters=dict(spec.parameters),
-                          integrator=integ, instance_name=spec.instance_name, tolerance=spec.tolerance,
-                          logging_on=spec.logging_on)
-    raise MachineSpecError(f"not a machine spec: {type(spec).__name__}")
-
-
-__all__ = ["FmuMachineSpec", "IntegratorSpec", "MachineSpec", "MachineSpecError", "MotorRotorSpec", "MotorSpec",
-           "PendulumSpec", "RampSpec", "build_machine", "format_validation_error", "parse_machine"]
+__all__ = ["MACHINE_TYPES", "FmuMachineSpec", "IntegratorSpec", "MachineSpec", "MachineSpecError", "MotorRotorSpec",
+           "MotorSpec", "PendulumSpec", "RampSpec", "parse_machine"]
