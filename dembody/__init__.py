@@ -47,7 +47,9 @@ _HOMES = {
     "run_case": "dembody.io.runner",
 }
 
-__all__ = ["__version__", *sorted(_HOMES)]
+__all__ = ["Case", "CaseError", "ContactSettings", "CoupledSimulation", "Material", "MaterialTable", "RigidBody",
+           "Simulation", "__version__", "build_coupled", "build_machine", "build_simulation", "load_case", "parse_case",
+           "run_case"]
 
 if TYPE_CHECKING:  # for readers and type checkers; at run time the names load on first use
     from dembody.bodies import RigidBody

@@ -24,10 +24,40 @@ from pathlib import Path
 from dembody.elevator.curves import Curve
 from dembody.elevator.description import ElevatorDescription
 from dembody.elevator.design_inputs import DEFLECTION_FACTOR, BeltTraction, ChainTraction, DesignInputs, resolve_curve
-from dembody.elevator.equations import (bucket_fill_mass, nominal_mass_flow, drum_angular_velocity, pole_height, froude_squared, tip_radius_ratio, pitch_angle, discharge_from_froude, discharge_from_pole_height, relative_bucket_sequence_time, weight_per_length_per_bucket, lifting_resistance_bulk, lifting_resistance_buckets, lifting_resistance_traction, chain_resistance, bending_resistance, deflection_resistance, guide_friction, return_strand_resistance, loaded_strand_resistance, gradient_resistance_return, gradient_resistance_loaded, max_belt_force, scooping_resistance_eq28, scooping_resistance_eq34, impact_loss, scooping_work_eq26, peak_scooping_force_eq27, circumferential_force, drive_power)
+from dembody.elevator.equations import (
+    bending_resistance,
+    bucket_fill_mass,
+    chain_resistance,
+    circumferential_force,
+    deflection_resistance,
+    discharge_from_froude,
+    discharge_from_pole_height,
+    drive_power,
+    drum_angular_velocity,
+    froude_squared,
+    gradient_resistance_loaded,
+    gradient_resistance_return,
+    guide_friction,
+    impact_loss,
+    lifting_resistance_buckets,
+    lifting_resistance_bulk,
+    lifting_resistance_traction,
+    loaded_strand_resistance,
+    max_belt_force,
+    nominal_mass_flow,
+    peak_scooping_force_eq27,
+    pitch_angle,
+    pole_height,
+    relative_bucket_sequence_time,
+    return_strand_resistance,
+    scooping_resistance_eq28,
+    scooping_resistance_eq34,
+    scooping_work_eq26,
+    tip_radius_ratio,
+    weight_per_length_per_bucket,
+)
 from dembody.elevator.result import DesignResult, Quantity, ScoopingVariant
 from dembody.elevator.simulated import SimulatedScoopingWork
-
 
 # ---------------------------------------------------------------------------------------------
 # The design calculation

@@ -18,7 +18,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from dembody.elevator.curves import (K_COLUMNS, WSS_COLUMNS, Curve, load_curve_csv, make_curve)
+from dembody.elevator.curves import K_COLUMNS, WSS_COLUMNS, Curve, load_curve_csv, make_curve
 
 # Bending constant xi of Eq. 21 [N/m]
 XI_TEXTILE = 1.2e4

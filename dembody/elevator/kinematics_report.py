@@ -18,8 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from dembody.elevator.bucket_belt import (BucketBeltParams, MachineBucketBelt, RevolutionKinematics,
-                                          bucket_body_mesh, logger_specific_force, revolution_kinematics)
+from dembody.elevator.bucket_belt import (
+    BucketBeltParams,
+    MachineBucketBelt,
+    RevolutionKinematics,
+    bucket_body_mesh,
+    logger_specific_force,
+    revolution_kinematics,
+)
 from dembody.geometry.bucket import BucketGeometry
 
 

@@ -28,11 +28,20 @@ from dembody._version import __version__
 from dembody.engine.simulation import Simulation
 from dembody.io.build import build_coupled, build_simulation
 from dembody.io.case import Case
-from dembody.io.plots import plot_timeseries
 from dembody.io.files import OutputError, atomic_write_text, check_writable_folder, ensure_writable_folder
-from dembody.io.output import (BODY_COLUMNS, TimeSeries, body_rows, latest_checkpoint, read_checkpoint,
-                               read_collection, write_checkpoint, write_collection, write_meshes_vtk,
-                               write_particles_vtk)
+from dembody.io.output import (
+    BODY_COLUMNS,
+    TimeSeries,
+    body_rows,
+    latest_checkpoint,
+    read_checkpoint,
+    read_collection,
+    write_checkpoint,
+    write_collection,
+    write_meshes_vtk,
+    write_particles_vtk,
+)
+from dembody.io.plots import plot_timeseries
 
 
 def case_digest(case: Case) -> str:
@@ -69,7 +78,8 @@ class Progress:
         self.last_line = -1.0
         self._bar = None
         if enabled and sys.stderr.isatty():
-            from rich.progress import BarColumn, Progress as RichProgress, TextColumn, TimeRemainingColumn
+            from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
+            from rich.progress import Progress as RichProgress
 
             self._bar = RichProgress(TextColumn("t = {task.fields[t]:.4f} / {task.total:.4f} s"), BarColumn(),
                                      TextColumn("{task.fields[rate]:.0f} steps/s"), TextColumn("ETA"),

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from dembody.fmi import FmuError, MachineFmu, build_fmus
+from dembody.io.build import build_machine
+from dembody.io.machine_spec import parse_machine
 from dembody.mbs import BodyLoad, FrequencyRamp, MachineMotorRotor, MachinePendulum
 from dembody.mbs.integrators import IntegratorRK4, IntegratorRK45
 from dembody.mbs.protocol import MachineModel
-from dembody.io.build import build_machine
-from dembody.io.machine_spec import parse_machine
 
 PENDULUM_MAP = {"bodies": {"bob": {
     "inputs": {"force_x": "force_x", "force_y": "force_y", "torque_z": "torque_z"},

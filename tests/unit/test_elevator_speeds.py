@@ -56,8 +56,11 @@ def test_table_5_1_froude_from_rpm_reproduced_with_0_2379_m():
     = 0.23788 m (row VIII) in rows II-VIII within the rounding of N (+-0.5 rpm) and Fr^2; with the
     drum radius r_T = 0.205 m the rpm column gives 8.360 at 191 rpm (hand value
     (2 pi 191 / 60)^2 * 0.205 / 9.81 = 8.3600)."""
-    from dembody.elevator.speeds import (TABLE_5_1_FROUDE_RADIUS_M, TABLE_5_1_RPM_FROUDE_RADIUS_M,
-                                         TABLE_5_1_SPEED_RADIUS_M)
+    from dembody.elevator.speeds import (
+        TABLE_5_1_FROUDE_RADIUS_M,
+        TABLE_5_1_RPM_FROUDE_RADIUS_M,
+        TABLE_5_1_SPEED_RADIUS_M,
+    )
 
     assert TABLE_5_1_RPM_FROUDE_RADIUS_M == pytest.approx(0.23788, abs=1e-5)
     assert TABLE_5_1_RPM_FROUDE_RADIUS_M == pytest.approx(TABLE_5_1_SPEED_RADIUS_M ** 2 / TABLE_5_1_FROUDE_RADIUS_M,

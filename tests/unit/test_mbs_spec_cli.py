@@ -8,10 +8,10 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from dembody.mbs import MachineMotorRotor, MachinePendulum
-from dembody.mbs.integrators import IntegratorRK45
 from dembody.io.build import build_machine
 from dembody.io.machine_spec import MachineSpecError, parse_machine
+from dembody.mbs import MachineMotorRotor, MachinePendulum
+from dembody.mbs.integrators import IntegratorRK45
 from dembody.verify_cli import app as verify_app
 
 

@@ -23,6 +23,10 @@ def test_every_public_name_imports(name):
         assert getattr(sys.modules[home], name) is value, f"dembody.{name} is not {home}.{name}"
 
 
+def test_all_lists_version_and_every_home():
+    assert sorted(dembody.__all__) == sorted(["__version__", *dembody._HOMES])
+
+
 def test_star_import_gives_all_names():
     namespace: dict = {}
     exec("from dembody import *", namespace)
