@@ -23,9 +23,10 @@ import textwrap
 import time
 from pathlib import Path
 
-import dembody  # noqa: F401  (selects the OpenMP threading layer before numba starts its pool)
 import numba
 import numpy as np
+
+import dembody  # noqa: F401  (selects the OpenMP threading layer before numba starts its pool)
 
 # ---------------------------------------------------------------------------------------------- machine
 
