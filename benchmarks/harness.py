@@ -23,10 +23,11 @@ import textwrap
 import time
 from pathlib import Path
 
+import dembody  # noqa: F401  (selects the OpenMP threading layer before numba starts its pool)
+
+# isort: split
 import numba
 import numpy as np
-
-import dembody  # noqa: F401  (selects the OpenMP threading layer before numba starts its pool)
 
 # ---------------------------------------------------------------------------------------------- machine
 
