@@ -72,8 +72,9 @@ def format_validation_error(err: ValidationError, prefix: str = "", skip_tags: C
         elif kind in ("union_tag_invalid", "union_tag_not_found"):
             ctx = e.get("ctx", {})
             key = ctx.get("discriminator", "'type'").strip("'")
-            names = [p for p in (prefix, *parts) if isinstance(p, str) and p]
-            what = f"{names[-1]} {key}" if names else key
+            # "machine type", "motion type", "size distribution"; a list item's tag is just its "type"
+            last = ([prefix] if prefix else []) + parts
+            what = f"{last[-1]} {key}" if last and isinstance(last[-1], str) else key
             if kind == "union_tag_invalid":
                 lines.append(f"{indent}{path}.{key} = {ctx.get('tag')!r}: unknown {what}; allowed: "
                              f"{_unquoted(ctx.get('expected_tags', ''))}")
