@@ -18,8 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from dembody.elevator.bucket_belt import (BucketBeltParams, MachineBucketBelt, RevolutionKinematics,
-                                          bucket_body_mesh, logger_specific_force, revolution_kinematics)
+from dembody.elevator.bucket_belt import (
+    BucketBeltParams,
+    MachineBucketBelt,
+    RevolutionKinematics,
+    bucket_body_mesh,
+    logger_specific_force,
+    revolution_kinematics,
+)
 from dembody.geometry.bucket import BucketGeometry
 
 
@@ -100,7 +106,7 @@ class KinematicsSummary:
 def _discharge(params: BucketBeltParams, fr2: float) -> tuple[float | None, str | None]:
     try:
         from dembody.elevator.description import ElevatorDescription
-        from dembody.elevator.design import discharge_from_froude, tip_radius_ratio
+        from dembody.elevator.equations import discharge_from_froude, tip_radius_ratio
         ratio = tip_radius_ratio(params.pitch_radius_m, ElevatorDescription().bucket.projection_m)
         return ratio, str(discharge_from_froude(fr2, ratio))
     except Exception:  # pragma: no cover - design helpers missing

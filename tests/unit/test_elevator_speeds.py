@@ -56,8 +56,11 @@ def test_table_5_1_froude_from_rpm_reproduced_with_0_2379_m():
     = 0.23788 m (row VIII) in rows II-VIII within the rounding of N (+-0.5 rpm) and Fr^2; with the
     drum radius r_T = 0.205 m the rpm column gives 8.360 at 191 rpm (hand value
     (2 pi 191 / 60)^2 * 0.205 / 9.81 = 8.3600)."""
-    from dembody.elevator.speeds import (TABLE_5_1_FROUDE_RADIUS_M, TABLE_5_1_RPM_FROUDE_RADIUS_M,
-                                         TABLE_5_1_SPEED_RADIUS_M)
+    from dembody.elevator.speeds import (
+        TABLE_5_1_FROUDE_RADIUS_M,
+        TABLE_5_1_RPM_FROUDE_RADIUS_M,
+        TABLE_5_1_SPEED_RADIUS_M,
+    )
 
     assert TABLE_5_1_RPM_FROUDE_RADIUS_M == pytest.approx(0.23788, abs=1e-5)
     assert TABLE_5_1_RPM_FROUDE_RADIUS_M == pytest.approx(TABLE_5_1_SPEED_RADIUS_M ** 2 / TABLE_5_1_FROUDE_RADIUS_M,
@@ -75,7 +78,7 @@ def test_table_5_1_froude_from_rpm_reproduced_with_0_2379_m():
 def test_table_5_1_row_VIII_9_70_within_1_percent_with_the_print_radius():
     """Issue 5: 4.22 m/s gives Fr^2 = 9.70 within 1 % -- only with the radius the print implies,
     r = 0.18713 m (Eq. 9 form v^2 / (g r)); with r_T = 0.205 m it is 8.855 (-8.7 %)."""
-    from dembody.elevator.design import froude_squared
+    from dembody.elevator.equations import froude_squared
     from dembody.elevator.speeds import TABLE_5_1_FROUDE_RADIUS_M
 
     assert froude_squared(4.22, TABLE_5_1_FROUDE_RADIUS_M, 9.81) == pytest.approx(9.70, rel=0.01)
