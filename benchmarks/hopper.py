@@ -27,9 +27,9 @@ sys.path.insert(0, str(HERE))
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
+
 import settled_bed as bed  # noqa: E402  (the bed's dt and cache folder)
 from mesh_cases import materials  # noqa: E402  (PVC and steel, as the other mesh cases)
-
 from dembody.bodies import RigidBody  # noqa: E402
 from dembody.engine.simulation import ContactSettings, Simulation  # noqa: E402
 from dembody.engine.walls import WallPlane  # noqa: E402

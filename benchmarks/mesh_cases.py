@@ -40,8 +40,8 @@ sys.path.insert(0, str(HERE))
 import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
-import settled_bed as bed  # noqa: E402  (its cached beds, settling rules and argument helpers)
 
+import settled_bed as bed  # noqa: E402  (its cached beds, settling rules and argument helpers)
 from dembody.bodies import MotionRotation, MotionSinusoid, RigidBody  # noqa: E402
 from dembody.engine import mesh_contact  # noqa: E402
 from dembody.engine.simulation import ContactSettings, Simulation  # noqa: E402

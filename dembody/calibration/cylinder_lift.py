@@ -22,16 +22,8 @@ from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import (
-    DT_HALVINGS,
-    BulkParameters,
-    StudyUnstable,
-    check_diameters,
-    check_stable,
-    max_speed,
-    mode_config,
-    run_with_time_step_fallback,
-)
+from dembody.calibration.common import (DT_HALVINGS, BulkParameters, StudyUnstable, check_diameters, check_stable,
+                                        max_speed, mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import HeapFit, heap_angle
 from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
@@ -139,8 +131,8 @@ class CylinderLiftResult:
 
     def save(self, folder: str | Path, command: str | None = None) -> Path:
         """Write result.json, heap.npz (final particle positions and radii) and the plots to `folder`."""
-        from dembody.calibration.plots import plot_heap
         from dembody.io.files import atomic_write_bytes, atomic_write_text, ensure_writable_folder
+        from dembody.calibration.plots import plot_heap
 
         folder = ensure_writable_folder(folder)
         summary = self.summary()

@@ -26,15 +26,8 @@ from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import (
-    DT_HALVINGS,
-    BulkParameters,
-    check_diameters,
-    check_stable,
-    max_speed,
-    mode_config,
-    run_with_time_step_fallback,
-)
+from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diameters, check_stable, max_speed,
+                                        mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion, WallPlane, WallRectangle

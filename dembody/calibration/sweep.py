@@ -101,8 +101,7 @@ def run_point(study: str, mode: str, params: dict, config: dict) -> dict:
         out = res.summary()
         out["_arrays"] = {"positions": res.positions, "radii": res.radii}
     elif study == "drawdown":
-        from dembody.calibration.drawdown import config_for as dd_config
-        from dembody.calibration.drawdown import run_drawdown
+        from dembody.calibration.drawdown import config_for as dd_config, run_drawdown
 
         res = run_drawdown(p, mode=mode, config=dd_config(mode, **config))
         out = res.summary()

@@ -28,16 +28,10 @@ from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
 from dembody.particles.state import ParticleState, permute_rows
 from dembody.physics import contact as laws
-from dembody.physics.timestep import (
-    TimeStepError,
-    TimeStepWarning,
-    assess_time_step,
-    hertz_contact_time,
-    hertz_impact_overlap,
-    hooke_contact_time,
-    rayleigh_time,
-    sticking_mode_critical_step,
-)
+from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, hertz_contact_time,
+                                      hertz_impact_overlap, hooke_contact_time, rayleigh_time,
+                                      sticking_mode_critical_step)
+
 
 # Particles: below this a step runs on one thread (DEMBODY_SERIAL_BELOW=0 keeps all threads, for tests).
 SERIAL_BELOW = int(os.environ.get("DEMBODY_SERIAL_BELOW", "2000"))

@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import zipfile
 
-import fmpy
 import numpy as np
 import pytest
 import typer
 from typer.testing import CliRunner
 
+import fmpy
 from dembody.fmi.build import FmuBuildError, build_fmu, model_guid
 from dembody.fmi.cli import app as fmu_app
 from dembody.fmi.models import MODELS

@@ -16,14 +16,8 @@ import pytest
 
 from dembody.engine.simulation import ContactSettings
 from dembody.materials import preset
-from dembody.physics.contact import (
-    FRICTION_DEMBODY,
-    FRICTION_LIGGGHTS,
-    NORMAL_HERTZ,
-    ROLLING_EPSD2,
-    contact_response,
-    surface_contact,
-)
+from dembody.physics.contact import (FRICTION_DEMBODY, FRICTION_LIGGGHTS, NORMAL_HERTZ, ROLLING_EPSD2,
+                                     contact_response, surface_contact)
 from tests.conftest import single_material_sim
 
 R1 = R2 = 0.002          # m
