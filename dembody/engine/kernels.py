@@ -11,16 +11,16 @@ import math
 from numba import njit, prange
 
 from dembody.engine.walls import MAX_FILTERED_WALLS, wall_contact_geometry
-from dembody.physics.contact import ROLLING_EPSD, contact_response, surface_contact
+from dembody.physics.contact import MODEL_ROLLING, ROLLING_EPSD, contact_response, surface_contact
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "nsz"})
-def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, partners, hist, table, dt,
-                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio,
+def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, partners, hist, table, dt, model,
                 block_rows, rev_slot, partner_loads, pair_active, owner_contacts, owner_max_overlap, force,
                 torque):
     """Loads of every listed pair p (owner i, partner j) in contact; `pair_active` flags the pairs in
-    contact, and a pair that leaves contact has its history and loads cleared.
+    contact, and a pair that leaves contact has its history and loads cleared. `model`: the
+    contact-model bundle (`physics.contact.contact_model_bundle`).
 
     The rows run in blocks of `block_rows` (`neighbours.pair_block_rows`), one block per task, each
     in row order. `force` [N] and `torque` [N m] of a block's rows start as gravity; the owner's share
@@ -39,14 +39,12 @@ def pair_forces(x, v, w, radius, mass, inertia, material, gravity, offsets, part
                 torque[i, k] = 0.0
         for i in range(first, last):
             _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt,
-                         normal_model, rolling_model, limit_normal_force, friction_convention,
-                         epsd_damping_ratio, rev_slot, partner_loads, pair_active, owner_contacts,
-                         owner_max_overlap, force, torque)
+                         model, rev_slot, partner_loads, pair_active, owner_contacts, owner_max_overlap,
+                         force, torque)
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "nsz"})
-def _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt,
-                 normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio,
+def _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners, hist, table, dt, model,
                  rev_slot, partner_loads, pair_active, owner_contacts, owner_max_overlap, force, torque):
     """The pairs owned by row i (see `pair_forces`)."""
     contacts = 0
@@ -97,7 +95,7 @@ def _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners,
         r_eff = ri * rj / rsum
         m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
         rolling_inertia = 0.0
-        if rolling_model == ROLLING_EPSD:
+        if model[MODEL_ROLLING] == ROLLING_EPSD:
             inv_ri = 1.0 / (inertia[i] + mass[i] * ri * ri)
             inv_rj = 1.0 / (inertia[j] + mass[j] * rj * rj)
             rolling_inertia = 1.0 / (inv_ri + inv_rj)
@@ -105,8 +103,7 @@ def _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners,
             nx, ny, nz, overlap, r_eff, m_eff, rolling_inertia,
             vix - vjx, viy - vjy, viz - vjz,
             w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-            table, material[i], material[j], hist, p, dt,
-            normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
+            table, material[i], material[j], hist, p, dt, model)
         # Torque on i: (-li n) x F + M; on j: (lj n) x (-F) - M.
         cx = ny * fz - nz * fy
         cy = nz * fx - nx * fz
@@ -154,14 +151,13 @@ def _owner_pairs(i, x, v, w, radius, mass, inertia, material, offsets, partners,
 @njit(cache=True, parallel=True, error_model="numpy")
 def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets,
                   partner_loads, wall_kind, wall_geometry, wall_motion,
-                  wall_material, wall_hist, wall_active, table, dt, normal_model, rolling_model, limit_normal_force,
-                  friction_convention, epsd_damping_ratio, force, torque, wall_contacts, wall_max_overlap,
-                  finish, x_ref, displacement2, wall_near):
+                  wall_material, wall_hist, wall_active, table, dt, model, force, torque, wall_contacts,
+                  wall_max_overlap, finish, x_ref, displacement2, wall_near):
     """Total force [N] and torque [N m] on every particle: to what `pair_forces` left (gravity and
     the pairs inside its block) add the pairs across blocks owned by others (i's shares are the
     `partner_loads` rows rev_offsets[i] ... rev_offsets[i + 1] - 1, written there by `pair_forces`) and the wall contacts,
     in a fixed order; only the walls in each particle's `wall_near` mask (`walls.near_wall_masks`)
-    are tested.
+    are tested. `model`: the contact-model bundle (`physics.contact.contact_model_bundle`).
 
     `finish` fuses the integration into this kernel (one launch less per step, see `finish_particle`):
     FINISH_NONE, FINISH_KICK (second half kick), FINISH_KICK_DRIFT (second half kick, then the next
@@ -201,23 +197,14 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets,
                         wall_hist[i * n_walls + k, s] = 0.0
                 continue
             wall_active[i, k] = 1
-            c_x, c_y, c_z, c_tx, c_ty, c_tz, _, _, _ = surface_contact(
+            c = surface_contact(
                 x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
                 wall_geometry[k, 0], wall_geometry[k, 1], wall_geometry[k, 2],
                 (wall_motion[k, 0], wall_motion[k, 1], wall_motion[k, 2]),
                 (wall_motion[k, 3], wall_motion[k, 4], wall_motion[k, 5]),
-                table, material[i], wall_material[k], wall_hist, i * n_walls + k, dt,
-                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
-            fx += c_x
-            fy += c_y
-            fz += c_z
-            tx += c_tx
-            ty += c_ty
-            tz += c_tz
-            contacts += 1
-            ratio = overlap / ri
-            if ratio > max_ratio:
-                max_ratio = ratio
+                table, material[i], wall_material[k], wall_hist, i * n_walls + k, dt, model)
+            fx, fy, fz, tx, ty, tz, contacts, max_ratio = add_surface_contact(
+                fx, fy, fz, tx, ty, tz, contacts, max_ratio, c, overlap, ri)
         force[i, 0] = fx
         force[i, 1] = fy
         force[i, 2] = fz
@@ -228,6 +215,17 @@ def gather_forces(x, v, w, radius, mass, inertia, material, rev_offsets,
         wall_max_overlap[i] = max_ratio
         if finish != FINISH_NONE:
             finish_particle(i, x, v, w, force, torque, mass, inertia, dt, finish, x_ref, displacement2)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def add_surface_contact(fx, fy, fz, tx, ty, tz, contacts, max_ratio, c, overlap, radius):
+    """A particle's running sums after one more surface contact (wall or mesh): force f [N] and torque
+    t [N m] plus the contact's c[0:6] (`surface_contact`'s result), the contact count plus one and the
+    largest overlap ratio overlap / radius [-]. The sums run in call order, so the particle's total
+    does not depend on the thread count."""
+    ratio = overlap / radius
+    return (fx + c[0], fy + c[1], fz + c[2], tx + c[3], ty + c[4], tz + c[5], contacts + 1,
+            ratio if ratio > max_ratio else max_ratio)
 
 
 FINISH_NONE = 0        # loads only

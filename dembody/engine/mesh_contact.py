@@ -21,6 +21,7 @@ import numba
 from numba import njit, prange
 
 from dembody.engine.balance import BALANCE_BLOCK, spread_stride
+from dembody.engine.kernels import add_surface_contact
 from dembody.physics.contact import HISTORY_SLOTS, surface_contact
 
 MESH_SLOTS = 6            # mesh contacts one particle can hold at once
@@ -205,11 +206,16 @@ def mesh_scratch(n_triangles: int) -> tuple[np.ndarray, ...]:
 @njit(cache=True, parallel=True, error_model="numpy")
 def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edges, tri_vertices, edge_vertices,
                 body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
-                cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, table, dt,
-                normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio, force,
+                cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, table, dt, model, force,
                 torque, mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float, stamp, stamp_counter):
     """Add the loads of all particle-triangle contacts to `force` [N] and `torque` [N m]; store each
-    kept contact's force on the particle and contact point in its slot (for the body loads)."""
+    kept contact's force on the particle and contact point in its slot (for the body loads).
+    `model`: the contact-model bundle (`physics.contact.contact_model_bundle`).
+
+    Per particle: the grid cells its sphere overlaps (`_particle_cells`), the candidate contacts of the
+    triangles there (`_find_candidates`), the de-duplication of shared edges and vertices
+    (`_deduplicate`), then the contact law on the kept ones with their history slots matched
+    (`_apply_contacts`)."""
     n = x.shape[0]
     cos_same = math.cos(SAME_SURFACE_ANGLE)
     # Particles near a mesh cluster in index (they are sorted by cell), so a plain prange would
@@ -220,33 +226,7 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
         block = (blk * stride) % n_blocks
         for i in range(block * BALANCE_BLOCK, min(n, (block + 1) * BALANCE_BLOCK)):
             ri = radius[i]
-            px, py, pz = x[i, 0], x[i, 1], x[i, 2]
-            # A sphere whose box lies outside the grid cannot touch a triangle (clamping it into the edge
-            # cells would make every particle above a floor scan the floor).
-            outside = False
-            for a in range(3):
-                lo_a = (x[i, a] - ri - origin[a]) / cell_size
-                hi_a = (x[i, a] + ri - origin[a]) / cell_size
-                if hi_a < 0.0 or lo_a >= dims[a]:
-                    outside = True
-            if outside:
-                for s in range(MESH_SLOTS):
-                    slot_body[i, s] = -1
-                mesh_contacts[i] = 0
-                mesh_max_overlap[i] = 0.0
-                continue
-            lo0 = min(max(int((px - ri - origin[0]) / cell_size), 0), dims[0] - 1)
-            hi0 = min(max(int((px + ri - origin[0]) / cell_size), 0), dims[0] - 1)
-            lo1 = min(max(int((py - ri - origin[1]) / cell_size), 0), dims[1] - 1)
-            hi1 = min(max(int((py + ri - origin[1]) / cell_size), 0), dims[1] - 1)
-            lo2 = min(max(int((pz - ri - origin[2]) / cell_size), 0), dims[2] - 1)
-            hi2 = min(max(int((pz + ri - origin[2]) / cell_size), 0), dims[2] - 1)
-            near = 0
-            for cz in range(lo2, hi2 + 1):
-                for cy in range(lo1, hi1 + 1):
-                    for cx in range(lo0, hi0 + 1):
-                        c = (cz * dims[1] + cy) * dims[0] + cx
-                        near += cell_start[c + 1] - cell_start[c]
+            near, lo0, hi0, lo1, hi1, lo2, hi2 = _particle_cells(x, i, ri, origin, cell_size, dims, cell_start)
             if near == 0:  # the common case far from any mesh: no work, no contacts
                 for s in range(MESH_SLOTS):
                     slot_body[i, s] = -1
@@ -255,17 +235,10 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
                 continue
             tid = numba.get_thread_id()
             stamp_counter[tid] += 1
-            visit = stamp_counter[tid]
-            c_tri = scratch_int[tid, 1]
-            c_kind = scratch_int[tid, 2]
-            c_feature = scratch_int[tid, 3]
-            order = scratch_int[tid, 4]
-            keep = scratch_int[tid, 5]
-            c_overlap = scratch_float[tid, 0]
-            c_nx = scratch_float[tid, 1]
-            c_ny = scratch_float[tid, 2]
-            c_nz = scratch_float[tid, 3]
-            old = scratch_float[tid, 4]  # old slots: body, normal (3), history, flattened
+            # This thread's candidate rows (`mesh_scratch`; their layout in `_find_candidates`).
+            cand_int = scratch_int[tid]
+            cand_float = scratch_float[tid]
+            old = cand_float[4]  # old slots: body, normal (3), history, flattened
             for s in range(MESH_SLOTS):
                 base = s * (4 + HISTORY_SLOTS)
                 old[base] = slot_body[i, s]
@@ -274,169 +247,258 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
                 for h in range(HISTORY_SLOTS):
                     old[base + 4 + h] = slot_hist[i, s, h]
                 slot_body[i, s] = -1
-            n_seen = 0
-            n_cand = 0
-            for cz in range(lo2, hi2 + 1):
-                for cy in range(lo1, hi1 + 1):
-                    for cx in range(lo0, hi0 + 1):
-                        c = (cz * dims[1] + cy) * dims[0] + cx
-                        for q in range(cell_start[c], cell_start[c + 1]):
-                            k = cell_triangles[q]
-                            if stamp[tid, k] == visit:  # already tested from another cell
-                                continue
-                            stamp[tid, k] = visit
-                            if n_seen >= MAX_CANDIDATES:
-                                overflow[0] = 1
-                                continue
-                            n_seen += 1
-                            qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri, k)
-                            dx, dy, dz = px - qx, py - qy, pz - qz
-                            d2 = dx * dx + dy * dy + dz * dz
-                            if d2 >= ri * ri:
-                                continue
-                            d = math.sqrt(d2)
-                            if d > 1e-12 * ri:
-                                nx, ny, nz = dx / d, dy / d, dz / d
-                            else:  # centre on the triangle: use its face normal
-                                e1x = tri[k, 1, 0] - tri[k, 0, 0]
-                                e1y = tri[k, 1, 1] - tri[k, 0, 1]
-                                e1z = tri[k, 1, 2] - tri[k, 0, 2]
-                                e2x = tri[k, 2, 0] - tri[k, 0, 0]
-                                e2y = tri[k, 2, 1] - tri[k, 0, 1]
-                                e2z = tri[k, 2, 2] - tri[k, 0, 2]
-                                nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-                                nn = math.sqrt(nx * nx + ny * ny + nz * nz)
-                                nx, ny, nz = nx / nn, ny / nn, nz / nn
-                            c_tri[n_cand] = k
-                            c_kind[n_cand] = kind
-                            if kind == FACE:
-                                c_feature[n_cand] = k
-                            elif kind == EDGE:
-                                c_feature[n_cand] = tri_edges[k, local]
-                            else:
-                                c_feature[n_cand] = tri_vertices[k, local]
-                            c_overlap[n_cand] = ri - d
-                            c_nx[n_cand] = nx
-                            c_ny[n_cand] = ny
-                            c_nz[n_cand] = nz
-                            # Insertion into `order`, deepest first (ties keep the scan order).
-                            pos = n_cand
-                            while pos > 0 and c_overlap[order[pos - 1]] < ri - d:
-                                order[pos] = order[pos - 1]
-                                pos -= 1
-                            order[pos] = n_cand
-                            keep[n_cand] = 0
-                            n_cand += 1
-            # Keep: faces (deepest first), then edges, then vertices, dropping duplicates.
-            for kind_pass in range(3):
-                for oo in range(n_cand):
-                    a = order[oo]
-                    if c_kind[a] != kind_pass:
-                        continue
-                    ok = True
-                    for bb in range(n_cand):
-                        if not keep[bb]:
-                            continue
-                        if (c_kind[bb] == c_kind[a] and c_feature[bb] == c_feature[a]
-                                and c_body_eq(tri_body, c_tri, a, bb)):
-                            ok = False
-                            break
-                        if kind_pass == FACE:
-                            continue
-                        if tri_body[c_tri[bb]] != tri_body[c_tri[a]]:
-                            continue
-                        dot = c_nx[a] * c_nx[bb] + c_ny[a] * c_ny[bb] + c_nz[a] * c_nz[bb]
-                        if dot > cos_same:
-                            ok = False
-                            break
-                        kb = c_tri[bb]
-                        if c_kind[bb] == FACE:
-                            if kind_pass == EDGE:
-                                for e in range(3):
-                                    if tri_edges[kb, e] == c_feature[a]:
-                                        ok = False
-                            else:
-                                for e in range(3):
-                                    if tri_vertices[kb, e] == c_feature[a]:
-                                        ok = False
-                        elif c_kind[bb] == EDGE and kind_pass == VERTEX:
-                            eid = c_feature[bb]
-                            if edge_vertices[eid, 0] == c_feature[a] or edge_vertices[eid, 1] == c_feature[a]:
-                                ok = False
-                        if not ok:
-                            break
-                    keep[a] = 1 if ok else 0
-            # Contact law for the kept contacts, history matched by body and normal.
-            used = 0  # bit mask of old slots already matched
-            n_slot = 0
-            fx_sum = 0.0
-            fy_sum = 0.0
-            fz_sum = 0.0
-            tx_sum = 0.0
-            ty_sum = 0.0
-            tz_sum = 0.0
-            max_ratio = 0.0
-            hist_row = scratch_float[tid, 5:6, :HISTORY_SLOTS]
-            for oo in range(n_cand):
-                a = order[oo]
-                if not keep[a]:
-                    continue
-                if n_slot >= MESH_SLOTS:
-                    overflow[0] = 1
-                    break
-                b = tri_body[c_tri[a]]
-                nx, ny, nz = c_nx[a], c_ny[a], c_nz[a]
-                best = -1
-                best_dot = SLOT_MATCH_COS
-                for s in range(MESH_SLOTS):
-                    base = s * (4 + HISTORY_SLOTS)
-                    if int(old[base]) == b and not (used >> s) & 1:
-                        dot = old[base + 1] * nx + old[base + 2] * ny + old[base + 3] * nz
-                        if dot > best_dot:
-                            best_dot = dot
-                            best = s
-                for h in range(HISTORY_SLOTS):
-                    hist_row[0, h] = old[best * (4 + HISTORY_SLOTS) + 4 + h] if best >= 0 else 0.0
-                if best >= 0:
-                    used |= 1 << best
-                overlap = c_overlap[a]
-                c_x, c_y, c_z, c_tx, c_ty, c_tz, cpx, cpy, cpz = surface_contact(
-                    x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
-                    body_position[b, 0], body_position[b, 1], body_position[b, 2],
-                    (body_velocity[b, 0], body_velocity[b, 1], body_velocity[b, 2]),
-                    (body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]),
-                    table, material[i], body_material[b], hist_row, 0, dt,
-                    normal_model, rolling_model, limit_normal_force, friction_convention, epsd_damping_ratio)
-                fx_sum += c_x
-                fy_sum += c_y
-                fz_sum += c_z
-                tx_sum += c_tx
-                ty_sum += c_ty
-                tz_sum += c_tz
-                slot_body[i, n_slot] = b
-                slot_normal[i, n_slot, 0] = nx
-                slot_normal[i, n_slot, 1] = ny
-                slot_normal[i, n_slot, 2] = nz
-                for h in range(HISTORY_SLOTS):
-                    slot_hist[i, n_slot, h] = hist_row[0, h]
-                slot_force[i, n_slot, 0] = c_x
-                slot_force[i, n_slot, 1] = c_y
-                slot_force[i, n_slot, 2] = c_z
-                slot_point[i, n_slot, 0] = cpx
-                slot_point[i, n_slot, 1] = cpy
-                slot_point[i, n_slot, 2] = cpz
-                n_slot += 1
-                ratio = overlap / ri
-                if ratio > max_ratio:
-                    max_ratio = ratio
-            force[i, 0] += fx_sum
-            force[i, 1] += fy_sum
-            force[i, 2] += fz_sum
-            torque[i, 0] += tx_sum
-            torque[i, 1] += ty_sum
-            torque[i, 2] += tz_sum
+            # (Inlined helpers take fewer than 30 arguments: CPython passes more as *args, which
+            # Numba cannot inline.)
+            n_cand = _find_candidates(x[i, 0], x[i, 1], x[i, 2], ri, tri, tri_edges, tri_vertices, dims,
+                                      cell_start, cell_triangles, lo0, hi0, lo1, hi1, lo2, hi2, stamp[tid],
+                                      stamp_counter[tid], cand_int, cand_float, overflow)
+            _deduplicate(n_cand, cand_int, cand_float, tri_body, tri_edges, tri_vertices, edge_vertices, cos_same)
+            fx, fy, fz, tx, ty, tz, n_slot, max_ratio = _apply_contacts(
+                i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
+                body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
+                slot_force, slot_point, overflow)
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            torque[i, 0] += tx
+            torque[i, 1] += ty
+            torque[i, 2] += tz
             mesh_contacts[i] = n_slot
             mesh_max_overlap[i] = max_ratio
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _particle_cells(x, i, ri, origin, cell_size, dims, cell_start):
+    """Broad phase of particle i (radius ri [m]): (number of triangle entries in the cells its
+    sphere's box overlaps, cell ranges lo0, hi0, lo1, hi1, lo2, hi2); 0 entries when the box lies
+    outside the grid (clamping it into the edge cells would make every particle above a floor scan
+    the floor)."""
+    px, py, pz = x[i, 0], x[i, 1], x[i, 2]
+    outside = False
+    for a in range(3):
+        lo_a = (x[i, a] - ri - origin[a]) / cell_size
+        hi_a = (x[i, a] + ri - origin[a]) / cell_size
+        if hi_a < 0.0 or lo_a >= dims[a]:
+            outside = True
+    if outside:
+        return 0, 0, -1, 0, -1, 0, -1
+    lo0 = min(max(int((px - ri - origin[0]) / cell_size), 0), dims[0] - 1)
+    hi0 = min(max(int((px + ri - origin[0]) / cell_size), 0), dims[0] - 1)
+    lo1 = min(max(int((py - ri - origin[1]) / cell_size), 0), dims[1] - 1)
+    hi1 = min(max(int((py + ri - origin[1]) / cell_size), 0), dims[1] - 1)
+    lo2 = min(max(int((pz - ri - origin[2]) / cell_size), 0), dims[2] - 1)
+    hi2 = min(max(int((pz + ri - origin[2]) / cell_size), 0), dims[2] - 1)
+    near = 0
+    for cz in range(lo2, hi2 + 1):
+        for cy in range(lo1, hi1 + 1):
+            for cx in range(lo0, hi0 + 1):
+                c = (cz * dims[1] + cy) * dims[0] + cx
+                near += cell_start[c + 1] - cell_start[c]
+    return near, lo0, hi0, lo1, hi1, lo2, hi2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _contact_normal(dx, dy, dz, d, ri, tri, k):
+    """Unit normal from triangle k's closest point towards the centre, (dx, dy, dz) apart at distance
+    d [m]; triangle k's face normal when the centre lies on the triangle."""
+    if d > 1e-12 * ri:
+        return dx / d, dy / d, dz / d
+    e1x = tri[k, 1, 0] - tri[k, 0, 0]
+    e1y = tri[k, 1, 1] - tri[k, 0, 1]
+    e1z = tri[k, 1, 2] - tri[k, 0, 2]
+    e2x = tri[k, 2, 0] - tri[k, 0, 0]
+    e2y = tri[k, 2, 1] - tri[k, 0, 1]
+    e2z = tri[k, 2, 2] - tri[k, 0, 2]
+    nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+    return nx / nn, ny / nn, nz / nn
+
+
+@njit(cache=True, inline="always")
+def _feature_id(kind, local, k, tri_edges, tri_vertices):
+    """Mesh-wide id of the touched feature: the triangle k (FACE), its edge or its vertex `local`."""
+    if kind == FACE:
+        return k
+    if kind == EDGE:
+        return tri_edges[k, local]
+    return tri_vertices[k, local]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _find_candidates(px, py, pz, ri, tri, tri_edges, tri_vertices, dims, cell_start, cell_triangles,
+                     lo0, hi0, lo1, hi1, lo2, hi2, stamp_row, visit, cand_int, cand_float, overflow):
+    """Narrow phase of a sphere at p [m] with radius ri [m] against the triangles of its cells, each
+    tested once (`stamp_row` marked with `visit`): writes the candidates in contact into the rows of
+    cand_int (triangle, kind, feature id, `order`: their indices deepest first, ties in scan order;
+    keep cleared) and cand_float (overlap [m], unit normal); returns their number. More than
+    MAX_CANDIDATES triangles set overflow[0]."""
+    c_tri, c_kind, c_feature, order, keep = cand_int[1], cand_int[2], cand_int[3], cand_int[4], cand_int[5]
+    c_overlap, c_nx, c_ny, c_nz = cand_float[0], cand_float[1], cand_float[2], cand_float[3]
+    n_seen = 0
+    n_cand = 0
+    for cz in range(lo2, hi2 + 1):
+        for cy in range(lo1, hi1 + 1):
+            for cx in range(lo0, hi0 + 1):
+                c = (cz * dims[1] + cy) * dims[0] + cx
+                for q in range(cell_start[c], cell_start[c + 1]):
+                    k = cell_triangles[q]
+                    if stamp_row[k] == visit:  # already tested from another cell
+                        continue
+                    stamp_row[k] = visit
+                    if n_seen >= MAX_CANDIDATES:
+                        overflow[0] = 1
+                        continue
+                    n_seen += 1
+                    qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri, k)
+                    dx, dy, dz = px - qx, py - qy, pz - qz
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 >= ri * ri:
+                        continue
+                    d = math.sqrt(d2)
+                    nx, ny, nz = _contact_normal(dx, dy, dz, d, ri, tri, k)
+                    c_tri[n_cand] = k
+                    c_kind[n_cand] = kind
+                    c_feature[n_cand] = _feature_id(kind, local, k, tri_edges, tri_vertices)
+                    c_overlap[n_cand] = ri - d
+                    c_nx[n_cand] = nx
+                    c_ny[n_cand] = ny
+                    c_nz[n_cand] = nz
+                    # Insertion into `order`, deepest first (ties keep the scan order).
+                    pos = n_cand
+                    while pos > 0 and c_overlap[order[pos - 1]] < ri - d:
+                        order[pos] = order[pos - 1]
+                        pos -= 1
+                    order[pos] = n_cand
+                    keep[n_cand] = 0
+                    n_cand += 1
+    return n_cand
+
+
+@njit(cache=True, inline="always")
+def _repeats_kept(a, bb, kind_pass, c_tri, c_kind, c_feature, c_nx, c_ny, c_nz, tri_body, tri_edges,
+                  tri_vertices, edge_vertices, cos_same):
+    """True when candidate a (of kind `kind_pass`) repeats the kept candidate bb: the same feature of
+    the same body, or (edges and vertices only) on the same body within SAME_SURFACE_ANGLE of bb's
+    normal, or a feature of bb's triangle (bb a face) or an end of bb's edge (a a vertex)."""
+    if c_kind[bb] == c_kind[a] and c_feature[bb] == c_feature[a] and c_body_eq(tri_body, c_tri, a, bb):
+        return True
+    if kind_pass == FACE:
+        return False
+    if tri_body[c_tri[bb]] != tri_body[c_tri[a]]:
+        return False
+    dot = c_nx[a] * c_nx[bb] + c_ny[a] * c_ny[bb] + c_nz[a] * c_nz[bb]
+    if dot > cos_same:
+        return True
+    kb = c_tri[bb]
+    repeats = False
+    if c_kind[bb] == FACE:
+        if kind_pass == EDGE:
+            for e in range(3):
+                if tri_edges[kb, e] == c_feature[a]:
+                    repeats = True
+        else:
+            for e in range(3):
+                if tri_vertices[kb, e] == c_feature[a]:
+                    repeats = True
+    elif c_kind[bb] == EDGE and kind_pass == VERTEX:
+        eid = c_feature[bb]
+        if edge_vertices[eid, 0] == c_feature[a] or edge_vertices[eid, 1] == c_feature[a]:
+            repeats = True
+    return repeats
+
+
+@njit(cache=True, inline="always")
+def _deduplicate(n_cand, cand_int, cand_float, tri_body, tri_edges, tri_vertices, edge_vertices, cos_same):
+    """Set keep[a] (see `_find_candidates`) for the candidates to keep: faces (deepest first), then
+    edges, then vertices, each dropped when it repeats one kept before (`_repeats_kept`)."""
+    c_tri, c_kind, c_feature, order, keep = cand_int[1], cand_int[2], cand_int[3], cand_int[4], cand_int[5]
+    c_nx, c_ny, c_nz = cand_float[1], cand_float[2], cand_float[3]
+    for kind_pass in range(3):
+        for oo in range(n_cand):
+            a = order[oo]
+            if c_kind[a] != kind_pass:
+                continue
+            ok = True
+            for bb in range(n_cand):
+                if keep[bb] and _repeats_kept(a, bb, kind_pass, c_tri, c_kind, c_feature, c_nx, c_ny, c_nz,
+                                              tri_body, tri_edges, tri_vertices, edge_vertices, cos_same):
+                    ok = False
+                    break
+            keep[a] = 1 if ok else 0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _match_slot(old, b, nx, ny, nz, used):
+    """The old slot (index into the flattened `old`, see `mesh_forces`) of body b whose normal is
+    closest to n, within 45 deg (SLOT_MATCH_COS), not in the bit mask `used`; -1 when none."""
+    best = -1
+    best_dot = SLOT_MATCH_COS
+    for s in range(MESH_SLOTS):
+        base = s * (4 + HISTORY_SLOTS)
+        if int(old[base]) == b and not (used >> s) & 1:
+            dot = old[base + 1] * nx + old[base + 2] * ny + old[base + 3] * nz
+            if dot > best_dot:
+                best_dot = dot
+                best = s
+    return best
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
+                    body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
+                    slot_force, slot_point, overflow):
+    """Contact law for the kept candidates of particle i, deepest first, each with the history of its
+    matched old slot (`_match_slot`, none: fresh); fills the slots in that order. Returns the summed
+    force [N] and torque [N m], the number of contacts and the largest overlap ratio:
+    (fx, fy, fz, tx, ty, tz, contacts, max_ratio). More than MESH_SLOTS contacts set overflow[0]."""
+    c_tri, order, keep = cand_int[1], cand_int[4], cand_int[5]
+    c_overlap, c_nx, c_ny, c_nz, old = cand_float[0], cand_float[1], cand_float[2], cand_float[3], cand_float[4]
+    hist_row = cand_float[5:6, :HISTORY_SLOTS]
+    used = 0  # bit mask of old slots already matched
+    n_slot = 0
+    fx_sum = 0.0
+    fy_sum = 0.0
+    fz_sum = 0.0
+    tx_sum = 0.0
+    ty_sum = 0.0
+    tz_sum = 0.0
+    max_ratio = 0.0
+    for oo in range(n_cand):
+        a = order[oo]
+        if not keep[a]:
+            continue
+        if n_slot >= MESH_SLOTS:
+            overflow[0] = 1
+            break
+        b = tri_body[c_tri[a]]
+        nx, ny, nz = c_nx[a], c_ny[a], c_nz[a]
+        best = _match_slot(old, b, nx, ny, nz, used)
+        for h in range(HISTORY_SLOTS):
+            hist_row[0, h] = old[best * (4 + HISTORY_SLOTS) + 4 + h] if best >= 0 else 0.0
+        if best >= 0:
+            used |= 1 << best
+        overlap = c_overlap[a]
+        c = surface_contact(
+            x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
+            body_position[b, 0], body_position[b, 1], body_position[b, 2],
+            (body_velocity[b, 0], body_velocity[b, 1], body_velocity[b, 2]),
+            (body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]),
+            table, material[i], body_material[b], hist_row, 0, dt, model)
+        slot_body[i, n_slot] = b
+        slot_normal[i, n_slot, 0] = nx
+        slot_normal[i, n_slot, 1] = ny
+        slot_normal[i, n_slot, 2] = nz
+        for h in range(HISTORY_SLOTS):
+            slot_hist[i, n_slot, h] = hist_row[0, h]
+        slot_force[i, n_slot, 0] = c[0]
+        slot_force[i, n_slot, 1] = c[1]
+        slot_force[i, n_slot, 2] = c[2]
+        slot_point[i, n_slot, 0] = c[6]
+        slot_point[i, n_slot, 1] = c[7]
+        slot_point[i, n_slot, 2] = c[8]
+        fx_sum, fy_sum, fz_sum, tx_sum, ty_sum, tz_sum, n_slot, max_ratio = add_surface_contact(
+            fx_sum, fy_sum, fz_sum, tx_sum, ty_sum, tz_sum, n_slot, max_ratio, c, overlap, ri)
+    return fx_sum, fy_sum, fz_sum, tx_sum, ty_sum, tz_sum, n_slot, max_ratio
 
 
 @njit(cache=True, inline="always")

@@ -712,19 +712,17 @@ class Simulation:
         p = self.particles
         c = self.contact
         meshes = len(self._tri_local) > 0
+        model = laws.contact_model_of(c)  # per evaluation: friction_convention may change between steps
         kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                             self.gravity, self._offsets, self._partners, self._pair_hist, self.table, self.dt,
-                            self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
-                            c.epsd_damping_ratio, self._pair_block_rows, self._rev_slot, self._partner_loads,
-                            self._pair_active,
+                            model, self._pair_block_rows, self._rev_slot, self._partner_loads, self._pair_active,
                             self._owner_contacts, self._owner_max_overlap, p.force, p.torque)
         self._pair_forces_fresh = self._keep_pair_forces
         w = self.walls
         kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                               self._rev_offsets, self._partner_loads, w.kind, w.geometry, w.motion, w.material,
                               self._wall_hist, self._wall_active, self.table, self.dt,
-                              self.normal_model, self.rolling_model, c.limit_normal_force, self.friction_convention,
-                              c.epsd_damping_ratio, p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
+                              model, p.force, p.torque, self._wall_contacts, self._wall_max_overlap,
                               kernels.FINISH_NONE if meshes else finish, self._x_ref, self._displacement2,
                               self._wall_near)
         if meshes:
@@ -737,8 +735,7 @@ class Simulation:
                 self._tri_world, self._tri_body, self._tri_edges, self._tri_vertices, self._edge_vertices,
                 self._body_material, self._body_arrays[0], self._body_arrays[1], self._body_arrays[2],
                 origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point,
-                self.table, self.dt, self.normal_model, self.rolling_model, c.limit_normal_force,
-                self.friction_convention, c.epsd_damping_ratio, p.force, p.torque, self._mesh_contacts,
+                self.table, self.dt, model, p.force, p.torque, self._mesh_contacts,
                 self._mesh_max_overlap, overflow,
                 *self._mesh_scratch)
             if overflow[0]:

@@ -16,8 +16,7 @@ import pytest
 
 from dembody.engine.simulation import ContactSettings
 from dembody.materials import preset
-from dembody.physics.contact import (FRICTION_DEMBODY, FRICTION_LIGGGHTS, NORMAL_HERTZ, ROLLING_EPSD2,
-                                     contact_response, surface_contact)
+from dembody.physics.contact import contact_model_bundle, contact_response, surface_contact
 from tests.conftest import single_material_sim
 
 R1 = R2 = 0.002          # m
@@ -42,14 +41,14 @@ def closed_form(vn: float) -> dict:
             "mu": m.friction, "r_eff": r_eff, "m_eff": m_eff, "mu_r": m.rolling_friction}
 
 
-def respond(convention: int, vn: float, vt: float, wt: float = 0.0):
+def respond(convention: str, vn: float, vt: float, wt: float = 0.0):
     """(force [N], rolling torque [N m], history) of one fresh contact along z, sliding along x at vt."""
     sim = single_material_sim()
     c = closed_form(vn)
     hist = np.zeros((1, 6))
     out = contact_response(0.0, 0.0, 1.0, DELTA, c["r_eff"], c["m_eff"], 1e-12,
                            vt, 0.0, vn, 0.0, wt, 0.0, sim.table, 0, 0, hist, 0, DT,
-                           NORMAL_HERTZ, ROLLING_EPSD2, False, convention, 0.3)
+                           contact_model_bundle("hertz", "epsd2", False, convention, 0.3))
     return np.array(out[:3]), np.array(out[3:]), hist[0]
 
 
@@ -61,8 +60,8 @@ def test_sticking_spring_with_large_damping():
     # A speed where the spring is half the limit: the damping (gamma_t >> k_t dt) then exceeds it.
     vt = 0.5 * c["mu"] * c["f_n"] / spring_per_speed
     assert (spring_per_speed + c["gamma_t"]) * vt > 2 * c["mu"] * c["f_n"]  # the case is what it claims
-    f_d, _, h_d = respond(FRICTION_DEMBODY, 0.0, vt)
-    f_l, _, h_l = respond(FRICTION_LIGGGHTS, 0.0, vt)
+    f_d, _, h_d = respond("dembody", 0.0, vt)
+    f_l, _, h_l = respond("liggghts", 0.0, vt)
     assert f_d[2] == pytest.approx(c["f_n"], rel=1e-10)
     assert f_l[2] == pytest.approx(c["f_n"], rel=1e-10)
     assert f_d[0] == pytest.approx(-c["mu"] * c["f_n"], rel=1e-10)
@@ -75,8 +74,8 @@ def test_sliding_spring_liggghts_drops_damping():
     """Spring above mu F_n: both give mu F_n against the sliding, 'liggghts' without damping."""
     c = closed_form(0.0)
     vt = 3.0 * c["mu"] * c["f_n"] / (c["k_t"] * DT)
-    f_d, _, _ = respond(FRICTION_DEMBODY, 0.0, vt)
-    f_l, _, h_l = respond(FRICTION_LIGGGHTS, 0.0, vt)
+    f_d, _, _ = respond("dembody", 0.0, vt)
+    f_l, _, h_l = respond("liggghts", 0.0, vt)
     assert f_d[0] == pytest.approx(-c["mu"] * c["f_n"], rel=1e-10)
     assert f_l[0] == pytest.approx(-c["mu"] * c["f_n"], rel=1e-10)
     assert h_l[0] == pytest.approx(c["mu"] * c["f_n"] / c["k_t"], rel=1e-10)
@@ -91,8 +90,8 @@ def test_tensile_damped_normal_force():
     assert c["f_n"] < 0
     vt = 3.0 * c["mu"] * abs(c["f_n"]) / (c["k_t"] * DT)   # the spring alone is past the limit
     wt = 3.0 * c["mu_r"] * abs(c["f_n"]) / (c["r_eff"] * c["k_t"] * DT)  # rolling spring R*^2 k_t w dt past it
-    f_d, m_d, _ = respond(FRICTION_DEMBODY, vn, vt, wt)
-    f_l, m_l, _ = respond(FRICTION_LIGGGHTS, vn, vt, wt)
+    f_d, m_d, _ = respond("dembody", vn, vt, wt)
+    f_l, m_l, _ = respond("liggghts", vn, vt, wt)
     assert f_d[2] == pytest.approx(c["f_n"], rel=1e-10)
     assert f_d[0] == 0.0
     assert np.all(m_d == 0.0)
@@ -112,7 +111,7 @@ def test_wall_rolling_sees_relative_or_own_spin(spin_like_wall):
     g_eff = 1.0 / (2 * 2 * (2 - m.poisson_ratio) * (1 + m.poisson_ratio) / m.youngs_modulus)  # wall also PVC
     k_r = r_eff ** 2 * 8.0 * g_eff * math.sqrt(r_eff * DELTA)
     torques = {}
-    for label, convention in (("dembody", FRICTION_DEMBODY), ("liggghts", FRICTION_LIGGGHTS)):
+    for convention in ("dembody", "liggghts"):
         x = np.array([[0.0, 0.0, R1 - DELTA]])
         v = np.zeros((1, 3))
         w = np.array([[omega_wall if spin_like_wall else 0.0, 0.0, 0.0]])
@@ -121,9 +120,9 @@ def test_wall_rolling_sees_relative_or_own_spin(spin_like_wall):
         # The wall turns about the contact point's x line, so the surface there is at rest.
         out = surface_contact(x, v, w, 0, R1, mass, 0.4 * mass * R1 ** 2, 0.0, 0.0, 1.0, DELTA, 0.0, 0.0, R1 - li,
                               (0.0, 0.0, 0.0), (omega_wall, 0.0, 0.0), sim.table, 0, 0, hist, 0, DT,
-                              NORMAL_HERTZ, ROLLING_EPSD2, False, convention, 0.3)
+                              contact_model_bundle("hertz", "epsd2", False, convention, 0.3))
         force, torque = np.array(out[:3]), np.array(out[3:6])
-        torques[label] = torque + li * np.cross([0.0, 0.0, 1.0], force)  # rolling part: torque minus lever x F
+        torques[convention] = torque + li * np.cross([0.0, 0.0, 1.0], force)  # rolling part: torque minus lever x F
     relative_spin = 0.0 if spin_like_wall else omega_wall
     own_spin = omega_wall if spin_like_wall else 0.0
     assert np.linalg.norm(torques["dembody"]) == pytest.approx(k_r * relative_spin * DT, rel=1e-9, abs=1e-30)
