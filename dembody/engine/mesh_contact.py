@@ -212,10 +212,10 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
     kept contact's force on the particle and contact point in its slot (for the body loads).
     `model`: the contact-model bundle (`physics.contact.contact_model_bundle`).
 
-    Per particle: the grid cells its sphere overlaps (`_particle_cells`), the candidate contacts of the
-    triangles there (`_find_candidates`), the de-duplication of shared edges and vertices
-    (`_deduplicate`), then the contact law on the kept ones with their history slots matched
-    (`_apply_contacts`)."""
+    Per particle: the grid cells its sphere overlaps (`_particle_cells`), its old history slots
+    (`_take_old_slots`), the candidate contacts of the triangles there (`_find_candidates`), the
+    de-duplication of shared edges and vertices (`_deduplicate`), then the contact law on the kept
+    ones with their history slots matched (`_apply_contacts`)."""
     n = x.shape[0]
     cos_same = math.cos(SAME_SURFACE_ANGLE)
     # Particles near a mesh cluster in index (they are sorted by cell), so a plain prange would
@@ -238,15 +238,7 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
             # This thread's candidate rows (`mesh_scratch`; their layout in `_find_candidates`).
             cand_int = scratch_int[tid]
             cand_float = scratch_float[tid]
-            old = cand_float[4]  # old slots: body, normal (3), history, flattened
-            for s in range(MESH_SLOTS):
-                base = s * (4 + HISTORY_SLOTS)
-                old[base] = slot_body[i, s]
-                for a in range(3):
-                    old[base + 1 + a] = slot_normal[i, s, a]
-                for h in range(HISTORY_SLOTS):
-                    old[base + 4 + h] = slot_hist[i, s, h]
-                slot_body[i, s] = -1
+            _take_old_slots(i, cand_float[4], slot_body, slot_normal, slot_hist)
             # (Inlined helpers take fewer than 30 arguments: CPython passes more as *args, which
             # Numba cannot inline.)
             n_cand = _find_candidates(x[i, 0], x[i, 1], x[i, 2], ri, tri, tri_edges, tri_vertices, dims,
@@ -427,9 +419,23 @@ def _deduplicate(n_cand, cand_int, cand_float, tri_body, tri_edges, tri_vertices
             keep[a] = 1 if ok else 0
 
 
+@njit(cache=True, inline="always")
+def _take_old_slots(i, old, slot_body, slot_normal, slot_hist):
+    """Copy particle i's slots into `old` (per slot: body, normal (3), history, flattened) and empty
+    them: this step's contacts refill them in their own order."""
+    for s in range(MESH_SLOTS):
+        base = s * (4 + HISTORY_SLOTS)
+        old[base] = slot_body[i, s]
+        for a in range(3):
+            old[base + 1 + a] = slot_normal[i, s, a]
+        for h in range(HISTORY_SLOTS):
+            old[base + 4 + h] = slot_hist[i, s, h]
+        slot_body[i, s] = -1
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _match_slot(old, b, nx, ny, nz, used):
-    """The old slot (index into the flattened `old`, see `mesh_forces`) of body b whose normal is
+    """The old slot (of the flattened `old`, see `_take_old_slots`) of body b whose normal is
     closest to n, within 45 deg (SLOT_MATCH_COS), not in the bit mask `used`; -1 when none."""
     best = -1
     best_dot = SLOT_MATCH_COS
