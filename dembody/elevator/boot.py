@@ -66,7 +66,7 @@ class BootParams:
 
     | field | default | why |
     | --- | --- | --- |
-    | drum_diameter_m | 0.400 | tail drum D = 400 mm (REFERENCE.md section 7) |
+    | drum_diameter_m | 0.400 | tail drum D = 400 mm (docs/reference_dissertation.md section 7) |
     | pitch_radius_m | 0.205 | r_T = drum radius + belt thickness (5 mm belt) |
     | axis_distance_m | 5.5 | head-tail distance; only for the default belt line |
     | bucket | 125 x 106 - C | the parametric bucket (docs/bucket.md) |
@@ -81,7 +81,7 @@ class BootParams:
     | chute_length_m | 0.30 | along the floor: room for the feed box and a run-in that gives the stream its speed |
     | chute_opening_m | 0.10 | wall opening above C: 2 x the stream depth at 9.15 kg/s (0.046 m at the bulk density, 1.7 m/s, 0.175 m wide; a dilated stream is deeper) |
     | chute_lip_protrusion_m | 0.0 | lip reaching into the housing along the floor; 0 = flush with the wall |
-    | chute_wall_friction | 0.377 | PVC on steel (REFERENCE.md section 5), for the feed speed |
+    | chute_wall_friction | 0.377 | PVC on steel (docs/reference_dissertation.md section 5), for the feed speed |
     | min_chute_gap_m | 0.012 | smallest allowed chute-to-bucket-path distance: 2 largest grains |
     | feed_box_gap_m | 0.006 | feed box to the wall line and above the chute floor: one largest grain |
     | feed_box_length_m | 0.06 | horizontal length of the feed box |

@@ -53,7 +53,7 @@ import numpy as np
 from dembody.geometry.bucket import BucketGeometry, water_fill_volume
 
 GRAVITY = 9.81                                           # m/s^2
-BULK_DENSITY_PVC = 675.0                                 # kg/m^3 (REFERENCE.md section 5)
+BULK_DENSITY_PVC = 675.0                                 # kg/m^3 (docs/reference_dissertation.md section 5)
 BUCKET_VOLUME_M3 = water_fill_volume(BucketGeometry())   # 9.033e-4 m^3 = 0.9033 dm^3
 MEASURE_RANGE_M = (-0.5, 1.5)                            # Fig. 5-24
 LIFT_WINDOW_M = (1.0, 1.5)                               # straight part for F_H

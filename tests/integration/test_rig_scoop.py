@@ -22,7 +22,7 @@ def quick_bed():
 def test_bed_is_cut_at_the_fill_height(quick_bed):
     """Pour, settle, cut at 115 mm (thesis section 4.4.3.5): the surface sits at the cut within one
     coarse grain diameter (24 mm) and below it (the cut removes centres above it), the bed mass is
-    the bin volume below the cut at a bulk density 500-800 kg/m^3 (PVC 675, REFERENCE.md section 5)."""
+    the bin volume below the cut at a bulk density 500-800 kg/m^3 (PVC 675, docs/reference_dissertation.md section 5)."""
     g, sim = quick_bed
     surface = bed_surface_height(sim, g)
     assert g.fill_height - 0.024 < surface < g.fill_height + 0.012

@@ -78,7 +78,7 @@ def test_default_is_125x106_with_0p9_dm3():
     g = BucketGeometry()
     assert (g.width_m, g.projection_m) == (0.125, 0.106)
     v = water_fill_volume(g)
-    # REFERENCE.md section 7: F_H / eta = 5.96 N -> 5.96 / 9.81 / 675 = 0.900 dm^3.
+    # docs/reference_dissertation.md section 7: F_H / eta = 5.96 N -> 5.96 / 9.81 / 675 = 0.900 dm^3.
     target = 5.96 / 9.81 / 675.0
     assert target == pytest.approx(0.9e-3, rel=3e-3)
     assert v == pytest.approx(target, rel=0.03)

@@ -1,5 +1,5 @@
 """The contact sub-laws of physics/contact.py called on their own, without a Simulation, each against
-its closed form (REFERENCE.md section 2): Hertz F = 4/3 Y* sqrt(R*) delta^1.5 (Eq. 110-111), Hooke
+its closed form (docs/reference_dissertation.md section 2): Hertz F = 4/3 Y* sqrt(R*) delta^1.5 (Eq. 110-111), Hooke
 F = k_n delta, the Coulomb cap mu F_n (Eq. 113), the EPSD2 cap mu_r R* F_n (Eq. 125-126), SJKR
 F = k_coh A with A = 2 pi delta (2 R*) (Eq. 123-124). Pair values come from the pair table of a
 `MaterialTable` holding the PVC presets (PVC-steel friction 0.377 from the presets' pair values).

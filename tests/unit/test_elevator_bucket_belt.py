@@ -1,4 +1,4 @@
-"""Bucket-belt model (REFERENCE.md section 7, Figs. 5-3 to 5-5, 5-20): kinematics and pitching."""
+"""Bucket-belt model (docs/reference_dissertation.md section 7, Figs. 5-3 to 5-5, 5-20): kinematics and pitching."""
 
 import math
 

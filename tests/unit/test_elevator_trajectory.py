@@ -1,4 +1,4 @@
-"""Belt trajectory of the elevator (REFERENCE.md section 7, Fig. 5-5): geometry checks."""
+"""Belt trajectory of the elevator (docs/reference_dissertation.md section 7, Fig. 5-5): geometry checks."""
 
 import math
 

@@ -59,7 +59,7 @@ def test_bad_material_values_are_named(field, value, fragment):
 
 
 def test_dissertation_step_against_rayleigh_time_of_4mm_pvc():
-    """REFERENCE.md section 5: dt = 5e-5 s is about 63 % of the Rayleigh time of a 4 mm PVC sphere at
+    """docs/reference_dissertation.md section 5: dt = 5e-5 s is about 63 % of the Rayleigh time of a 4 mm PVC sphere at
     shear modulus 1e7 Pa and about 39 % at Young's modulus 1e7 Pa."""
     shear = preset("pvc_shear_reading")
     young = preset("pvc")

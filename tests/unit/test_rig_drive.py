@@ -1,4 +1,4 @@
-"""The test rig's drive alone (series I and II, thesis section 4.4.3.4; REFERENCE.md section 6)."""
+"""The test rig's drive alone (series I and II, thesis section 4.4.3.4; docs/reference_dissertation.md section 6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Geometry of the test rig (REFERENCE.md section 6) and its bad-input errors (issue 4)."""
+"""Geometry of the test rig (docs/reference_dissertation.md section 6) and its bad-input errors (issue 4)."""
 
 from __future__ import annotations
 

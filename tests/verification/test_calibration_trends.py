@@ -1,5 +1,5 @@
 """Cylinder-lift test in quick mode: the heap angle grows with particle friction and with rolling
-friction (issue 9; REFERENCE.md section 5, Fig. 4-16 shows both trends).
+friction (issue 9; docs/reference_dissertation.md section 5, Fig. 4-16 shows both trends).
 
 Quick mode is small (about 1,070 spheres of 4 mm, 40 mm cylinder, lift at 0.1 m/s, ~7 s each), so its
 heap reads low and its direction-to-direction spread is 3-6 deg; steps of 0.3 in one coefficient

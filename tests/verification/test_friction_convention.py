@@ -1,6 +1,6 @@
 """The two ways of applying the Coulomb and rolling limits, one contact against closed forms.
 
-Hertz-Mindlin (REFERENCE.md section 2, Eq. 110-122): k_n = 4/3 Y* sqrt(R* d), k_t = 8 G* sqrt(R* d),
+Hertz-Mindlin (docs/reference_dissertation.md section 2, Eq. 110-122): k_n = 4/3 Y* sqrt(R* d), k_t = 8 G* sqrt(R* d),
 gamma = -2 sqrt(5/6) beta sqrt(S m*) with S_n = 2 Y* sqrt(R* d), S_t = k_t; F_n = k_n d - gamma_n v_n;
 F_t = -k_t s - gamma_t v_t, s the tangential spring [m]. 'dembody' caps |F_t| at mu max(F_n, 0);
 'liggghts' (LIGGGHTS 3.8, tangential_model_history.h) tests the spring alone against mu |F_n| and adds

@@ -1,4 +1,4 @@
-"""Verification of the DEM-MBS coupling by the pendulum impact (REFERENCE.md section 4, section 4.4.2
+"""Verification of the DEM-MBS coupling by the pendulum impact (docs/reference_dissertation.md section 4, section 4.4.2
 of the text, Eq. 130): E_pot = m g L = 630.1 J passes through the DEM contact to the struck sphere."""
 
 import math

@@ -68,6 +68,6 @@ def test_elastic_impact_conserves_kinetic_energy():
 
 def test_clamped_normal_force_raises_effective_restitution():
     """Clamping the damped normal force at zero (LIGGGHTS' limitForce) gives a larger rebound than e;
-    REFERENCE.md section 5 saw e = 0.2 become about 0.32."""
+    docs/reference_dissertation.md section 5 saw e = 0.2 become about 0.32."""
     ratio, _ = rebound_from_plane(0.2, contact=ContactSettings(limit_normal_force=True))
     assert 0.28 < ratio < 0.36
