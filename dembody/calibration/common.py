@@ -1,11 +1,11 @@
-"""Shared pieces of the calibration studies: the bulk parameter set and its material table."""
+"""Shared pieces of the calibration studies: the bulk parameter set and its materials as case data."""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
 from dembody.engine.simulation import ContactSettings
-from dembody.materials import MaterialTable, PairOverride, preset
+from dembody.studies.common import pvc_steel_case_part
 
 # Sweep and parameter limits of the calibration (friction coefficients).
 PARAMETER_MAX = 1.5
@@ -58,19 +58,17 @@ class BulkParameters:
         """Plain dict (JSON)."""
         return asdict(self)
 
-    def material_table(self) -> MaterialTable:
-        """Materials 'pvc' (the bulk) and 'steel' (walls, floor, blade) with the PVC-steel pair set
-        explicitly: sliding friction = wall_friction, rolling friction = wall_rolling_friction or the
-        particle value, restitution = e."""
-        table = MaterialTable()
-        table.add(preset("pvc", friction=self.friction, rolling_friction=self.rolling_friction,
-                         youngs_modulus=self.youngs_modulus, restitution=self.restitution,
-                         density=self.density), "pvc")
-        table.add(preset("steel"), "steel")
+    def case_part(self) -> dict:
+        """The `materials`, `interactions` and `contact` sections of the studies' case dicts: 'pvc'
+        (the bulk) and 'steel' (walls, floor, blade) with the PVC-steel pair set explicitly: sliding
+        friction = wall_friction, rolling friction = wall_rolling_friction or the particle value,
+        restitution = e; Hertz-Mindlin with EPSD2 rolling friction."""
         wall_mu_r = self.rolling_friction if self.wall_rolling_friction is None else self.wall_rolling_friction
-        table.overrides[frozenset({"pvc", "steel"})] = PairOverride(
-            friction=self.wall_friction, rolling_friction=wall_mu_r, restitution=self.restitution)
-        return table
+        return pvc_steel_case_part(
+            pvc={"friction": self.friction, "rolling_friction": self.rolling_friction,
+                 "youngs_modulus": self.youngs_modulus, "restitution": self.restitution, "density": self.density},
+            pair={"friction": self.wall_friction, "rolling_friction": wall_mu_r, "restitution": self.restitution},
+            rolling="epsd2", friction_convention=self.friction_convention)
 
 
 def check_diameters(min_diameter: float, max_diameter: float) -> None:

@@ -26,9 +26,8 @@ from dembody.calibration.common import (DT_HALVINGS, BulkParameters, StudyUnstab
                                         max_speed, mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import HeapFit, heap_angle
 from dembody.engine.simulation import Simulation
-from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
-from dembody.particles.distributions import SizeUniform
-from dembody.particles.insertion import RegionCylinder
+from dembody.engine.walls import WallMotion
+from dembody.io.case import Case, build_simulation, parse_case
 
 MIN_CYLINDER_DIAMETERS = 10.0  # cylinder diameter / largest particle diameter, at least
 CHECK_INTERVAL = 0.02  # s of simulated time between the rest, stability and progress checks
@@ -122,10 +121,11 @@ class CylinderLiftResult:
     # run that never comes to rest may be on the edge of the time-step instability (docs/calibration.md).
     column_at_rest: bool | None = None
     heap_at_rest: bool | None = None
+    case: Case | None = field(default=None, repr=False)  # the case of the run (the last attempt)
 
     def summary(self) -> dict:
         """JSON-ready result (without the particle arrays)."""
-        d = {k: v for k, v in asdict(self).items() if k not in ("fit", "positions", "radii")}
+        d = {k: v for k, v in asdict(self).items() if k not in ("fit", "positions", "radii", "case")}
         d["fit"] = self.fit.summary()
         return d
 
@@ -148,9 +148,10 @@ class CylinderLiftResult:
         return folder
 
 
-def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> tuple[Simulation, WallMotion]:
-    """The filled, unsettled cylinder on the floor; returns the simulation and the cylinder's motion
-    (its start is set when the lift begins)."""
+def cylinder_lift_case(params: BulkParameters, config: CylinderLiftConfig) -> Case:
+    """The case of the filled, unsettled cylinder on the floor. The cylinder's motion starts at
+    infinity (the study sets its start when the lift begins); `time.end` is an upper bound: the
+    longest settling, the lift of the whole packing region and the longest rest."""
     radius = 0.5 * config.cylinder_diameter
     fill_height = config.fill_ratio * config.cylinder_diameter
     region_height = fill_height * config.packing_fraction / config.insertion_fraction
@@ -159,17 +160,38 @@ def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> t
     foot = (3.0 * bulk_volume / (math.pi * math.tan(math.radians(25.0)))) ** (1.0 / 3.0)
     half = 1.5 * foot + 2 * config.max_diameter
     top = region_height + 4 * config.max_diameter
-    motion = WallMotion(velocity=(0.0, 0.0, config.lift_speed), start=math.inf)
-    walls = [WallPlane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "steel", name="floor"),
-             WallCylinder((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), radius, "steel", side="inner", axial_min=0.0,
-                          axial_max=top, motion=motion, name="cylinder")]
-    sim = Simulation(params.material_table(), params.contact_settings(), dt=config.dt,
-                     domain=((-half, -half, -0.05), (half, half, top + 0.5)), walls=walls,
-                     allow_unsafe_time_step=True)
-    region = RegionCylinder((0.0, 0.0), radius - 0.5 * config.max_diameter * 0.05, 0.0, region_height)
-    sim.insert_packed(region, SizeUniform(config.min_diameter, config.max_diameter), "pvc", seed=config.seed,
-                      fill_height=fill_height, packing_fraction=config.packing_fraction)
-    return sim, motion
+    end = config.settle_max + top / config.lift_speed + config.rest_max
+    return parse_case({
+        "name": "cylinder_lift",
+        "description": "virtual cylinder-lift test (angle of repose)",
+        "domain": {"min": (-half, -half, -0.05), "max": (half, half, top + 0.5)},
+        **params.case_part(),
+        "walls": [{"type": "plane", "name": "floor", "material": "steel", "point": (0.0, 0.0, 0.0),
+                   "normal": (0.0, 0.0, 1.0)},
+                  {"type": "cylinder", "name": "cylinder", "material": "steel", "point": (0.0, 0.0, 0.0),
+                   "axis": (0.0, 0.0, 1.0), "radius": radius, "side": "inner", "axial_min": 0.0, "axial_max": top,
+                   "motion": {"velocity": (0.0, 0.0, config.lift_speed), "start": math.inf}}],
+        "particles": [{"material": "pvc",
+                       "size": {"distribution": "uniform", "min_diameter": config.min_diameter,
+                                "max_diameter": config.max_diameter},
+                       "region": {"type": "cylinder", "center": (0.0, 0.0),
+                                  "radius": radius - 0.5 * config.max_diameter * 0.05, "z_min": 0.0,
+                                  "z_max": region_height},
+                       "fill_height": fill_height, "packing_fraction": config.packing_fraction,
+                       "seed": config.seed}],
+        "time": {"step": config.dt, "end": end, "allow_unsafe_step": True},
+    }, "cylinder lift")
+
+
+def _simulation_of(case: Case) -> tuple[Simulation, WallMotion]:
+    sim = build_simulation(case)
+    return sim, next(w.motion for w in sim.walls_spec if w.name == "cylinder")
+
+
+def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> tuple[Simulation, WallMotion]:
+    """The filled, unsettled cylinder on the floor (`cylinder_lift_case`); returns the simulation and
+    the cylinder's motion (its start is set when the lift begins)."""
+    return _simulation_of(cylinder_lift_case(params, config))
 
 
 def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: float, chunk: float,
@@ -219,7 +241,8 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
                             progress: Callable[[str, float], None] | None,
                             may_retry: bool = False) -> CylinderLiftResult:
     wall0 = _time.perf_counter()
-    sim, motion = build_cylinder_lift(params, config)
+    case = cylinder_lift_case(params, config)
+    sim, motion = _simulation_of(case)
     grains = int(sim.particles.count)
     radius = 0.5 * config.cylinder_diameter
     # 1. Settle the filled column.
@@ -259,7 +282,8 @@ def _run_cylinder_lift_once(params: BulkParameters, mode: str, config: CylinderL
         column_height=column_height, column_packing=column_packing, heap_height=fit.heap_height,
         heap_foot_radius=float(np.percentile(rho, 99.0)), lift_time=lift_time, simulated_time=sim.time,
         wall_seconds=_time.perf_counter() - wall0, parameters=params.to_dict(), config=asdict(config),
-        mode=mode, fit=fit, positions=x, radii=r, column_at_rest=column_at_rest, heap_at_rest=heap_at_rest)
+        mode=mode, fit=fit, positions=x, radii=r, column_at_rest=column_at_rest, heap_at_rest=heap_at_rest,
+        case=case)
 
 
 def refit_stored(folder: str | Path, low: float = 0.15, high: float = 0.85, command: str | None = None) -> HeapFit:

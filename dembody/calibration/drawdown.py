@@ -30,9 +30,8 @@ from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diame
                                         mode_config, run_with_time_step_fallback)
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import Simulation
-from dembody.engine.walls import WallMotion, WallPlane, WallRectangle
-from dembody.particles.distributions import SizeUniform
-from dembody.particles.insertion import RegionBox
+from dembody.engine.walls import WallMotion
+from dembody.io.case import Case, build_simulation, parse_case
 
 
 @dataclass(frozen=True)
@@ -117,10 +116,11 @@ class DrawdownResult:
     positions: np.ndarray = field(repr=False)
     radii: np.ndarray = field(repr=False)
     dt_attempts: list = field(default_factory=list)  # [{"dt": s, "unstable": reason or None}], the last one ran
+    case: Case | None = field(default=None, repr=False)  # the case of the run (the last attempt)
 
     def summary(self) -> dict:
         """JSON-ready result (without the particle arrays)."""
-        return {k: v for k, v in asdict(self).items() if k not in ("positions", "radii")}
+        return {k: v for k, v in asdict(self).items() if k not in ("positions", "radii", "case")}
 
     def save(self, folder: str | Path, command: str | None = None) -> Path:
         """Write result.json, state.npz and drawdown.png to `folder`."""
@@ -141,8 +141,10 @@ class DrawdownResult:
         return folder
 
 
-def build_drawdown(params: BulkParameters, config: DrawdownConfig) -> tuple[Simulation, WallMotion, float]:
-    """The filled, unsettled rig; returns (simulation, shutter motion, upper floor height [m])."""
+def drawdown_case(params: BulkParameters, config: DrawdownConfig) -> Case:
+    """The case of the filled, unsettled rig (module doc). The shutter's motion starts at infinity
+    (the study opens it when the fill has settled); `time.end` is an upper bound: the longest
+    settling and the longest flow."""
     c = config
     z_u = c.gap
     region_h = c.fill_height * c.packing_fraction / c.insertion_fraction
@@ -150,32 +152,56 @@ def build_drawdown(params: BulkParameters, config: DrawdownConfig) -> tuple[Simu
     hw, hd, hl = 0.5 * c.upper_width, 0.5 * c.depth, 0.5 * c.lower_width
     ex, ey, ez = (1, 0, 0), (0, 1, 0), (0, 0, 1)
     plate_floor = 0.5 * (c.upper_width - c.orifice)
-    shutter = WallMotion(velocity=(0.0, c.shutter_speed, 0.0), start=math.inf)
+
+    def plate(name, center, normal, u_axis, size_u, size_v, motion=None):
+        wall = {"type": "rectangle", "name": name, "material": "steel", "center": center, "normal": normal,
+                "u_axis": u_axis, "size_u": size_u, "size_v": size_v}
+        return {**wall, "motion": motion} if motion else wall
+
     walls = [
         # Upper box: side walls, front/back, floor either side of the slot, the shutter in the slot.
-        WallRectangle((-hw, 0, z_u + 0.5 * (top - z_u)), ex, ey, c.depth, top - z_u, "steel", name="upper_left"),
-        WallRectangle((hw, 0, z_u + 0.5 * (top - z_u)), ex, ey, c.depth, top - z_u, "steel", name="upper_right"),
-        WallRectangle((0, -hd, z_u + 0.5 * (top - z_u)), ey, ez, top - z_u, c.upper_width, "steel", name="upper_front"),
-        WallRectangle((0, hd, z_u + 0.5 * (top - z_u)), ey, ez, top - z_u, c.upper_width, "steel", name="upper_back"),
-        WallRectangle((-hw + 0.5 * plate_floor, 0, z_u), ez, ex, plate_floor, c.depth, "steel", name="upper_floor_l"),
-        WallRectangle((hw - 0.5 * plate_floor, 0, z_u), ez, ex, plate_floor, c.depth, "steel", name="upper_floor_r"),
-        WallRectangle((0, 0, z_u), ez, ex, c.orifice, c.depth, "steel", motion=shutter, name="shutter"),
+        plate("upper_left", (-hw, 0, z_u + 0.5 * (top - z_u)), ex, ey, c.depth, top - z_u),
+        plate("upper_right", (hw, 0, z_u + 0.5 * (top - z_u)), ex, ey, c.depth, top - z_u),
+        plate("upper_front", (0, -hd, z_u + 0.5 * (top - z_u)), ey, ez, top - z_u, c.upper_width),
+        plate("upper_back", (0, hd, z_u + 0.5 * (top - z_u)), ey, ez, top - z_u, c.upper_width),
+        plate("upper_floor_l", (-hw + 0.5 * plate_floor, 0, z_u), ez, ex, plate_floor, c.depth),
+        plate("upper_floor_r", (hw - 0.5 * plate_floor, 0, z_u), ez, ex, plate_floor, c.depth),
+        plate("shutter", (0, 0, z_u), ez, ex, c.orifice, c.depth,
+              motion={"velocity": (0.0, c.shutter_speed, 0.0), "start": math.inf}),
         # Lower box.
-        WallPlane((0, 0, 0), ez, "steel", name="lower_floor"),
-        WallRectangle((-hl, 0, 0.5 * z_u), ex, ey, c.depth, z_u, "steel", name="lower_left"),
-        WallRectangle((hl, 0, 0.5 * z_u), ex, ey, c.depth, z_u, "steel", name="lower_right"),
-        WallRectangle((0, -hd, 0.5 * z_u), ey, ez, z_u, c.lower_width, "steel", name="lower_front"),
-        WallRectangle((0, hd, 0.5 * z_u), ey, ez, z_u, c.lower_width, "steel", name="lower_back"),
+        {"type": "plane", "name": "lower_floor", "material": "steel", "point": (0, 0, 0), "normal": ez},
+        plate("lower_left", (-hl, 0, 0.5 * z_u), ex, ey, c.depth, z_u),
+        plate("lower_right", (hl, 0, 0.5 * z_u), ex, ey, c.depth, z_u),
+        plate("lower_front", (0, -hd, 0.5 * z_u), ey, ez, z_u, c.lower_width),
+        plate("lower_back", (0, hd, 0.5 * z_u), ey, ez, z_u, c.lower_width),
     ]
-    sim = Simulation(params.material_table(), params.contact_settings(), dt=c.dt,
-                     domain=((-hl - 0.02, -hd - 0.02, -0.05), (hl + 0.02, hd + 0.02, top + 0.2)), walls=walls,
-                     allow_unsafe_time_step=True)
     m = 0.02 * c.max_diameter
-    region = RegionBox((-hw + m, -hd + m, z_u + m), (hw - m, hd - m, z_u + region_h))
     area_fill = c.upper_width * c.depth
-    sim.insert_packed(region, SizeUniform(c.min_diameter, c.max_diameter), "pvc", seed=c.seed,
-                      mass=c.packing_fraction * area_fill * c.fill_height * params.density)
-    return sim, shutter, z_u
+    return parse_case({
+        "name": "drawdown",
+        "description": "virtual draw-down test (shear angle, mass flow, angle of repose below)",
+        "domain": {"min": (-hl - 0.02, -hd - 0.02, -0.05), "max": (hl + 0.02, hd + 0.02, top + 0.2)},
+        **params.case_part(),
+        "walls": walls,
+        "particles": [{"material": "pvc",
+                       "size": {"distribution": "uniform", "min_diameter": c.min_diameter,
+                                "max_diameter": c.max_diameter},
+                       "region": {"type": "box", "min": (-hw + m, -hd + m, z_u + m), "max": (hw - m, hd - m, z_u + region_h)},
+                       "mass": c.packing_fraction * area_fill * c.fill_height * params.density, "seed": c.seed}],
+        "time": {"step": c.dt, "end": c.settle_max + c.flow_max, "allow_unsafe_step": True},
+    }, "draw-down")
+
+
+def _simulation_of(case: Case) -> tuple[Simulation, WallMotion, float]:
+    sim = build_simulation(case)
+    z_u = next(w.center[2] for w in sim.walls_spec if w.name == "shutter")
+    return sim, next(w.motion for w in sim.walls_spec if w.name == "shutter"), z_u
+
+
+def build_drawdown(params: BulkParameters, config: DrawdownConfig) -> tuple[Simulation, WallMotion, float]:
+    """The filled, unsettled rig (`drawdown_case`); returns (simulation, shutter motion, upper floor
+    height [m])."""
+    return _simulation_of(drawdown_case(params, config))
 
 
 def _upper_mass(sim: Simulation, z_u: float) -> float:
@@ -225,7 +251,8 @@ def run_drawdown(params: BulkParameters | None = None, mode: str = "quick", conf
 def _run_drawdown_once(params: BulkParameters, mode: str, c: DrawdownConfig,
                        progress: Callable[[str, float], None] | None) -> DrawdownResult:
     wall0 = _time.perf_counter()
-    sim, shutter, z_u = build_drawdown(params, c)
+    case = drawdown_case(params, c)
+    sim, shutter, z_u = _simulation_of(case)
     grains = int(sim.particles.count)
     chunk = max(1, int(round(0.02 / sim.dt)))
     t0 = sim.time
@@ -275,4 +302,5 @@ def _run_drawdown_once(params: BulkParameters, mode: str, c: DrawdownConfig,
         mass_flow=mass_flow, mass_lower=float(p.mass[: p.count][low].sum()), mass_initial=m0,
         mass_left_upper=float(m[-1]), particles=int(p.count), particles_lost=int(sim.lost_count),
         simulated_time=sim.time, wall_seconds=_time.perf_counter() - wall0, parameters=params.to_dict(),
-        config=asdict(c), mode=mode, history=[(float(a), float(b)) for a, b in history], positions=x, radii=r)
+        config=asdict(c), mode=mode, history=[(float(a), float(b)) for a, b in history], positions=x, radii=r,
+        case=case)

@@ -25,14 +25,12 @@ from typing import Callable
 
 import numpy as np
 
-from dembody.bodies import RigidBody
 from dembody.calibration.common import BulkParameters, check_diameters, mode_config
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import Simulation
-from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
 from dembody.geometry.mesh import plate
-from dembody.particles.distributions import SizeUniform
-from dembody.particles.insertion import RegionBox
+from dembody.io.case import Case, build_simulation, parse_case
+from dembody.studies.common import mesh_entry
 
 OUTER_RADIUS = 0.5  # m, the 1000 mm trough
 
@@ -107,6 +105,12 @@ class TroughResult:
     mode: str
     positions: np.ndarray = field(repr=False, default=None)
     radii: np.ndarray = field(repr=False, default=None)
+    cases: list[Case] = field(repr=False, default_factory=list)  # the case of each speed, in `speeds` order
+
+    @property
+    def case(self) -> Case | None:
+        """The case of the last speed (the one `positions` come from)."""
+        return self.cases[-1] if self.cases else None
 
     def summary(self) -> dict:
         """JSON-ready result."""
@@ -128,8 +132,9 @@ class TroughResult:
         return folder
 
 
-def build_trough(params: BulkParameters, config: TroughConfig, rpm: float) -> Simulation:
-    """The trough turning at `rpm` with the bulk packed in front of the blade."""
+def trough_case(params: BulkParameters, config: TroughConfig, rpm: float) -> Case:
+    """The case of the trough turning at `rpm` with the bulk packed in front of the blade (module
+    doc); `time.end` is `run_time`."""
     c = config
     r_in = OUTER_RADIUS - c.width
     omega = -2.0 * math.pi * rpm / 60.0  # clockwise seen from above: the floor runs towards the blade
@@ -137,24 +142,38 @@ def build_trough(params: BulkParameters, config: TroughConfig, rpm: float) -> Si
     blade_mesh = plate(c.width, c.wall_height - gap, (1, 1), name="blade").transformed(
         np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], float), (OUTER_RADIUS - 0.5 * c.width, 0.0,
                                                               gap + 0.5 * (c.wall_height - gap)))
-    blade = RigidBody("blade", [blade_mesh], material="steel",
-                      reference_point=(OUTER_RADIUS - 0.5 * c.width, 0.0, 0.0))
-    spin = WallMotion(angular_velocity=omega)
-    walls = [WallPlane((0, 0, 0), (0, 0, 1), "steel", motion=WallMotion(angular_velocity=omega), name="floor"),
-             WallCylinder((0, 0, 0), (0, 0, 1), OUTER_RADIUS, "steel", side="inner", axial_min=0.0,
-                          axial_max=c.wall_height, motion=spin, name="outer_wall"),
-             WallCylinder((0, 0, 0), (0, 0, 1), r_in, "steel", side="outer", axial_min=0.0,
-                          axial_max=c.wall_height, motion=WallMotion(angular_velocity=omega), name="inner_wall")]
+    spin = {"angular_velocity": omega}
     span = OUTER_RADIUS + 0.05
-    sim = Simulation(params.material_table(), params.contact_settings(), dt=c.dt,
-                     domain=((-span, -span, -0.05), (span, span, c.wall_height + 0.3)), walls=walls,
-                     bodies=[blade], allow_unsafe_time_step=True)
     m = 0.5 * c.max_diameter
     y_hi = c.fill_length
     x_hi = math.sqrt(OUTER_RADIUS ** 2 - y_hi ** 2) - m
-    region = RegionBox((r_in + m, m + gap, m), (x_hi, y_hi, c.wall_height - m))
-    sim.insert_packed(region, SizeUniform(c.min_diameter, c.max_diameter), "pvc", seed=c.seed, count=c.count)
-    return sim
+    return parse_case({
+        "name": "trough",
+        "description": f"virtual rotating trough at {rpm:g} rpm with a fixed blade",
+        "domain": {"min": (-span, -span, -0.05), "max": (span, span, c.wall_height + 0.3)},
+        **params.case_part(),
+        "walls": [{"type": "plane", "name": "floor", "material": "steel", "point": (0, 0, 0), "normal": (0, 0, 1),
+                   "motion": spin},
+                  {"type": "cylinder", "name": "outer_wall", "material": "steel", "point": (0, 0, 0),
+                   "axis": (0, 0, 1), "radius": OUTER_RADIUS, "side": "inner", "axial_min": 0.0,
+                   "axial_max": c.wall_height, "motion": spin},
+                  {"type": "cylinder", "name": "inner_wall", "material": "steel", "point": (0, 0, 0),
+                   "axis": (0, 0, 1), "radius": r_in, "side": "outer", "axial_min": 0.0,
+                   "axial_max": c.wall_height, "motion": spin}],
+        "bodies": [{"name": "blade", "material": "steel", "meshes": [mesh_entry(blade_mesh)],
+                    "reference_point": (OUTER_RADIUS - 0.5 * c.width, 0.0, 0.0)}],
+        "particles": [{"material": "pvc",
+                       "size": {"distribution": "uniform", "min_diameter": c.min_diameter,
+                                "max_diameter": c.max_diameter},
+                       "region": {"type": "box", "min": (r_in + m, m + gap, m), "max": (x_hi, y_hi, c.wall_height - m)},
+                       "count": c.count, "seed": c.seed}],
+        "time": {"step": c.dt, "end": c.run_time, "allow_unsafe_step": True},
+    }, "trough")
+
+
+def build_trough(params: BulkParameters, config: TroughConfig, rpm: float) -> Simulation:
+    """The trough turning at `rpm` with the bulk packed in front of the blade (`trough_case`)."""
+    return build_simulation(trough_case(params, config, rpm))
 
 
 def pile_angle(positions: np.ndarray, radii: np.ndarray, r_in: float, bin_width: float,
@@ -178,11 +197,13 @@ def pile_angle(positions: np.ndarray, radii: np.ndarray, r_in: float, bin_width:
 
 
 def run_trough_speed(params: BulkParameters, config: TroughConfig, rpm: float,
-                     progress: Callable[[str, float], None] | None = None) -> tuple[TroughSpeedResult, Simulation]:
-    """One speed (module doc)."""
+                     progress: Callable[[str, float], None] | None = None
+                     ) -> tuple[TroughSpeedResult, Simulation, Case]:
+    """One speed (module doc): its result, the simulation at the end and its case."""
     c = config
     wall0 = _time.perf_counter()
-    sim = build_trough(params, c, rpm)
+    case = trough_case(params, c, rpm)
+    sim = build_simulation(case)
     blade_index = [b.name for b in sim.bodies].index("blade")
     sample = max(1, int(round(c.sample_interval / sim.dt)))
     forces, angles, heights = [], [], []
@@ -205,7 +226,7 @@ def run_trough_speed(params: BulkParameters, config: TroughConfig, rpm: float,
         angle=float(np.mean(angles)) if angles else float("nan"),
         angle_std=float(np.std(angles)) if angles else float("nan"),
         pile_height=float(np.mean(heights)) if heights else float("nan"), samples=len(angles),
-        particles_lost=int(sim.lost_count), wall_seconds=_time.perf_counter() - wall0), sim
+        particles_lost=int(sim.lost_count), wall_seconds=_time.perf_counter() - wall0), sim, case
 
 
 def run_trough(params: BulkParameters | None = None, mode: str = "quick", config: TroughConfig | None = None,
@@ -213,11 +234,12 @@ def run_trough(params: BulkParameters | None = None, mode: str = "quick", config
     """All speeds of the trough test; linear fits of blade force and dynamic angle over rpm."""
     params = params or BulkParameters()
     c = config or config_for(mode)
-    results = []
+    results, cases = [], []
     sim = None
     for rpm in c.speeds:
-        res, sim = run_trough_speed(params, c, rpm, progress)
+        res, sim, case = run_trough_speed(params, c, rpm, progress)
         results.append(res)
+        cases.append(case)
     rpm = np.array([r.rpm for r in results])
 
     def fit(values):
@@ -232,4 +254,5 @@ def run_trough(params: BulkParameters | None = None, mode: str = "quick", config
     return TroughResult(speeds=results, force_fit=fit([r.blade_force for r in results]),
                         angle_fit=fit([r.angle for r in results]), parameters=params.to_dict(),
                         config={k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(c).items()},
-                        mode=mode, positions=p.position[: p.count].copy(), radii=p.radius[: p.count].copy())
+                        mode=mode, positions=p.position[: p.count].copy(), radii=p.radius[: p.count].copy(),
+                        cases=cases)

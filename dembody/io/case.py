@@ -384,8 +384,31 @@ class ChuteMeshSpec(Placement):
         return self.apply(meshes.chute(self.width, self.length, self.wall_height))
 
 
-MeshSpec = Annotated[Union[StlMeshSpec, PlateMeshSpec, BoxMeshSpec, CylinderMeshSpec, DrumMeshSpec, ChuteMeshSpec],
-                     Field(discriminator="type")]
+class TrianglesMeshSpec(Placement):
+    """A mesh given by its `vertices` [m] in the body frame and its `triangles` (three vertex indices
+    each, counter-clockwise seen from the side the normal points to): for generated geometry no other
+    type describes (a study's funnel, a parametric bucket); the values are kept exactly."""
+
+    type: Literal["triangles"]
+    name: str = "mesh"
+    vertices: list[Vector] = Field(min_length=3)
+    triangles: list[tuple[int, int, int]] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _indices_in_range(self) -> "TrianglesMeshSpec":
+        n = len(self.vertices)
+        bad = next((t for t in self.triangles if min(t) < 0 or max(t) >= n), None)
+        if bad is not None:
+            raise ValueError(f"triangle {list(bad)} has a vertex index outside 0 ... {n - 1}")
+        return self
+
+    def build(self) -> meshes.TriangleMesh:
+        return self.apply(meshes.TriangleMesh(np.array(self.vertices, float), np.array(self.triangles, np.int64),
+                                              self.name))
+
+
+MeshSpec = Annotated[Union[StlMeshSpec, PlateMeshSpec, BoxMeshSpec, CylinderMeshSpec, DrumMeshSpec, ChuteMeshSpec,
+                           TrianglesMeshSpec], Field(discriminator="type")]
 
 
 class LinearMotionSpec(Strict):
@@ -458,8 +481,9 @@ class CarriedSphereSpec(Strict):
 
 class BodySpec(Strict):
     """A rigid body with meshes and/or carried spheres: initial pose (rotation `angle` [deg] about
-    `axis`, then `position` [m]), a reference point in the body frame [m], an optional prescribed
-    motion (bodies named by the case's machine are moved by the machine instead)."""
+    `axis`, or a unit `quaternion` (w, x, y, z) instead, then `position` [m]), initial `velocity`
+    [m/s] and `angular_velocity` [rad/s], a reference point in the body frame [m], an optional
+    prescribed motion (bodies named by the case's machine are moved by the machine instead)."""
 
     name: str
     material: str
@@ -468,14 +492,24 @@ class BodySpec(Strict):
     position: Vector = (0.0, 0.0, 0.0)
     axis: Vector = (0.0, 0.0, 1.0)
     angle: float = 0.0
+    quaternion: tuple[float, float, float, float] | None = None
+    velocity: Vector = (0.0, 0.0, 0.0)
+    angular_velocity: Vector = (0.0, 0.0, 0.0)
     reference_point: Vector = (0.0, 0.0, 0.0)
     motion: BodyMotionSpec | None = None
 
+    @model_validator(mode="after")
+    def _one_orientation(self) -> "BodySpec":
+        if self.quaternion is not None and self.angle != 0.0:
+            raise ValueError(f"give either angle ({self.angle}) or quaternion ({list(self.quaternion)}), not both")
+        return self
+
     def build(self) -> RigidBody:
-        q = matrix_to_quaternion(axis_angle_matrix(self.axis, math.radians(self.angle)))
+        q = (self.quaternion if self.quaternion is not None
+             else matrix_to_quaternion(axis_angle_matrix(self.axis, math.radians(self.angle))))
         return RigidBody(self.name, [m.build() for m in self.meshes], self.material, position=self.position,
-                         quaternion=q, reference_point=self.reference_point,
-                         motion=self.motion.build() if self.motion else None)
+                         quaternion=q, velocity=self.velocity, angular_velocity=self.angular_velocity,
+                         reference_point=self.reference_point, motion=self.motion.build() if self.motion else None)
 
 
 class CouplingSpec(Strict):

@@ -7,11 +7,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dembody.engine.simulation import ContactSettings, Simulation
-from dembody.engine.walls import WallBox
-from dembody.materials import MaterialTable, preset
+from dembody.engine.simulation import Simulation
+from dembody.io.case import Case, build_simulation, parse_case
 from dembody.particles.distributions import SizeUniform
-from dembody.particles.insertion import RegionBox
+from dembody.studies.common import pvc_steel_case_part
+
+
+def settling_bed_case(count: int = 5000, min_diameter: float = 0.0025, max_diameter: float = 0.006,
+                      dt: float = 5e-5, seed: int = 1, insertion_fraction: float = 0.3,
+                      bed_aspect: float = 1.2, rolling: str = "epsd2", **material_changes) -> Case:
+    """The case of `build_settling_bed` (same arguments). `time.end` is nominal (1 s): the caller
+    settles the bed as long as it needs; the step is not refused (`allow_unsafe_step`), as the
+    benchmarks of the time-step limit build beds above it."""
+    distribution = SizeUniform(min_diameter, max_diameter)
+    solid = count * distribution.mean_volume()
+    settled_height = (solid / 0.6 / bed_aspect ** 2) ** (1.0 / 3.0)
+    side = bed_aspect * settled_height
+    fill_height = solid / insertion_fraction / side ** 2
+    top = fill_height + 2.0 * max_diameter
+    return parse_case({
+        "name": "settled_bed",
+        "description": f"{count} PVC spheres settling in an open steel box",
+        "domain": {"min": (0.0, 0.0, 0.0), "max": (side, side, top)},
+        "gravity": (0.0, 0.0, -9.81),
+        **pvc_steel_case_part(material_changes, rolling=rolling),
+        "walls": [{"type": "box", "name": "box", "material": "steel", "min": (0.0, 0.0, 0.0), "max": (side, side, top),
+                   "open_top": True}],
+        "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": min_diameter,
+                                                   "max_diameter": max_diameter},
+                       "region": {"type": "box", "min": (0.0, 0.0, 0.0), "max": (side, side, fill_height)},
+                       "count": count, "seed": seed}],
+        "time": {"step": dt, "end": 1.0, "allow_unsafe_step": True},
+    }, "settled bed")
 
 
 def build_settling_bed(count: int = 5000, min_diameter: float = 0.0025, max_diameter: float = 0.006,
@@ -19,22 +46,9 @@ def build_settling_bed(count: int = 5000, min_diameter: float = 0.0025, max_diam
                        bed_aspect: float = 1.2, rolling: str = "epsd2", **material_changes) -> Simulation:
     """PVC spheres (uniform in diameter [m]) packed at random at `insertion_fraction` solid fraction in a
     square steel box whose side is `bed_aspect` x the expected settled bed height, ready to settle.
-    `material_changes` alter the PVC preset (e.g. youngs_modulus)."""
-    table = MaterialTable()
-    table.add(preset("pvc", **material_changes), "pvc")
-    table.add(preset("steel"), "steel")
-    distribution = SizeUniform(min_diameter, max_diameter)
-    solid = count * distribution.mean_volume()
-    settled_height = (solid / 0.6 / bed_aspect ** 2) ** (1.0 / 3.0)
-    side = bed_aspect * settled_height
-    fill_height = solid / insertion_fraction / side ** 2
-    top = fill_height + 2.0 * max_diameter
-    sim = Simulation(table, ContactSettings(rolling=rolling), dt=dt, gravity=(0.0, 0.0, -9.81),
-                     domain=((0.0, 0.0, 0.0), (side, side, top)),
-                     walls=[WallBox((0.0, 0.0, 0.0), (side, side, top), "steel", open_top=True, name="box")])
-    sim.insert_packed(RegionBox((0.0, 0.0, 0.0), (side, side, fill_height)), distribution, "pvc", seed=seed,
-                      count=count)
-    return sim
+    `material_changes` alter the PVC preset (e.g. youngs_modulus). Its case: `settling_bed_case`."""
+    return build_simulation(settling_bed_case(count, min_diameter, max_diameter, dt, seed, insertion_fraction,
+                                              bed_aspect, rolling, **material_changes))
 
 
 @dataclass

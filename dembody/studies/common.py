@@ -1,0 +1,39 @@
+"""Pieces shared by the studies' cases (`dembody.io.case.Case`): the PVC-steel materials and contact
+model, generated meshes as case data, and the case file written next to a study's results."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from dembody.geometry.mesh import TriangleMesh
+
+
+def pvc_steel_case_part(pvc: dict | None = None, pair: dict | None = None, rolling: str = "epsd2",
+                        friction_convention: str = "dembody") -> dict:
+    """The `materials`, `interactions` and `contact` sections of a case dict for PVC bulk on steel:
+    material 'pvc' (the `pvc` preset with the fields of `pvc` changed, SI units) and 'steel' (preset);
+    the pvc-steel pair takes the values in `pair` (restitution, friction, rolling_friction,
+    cohesion_energy_density), else the presets' pair values (friction 0.377); Hertz-Mindlin with
+    `rolling` resistance and `friction_convention` ('dembody' | 'liggghts')."""
+    part = {"materials": {"pvc": {"preset": "pvc", **(pvc or {})}, "steel": {"preset": "steel"}},
+            "contact": {"rolling": rolling, "friction_convention": friction_convention}}
+    if pair:
+        part["interactions"] = [{"materials": ["pvc", "steel"], **pair}]
+    return part
+
+
+def mesh_entry(mesh: TriangleMesh) -> dict:
+    """A body mesh as a case entry of type 'triangles' (vertices [m] in the body frame, kept exactly)."""
+    return {"type": "triangles", "name": mesh.name, "vertices": mesh.vertices.tolist(),
+            "triangles": mesh.triangles.tolist()}
+
+
+def write_case_yaml(case, folder: str | Path) -> Path:
+    """Write `case` (a `Case`) as `case.yaml` in `folder` (as `dembody run` writes it); returns the path."""
+    from dembody.io.files import atomic_write_text
+
+    path = Path(folder) / "case.yaml"
+    atomic_write_text(path, yaml.safe_dump(case.model_dump(mode="json"), sort_keys=False))
+    return path
