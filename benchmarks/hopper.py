@@ -29,14 +29,13 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 import settled_bed as bed  # noqa: E402  (the bed's dt and cache folder)
-from mesh_cases import materials  # noqa: E402  (PVC and steel, as the other mesh cases)
-from dembody.bodies import RigidBody  # noqa: E402
-from dembody.engine.simulation import ContactSettings, Simulation  # noqa: E402
-from dembody.engine.walls import WallPlane  # noqa: E402
+from mesh_cases import case_dict  # noqa: E402  (PVC and steel, as the other mesh cases)
+from dembody.engine.simulation import Simulation  # noqa: E402
 from dembody.geometry.mesh import TriangleMesh  # noqa: E402
+from dembody.io.case import Case, build_simulation, parse_case  # noqa: E402
 from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
 from dembody.particles.distributions import SizeUniform  # noqa: E402
-from dembody.particles.insertion import RegionBox, diameters_for_target, pack_region  # noqa: E402
+from dembody.studies.common import mesh_entry  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402
 
 CASE = "hopper"
@@ -75,16 +74,28 @@ def funnel_mesh(g: dict) -> TriangleMesh:
     return TriangleMesh(vertices, np.array(triangles, np.int64), "funnel")
 
 
-def build(g: dict) -> Simulation:
-    """The hopper without particles."""
+def hopper_case(g: dict, fill: bool = False) -> Case:
+    """The hopper (four steel bin planes, the funnel mesh, the settled bed's materials and dt); with
+    `fill` the `count` spheres packed at random in the bin above the funnel (seed of the bed)."""
     w = g["side"]
-    walls = [WallPlane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", name="bin_xmin"),
-             WallPlane((w, 0.0, 0.0), (-1.0, 0.0, 0.0), "steel", name="bin_xmax"),
-             WallPlane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", name="bin_ymin"),
-             WallPlane((0.0, w, 0.0), (0.0, -1.0, 0.0), "steel", name="bin_ymax")]
+    planes = [("bin_xmin", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), ("bin_xmax", (w, 0.0, 0.0), (-1.0, 0.0, 0.0)),
+              ("bin_ymin", (0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), ("bin_ymax", (0.0, w, 0.0), (0.0, -1.0, 0.0))]
     domain = ((-MARGIN, -MARGIN, -DROP), (w + MARGIN, w + MARGIN, g["top"] + MARGIN))
-    return Simulation(materials(), ContactSettings(rolling="epsd2"), dt=bed.BED["dt"], gravity=(0.0, 0.0, -9.81),
-                      domain=domain, walls=walls, bodies=[RigidBody("funnel", [funnel_mesh(g)], material="steel")])
+    data = case_dict(CASE, domain, [{"type": "plane", "name": n, "material": "steel", "point": x, "normal": v}
+                                    for n, x, v in planes],
+                     [{"name": "funnel", "material": "steel", "meshes": [mesh_entry(funnel_mesh(g))]}])
+    if fill:
+        data["particles"] = [{"material": "pvc",
+                              "size": {"distribution": "uniform", "min_diameter": MIN_D, "max_diameter": MAX_D},
+                              "region": {"type": "box", "min": (0.0, 0.0, g["funnel_height"]),
+                                         "max": (w, w, g["funnel_height"] + g["fill_height"])},
+                              "count": g["count"], "seed": bed.BED["seed"]}]
+    return parse_case(data, CASE)
+
+
+def build(g: dict) -> Simulation:
+    """The hopper without particles (`hopper_case`)."""
+    return build_simulation(hopper_case(g))
 
 
 def parameters(count: int) -> dict:
@@ -118,15 +129,10 @@ def case_state(count: int, cache_dir: Path, rebuild: bool, threads: int, log):
         except (OSError, ValueError, KeyError) as err:
             log(f"  cached {npz.name} unreadable ({err}): building it again")
     g = geometry_for(count)
-    sim = build(g)
-    rng = np.random.default_rng(bed.BED["seed"])
-    d = diameters_for_target(SizeUniform(MIN_D, MAX_D), rng, sim.materials.materials[0].density, count=count)
-    region = RegionBox((0.0, 0.0, g["funnel_height"]), (g["side"], g["side"], g["funnel_height"] + g["fill_height"]))
-    x = pack_region(region, d, bed.BED["seed"], np.zeros((0, 3)), np.zeros(0))
-    sim.insert_spheres(x, d, "pvc", np.zeros((len(d), 3)))
+    sim = build_simulation(hopper_case(g, fill=True))
     numba.set_num_threads(threads)
     fall = math.sqrt(2.0 * (g["funnel_height"] + g["fill_height"]) / 9.81)
-    log(f"  {len(d):,} spheres packed in the bin; falling and discharging for {fall + FLOW_TIME:.2f} s ...")
+    log(f"  {sim.particles.count:,} spheres packed in the bin; falling and discharging for {fall + FLOW_TIME:.2f} s ...")
     t0 = time.perf_counter()
     settle(sim, fall)
     n0, t_start = sim.particles.count, sim.time

@@ -42,13 +42,12 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 import settled_bed as bed  # noqa: E402  (its cached beds, settling rules and argument helpers)
-from dembody.bodies import MotionRotation, MotionSinusoid, RigidBody  # noqa: E402
 from dembody.engine import mesh_contact  # noqa: E402
-from dembody.engine.simulation import ContactSettings, Simulation  # noqa: E402
-from dembody.engine.walls import WallBox, WallPlane  # noqa: E402
-from dembody.geometry.mesh import box, cylinder, plate  # noqa: E402
+from dembody.engine.simulation import Simulation  # noqa: E402
+from dembody.geometry.mesh import cylinder  # noqa: E402
+from dembody.io.case import Case, build_simulation, parse_case  # noqa: E402
 from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
-from dembody.materials import MaterialTable, preset  # noqa: E402
+from dembody.studies.common import mesh_entry, pvc_steel_case_part  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402
 
 BENCHMARK = "mesh_cases"
@@ -100,12 +99,21 @@ TIMED = {  # the mesh work timed inside each step: label -> (short name, what is
 # ---------------------------------------------------------------------------------------------- cases
 
 
-def materials() -> MaterialTable:
-    """The settled bed's materials: PVC (0) and steel (1)."""
-    table = MaterialTable()
-    table.add(preset("pvc"), "pvc")
-    table.add(preset("steel"), "steel")
-    return table
+def case_dict(name: str, domain, walls: list[dict], bodies: list[dict]) -> dict:
+    """A mesh case's dict: the settled bed's materials (PVC 0, steel 1) and contact model (Hertz-Mindlin,
+    EPSD2), its dt, gravity, `domain` ((min, max) [m]), `walls` and `bodies`; `time.end` is nominal (the
+    benchmark steps)."""
+    return {"name": name, "domain": {"min": domain[0], "max": domain[1]}, "gravity": (0.0, 0.0, -9.81),
+            **pvc_steel_case_part(), "walls": walls, "bodies": bodies, "time": {"step": bed.BED["dt"], "end": 1.0}}
+
+
+def _plane(name: str, point, normal) -> dict:
+    return {"type": "plane", "name": name, "material": "steel", "point": point, "normal": normal}
+
+
+def _open_box(side: float, top: float) -> dict:
+    return {"type": "box", "name": "box", "material": "steel", "min": (0.0, 0.0, 0.0), "max": (side, side, top),
+            "open_top": True}
 
 
 def default_divisions(count: int) -> int:
@@ -122,18 +130,20 @@ def _domain(side: float, top: float):
     return ((-MARGIN, -MARGIN, -MARGIN), (side + MARGIN, side + MARGIN, top + MARGIN))
 
 
-def build_mesh_floor(geometry: dict) -> Simulation:
+def mesh_floor_case(geometry: dict) -> Case:
     """Square box of side `side`: a steel floor mesh of 2 x divisions^2 triangles at z = 0 and four
-    analytic steel side planes; no particles yet."""
+    analytic steel side planes; no particles."""
     side, top, n = geometry["side"], geometry["top"], geometry["divisions"]
-    floor = plate(side, side, (n, n), name="floor").transformed(translation=(side / 2, side / 2, 0.0))
-    walls = [WallPlane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", name="side_xmin"),
-             WallPlane((side, 0.0, 0.0), (-1.0, 0.0, 0.0), "steel", name="side_xmax"),
-             WallPlane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", name="side_ymin"),
-             WallPlane((0.0, side, 0.0), (0.0, -1.0, 0.0), "steel", name="side_ymax")]
-    return Simulation(materials(), ContactSettings(rolling="epsd2"), dt=bed.BED["dt"], gravity=(0.0, 0.0, -9.81),
-                      domain=_domain(side, top), walls=walls,
-                      bodies=[RigidBody("floor", meshes=[floor], material="steel")])
+    walls = [_plane("side_xmin", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), _plane("side_xmax", (side, 0.0, 0.0), (-1.0, 0.0, 0.0)),
+             _plane("side_ymin", (0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), _plane("side_ymax", (0.0, side, 0.0), (0.0, -1.0, 0.0))]
+    floor = {"type": "plate", "size": (side, side), "divisions": (n, n), "offset": (side / 2, side / 2, 0.0)}
+    return parse_case(case_dict("mesh_floor", _domain(side, top), walls,
+                                [{"name": "floor", "material": "steel", "meshes": [floor]}]), "mesh_floor")
+
+
+def build_mesh_floor(geometry: dict) -> Simulation:
+    """The simulation of `mesh_floor_case`."""
+    return build_simulation(mesh_floor_case(geometry))
 
 
 def paddle_layout(geometry: dict) -> list[dict]:
@@ -154,25 +164,28 @@ def paddle_layout(geometry: dict) -> list[dict]:
     return out
 
 
-def build_moving_bodies(geometry: dict, moving: bool = True) -> Simulation:
+def moving_bodies_case(geometry: dict, moving: bool = True) -> Case:
     """The settled bed's steel box (analytic, open top) with the paddles; `moving=False`: at rest (for
     relaxing the bed around them). Motions start at t = 0 from the paddles' initial poses."""
     side, top = geometry["side"], geometry["top"]
     bodies = []
     for p in paddle_layout(geometry):
-        motion = None
+        body = {"name": p["name"], "material": "steel", "meshes": [{"type": "box", "size": p["size"]}],
+                "position": p["centre"]}
         if moving and p["kind"] == "spin":
-            motion = MotionRotation(axis=(0.0, 0.0, 1.0), point=p["centre"], angular_speed=p["sense"] * SPIN)
+            body["motion"] = {"type": "rotation", "axis": (0.0, 0.0, 1.0), "point": p["centre"],
+                              "angular_speed": p["sense"] * SPIN}
         elif moving:
             pitch = p["size"][0] / BLADE_LENGTH
-            motion = MotionSinusoid(amplitude=(0.0, p["sense"] * WIGGLE_AMPLITUDE * pitch, 0.0),
-                                    frequency=WIGGLE_FREQUENCY)
-        bodies.append(RigidBody(p["name"], meshes=[box(p["size"], name=p["name"])], material="steel",
-                                position=p["centre"], motion=motion))
-    return Simulation(materials(), ContactSettings(rolling="epsd2"), dt=bed.BED["dt"], gravity=(0.0, 0.0, -9.81),
-                      domain=_domain(side, top),
-                      walls=[WallBox((0.0, 0.0, 0.0), (side, side, top), "steel", open_top=True, name="box")],
-                      bodies=bodies)
+            body["motion"] = {"type": "sinusoid", "amplitude": (0.0, p["sense"] * WIGGLE_AMPLITUDE * pitch, 0.0),
+                              "frequency": WIGGLE_FREQUENCY}
+        bodies.append(body)
+    return parse_case(case_dict("moving_bodies", _domain(side, top), [_open_box(side, top)], bodies), "moving_bodies")
+
+
+def build_moving_bodies(geometry: dict, moving: bool = True) -> Simulation:
+    """The simulation of `moving_bodies_case`."""
+    return build_simulation(moving_bodies_case(geometry, moving))
 
 
 def drum_layout(geometry: dict) -> dict:
@@ -183,19 +196,22 @@ def drum_layout(geometry: dict) -> dict:
             "length": DRUM_LENGTH * side}
 
 
-def build_drum(geometry: dict, moving: bool = True) -> Simulation:
+def drum_case(geometry: dict, moving: bool = True) -> Case:
     """The settled bed's steel box (analytic, open top) with a closed cylinder mesh turning about its
     axis (along x) in the bed; the torque about the axis is the drum's reference-point torque."""
     side, top = geometry["side"], geometry["top"]
     d = drum_layout(geometry)
     to_x = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # mesh z axis -> world x
     mesh = cylinder(d["radius"], d["length"], segments=DRUM_SEGMENTS, caps=True, name="drum").transformed(to_x)
-    motion = MotionRotation(axis=(1.0, 0.0, 0.0), point=d["centre"], angular_speed=DRUM_SPEED) if moving else None
-    body = RigidBody("drum", meshes=[mesh], material="steel", position=d["centre"], motion=motion)
-    return Simulation(materials(), ContactSettings(rolling="epsd2"), dt=bed.BED["dt"], gravity=(0.0, 0.0, -9.81),
-                      domain=_domain(side, top),
-                      walls=[WallBox((0.0, 0.0, 0.0), (side, side, top), "steel", open_top=True, name="box")],
-                      bodies=[body])
+    body = {"name": "drum", "material": "steel", "meshes": [mesh_entry(mesh)], "position": d["centre"]}
+    if moving:
+        body["motion"] = {"type": "rotation", "axis": (1.0, 0.0, 0.0), "point": d["centre"], "angular_speed": DRUM_SPEED}
+    return parse_case(case_dict("drum", _domain(side, top), [_open_box(side, top)], [body]), "drum")
+
+
+def build_drum(geometry: dict, moving: bool = True) -> Simulation:
+    """The simulation of `drum_case`."""
+    return build_simulation(drum_case(geometry, moving))
 
 
 def outside_drum(x: np.ndarray, r: np.ndarray, geometry: dict) -> np.ndarray:

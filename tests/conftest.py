@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import numpy as np
 import pytest
 
 from dembody.engine.simulation import ContactSettings, Simulation
-from dembody.materials import MaterialTable, preset
+from dembody.engine.walls import WallBox, WallCylinder, WallPlane, WallRectangle
+from dembody.io.case import Case, build_simulation, parse_case
+from dembody.materials import MaterialTable
+
+WALL_TYPES = {WallPlane: "plane", WallRectangle: "rectangle", WallBox: "box", WallCylinder: "cylinder"}
 
 
 def table_of(*materials) -> MaterialTable:
@@ -17,11 +23,34 @@ def table_of(*materials) -> MaterialTable:
     return table
 
 
+def wall_entry(wall) -> dict:
+    """A wall object (`WallPlane`, `WallRectangle`, `WallBox`, `WallCylinder`) as a case entry."""
+    entry = {"type": WALL_TYPES[type(wall)]}
+    for key, value in asdict(wall).items():
+        key = {"min_corner": "min", "max_corner": "max"}.get(key, key)
+        if isinstance(value, dict):  # the motion
+            value = {k: np.asarray(v, float).tolist() if k == "velocity" else v for k, v in value.items()}
+        elif isinstance(value, (tuple, list, np.ndarray)):
+            value = np.asarray(value, float).tolist()
+        entry[key] = value
+    return entry
+
+
+def single_material_case(walls=(), dt=1e-6, gravity=(0.0, 0.0, 0.0), contact=None, **material_changes) -> Case:
+    """The case of `single_material_sim` (`time.end` nominal: the tests step)."""
+    return parse_case({
+        "domain": {"min": (-1, -1, -1), "max": (1, 1, 1)},
+        "gravity": gravity,
+        "materials": {"m": {"preset": "pvc", **material_changes}},
+        "contact": asdict(contact or ContactSettings()),
+        "walls": [wall_entry(w) for w in walls],
+        "time": {"step": dt, "end": 1.0},
+    }, "single-material test case")
+
+
 def single_material_sim(walls=(), dt=1e-6, gravity=(0.0, 0.0, 0.0), contact=None, **material_changes) -> Simulation:
     """A simulation with one PVC-like material 'm' used by particles and walls."""
-    table = table_of((preset("pvc", name="m", **material_changes), "pvc"))
-    return Simulation(table, contact or ContactSettings(), dt=dt, gravity=gravity,
-                      domain=((-1, -1, -1), (1, 1, 1)), walls=list(walls))
+    return build_simulation(single_material_case(walls, dt, gravity, contact, **material_changes))
 
 
 @pytest.fixture

@@ -19,15 +19,14 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from dembody.bodies import RigidBody
 from dembody.coupling import CoupledSimulation
-from dembody.engine.simulation import ContactSettings, DeletionRegion, Simulation
-from dembody.engine.walls import WallBox
-from dembody.materials import MaterialTable, preset
+from dembody.engine.simulation import DeletionRegion, Simulation
+from dembody.io.case import Case, build_simulation, parse_case
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
 from dembody.rig.drive import RIG_BODY, RigDrive, check_frequency, machine_signals, rig_machine
 from dembody.rig.geometry import RigGeometry, rotation_about_y
+from dembody.studies.common import mesh_entry, pvc_steel_case_part
 from dembody.studies.settled_bed import settle
 
 
@@ -76,20 +75,45 @@ QUICK_SETTINGS = ScoopSettings(particle_scale=4.0, settle_time=0.35, resettle_ti
 PARK_LIFT = 1.0  # m: the cross waits this far above its axis while the bed is made
 
 
-def new_simulation(geometry: RigGeometry, settings: ScoopSettings) -> Simulation:
-    """An empty rig simulation: PVC and steel, the bin as an open steel box, the cross (bucket,
-    arms, plates) as one body `cross`, parked PARK_LIFT above its axis (the drive puts it on the axis
-    when it starts): the plates of the lower arms would otherwise stand in the poured bed."""
-    table = MaterialTable()
-    table.add(preset("pvc", youngs_modulus=settings.youngs_modulus), "pvc")
-    table.add(preset("steel"), "steel")
+def scoop_case(geometry: RigGeometry, settings: ScoopSettings, bed: bool = False) -> Case:
+    """The rig's case: PVC and steel, the bin as an open steel box, the cross (bucket, arms, plates)
+    as one body `cross`, parked PARK_LIFT above its axis (the drive puts it on the axis when it
+    starts): the plates of the lower arms would otherwise stand in the poured bed. With `bed` the
+    particles are generated loosely (random sequential packing, about 0.3 solid fraction) in the bin,
+    to `overfill` x the fill height when settled (thesis section 4.4.3.5); `time.end` is the
+    making of the bed (settle and resettle times). The time step is not refused (the study never
+    refused one: `allow_unsafe_step`)."""
     hw, hd = 0.5 * geometry.bin_width, 0.5 * geometry.bin_depth
     top = max(geometry.bin_height, geometry.resolved_axis_height() + geometry.outer_radius) + 0.05
-    walls = [WallBox((-hw, -hd, 0.0), (hw, hd, geometry.bin_height), "steel", open_top=True, name="bin")]
-    body = RigidBody(RIG_BODY, meshes=[geometry.bucket_mesh_on_cross(), *geometry.cross_meshes()], material="steel",
-                     position=geometry.center + np.array([0.0, 0.0, PARK_LIFT]), quaternion=_quaternion_y(math.pi))
-    return Simulation(table, ContactSettings(rolling="epsd2"), dt=settings.dt, domain=((-hw, -hd, -0.01), (hw, hd, top)),
-                      walls=walls, bodies=[body])
+    position = geometry.center + np.array([0.0, 0.0, PARK_LIFT])
+    meshes = [geometry.bucket_mesh_on_cross(), *geometry.cross_meshes()]
+    data = {
+        "name": "rig_scoop",
+        "description": "test rig series III: the bucket on the motor-driven cross scooping PVC granulate",
+        "domain": {"min": (-hw, -hd, -0.01), "max": (hw, hd, top)},
+        **pvc_steel_case_part({"youngs_modulus": settings.youngs_modulus}),
+        "walls": [{"type": "box", "name": "bin", "material": "steel", "min": (-hw, -hd, 0.0),
+                   "max": (hw, hd, geometry.bin_height), "open_top": True}],
+        "bodies": [{"name": RIG_BODY, "material": "steel", "meshes": [mesh_entry(m) for m in meshes],
+                    "position": position.tolist(), "quaternion": _quaternion_y(math.pi).tolist()}],
+        "time": {"step": settings.dt, "end": settings.settle_time + settings.resettle_time,
+                 "allow_unsafe_step": True},
+    }
+    if bed:
+        dist = distribution(settings)
+        target = geometry.fill_height * settings.overfill
+        data["particles"] = [{"material": "pvc",
+                              "size": {"distribution": "uniform", "min_diameter": dist.min_diameter,
+                                       "max_diameter": dist.max_diameter},
+                              "region": {"type": "box", "min": (-hw, -hd, 0.0),
+                                         "max": (hw, hd, min(geometry.bin_height, 2.2 * target))},
+                              "fill_height": target, "packing_fraction": 0.6, "seed": settings.seed}]
+    return parse_case(data, "rig scoop")
+
+
+def new_simulation(geometry: RigGeometry, settings: ScoopSettings) -> Simulation:
+    """An empty rig simulation (`scoop_case` without the bed)."""
+    return build_simulation(scoop_case(geometry, settings))
 
 
 def _quaternion_y(theta: float) -> np.ndarray:
@@ -104,16 +128,18 @@ def distribution(settings: ScoopSettings) -> SizeUniform:
 
 def make_bed(geometry: RigGeometry, settings: ScoopSettings, progress=None) -> Simulation:
     """Pour, settle, cut at the fill height, settle again (thesis section 4.4.3.5); the cross is parked
-    above the bin meanwhile. `progress(text)` gets status lines."""
-    sim = new_simulation(geometry, settings)
+    above the bin meanwhile. `progress(text)` gets status lines. Its case: `scoop_case(..., bed=True)`."""
+    return _make_bed(geometry, settings, progress)[0]
+
+
+def _make_bed(geometry: RigGeometry, settings: ScoopSettings, progress=None) -> tuple[Simulation, Case]:
+    case = scoop_case(geometry, settings, bed=True)
+    sim = build_simulation(case)
     hw, hd = 0.5 * geometry.bin_width, 0.5 * geometry.bin_depth
-    dist = distribution(settings)
-    target = geometry.fill_height * settings.overfill
-    # Generated loosely (random sequential packing, about 0.3 solid fraction) in the bin, then settled.
-    region = RegionBox((-hw, -hd, 0.0), (hw, hd, min(geometry.bin_height, 2.2 * target)))
-    count = sim.insert_packed(region, dist, "pvc", seed=settings.seed, fill_height=target, packing_fraction=0.6)
     if progress:
-        progress(f"bed: {count} particles of {dist.min_diameter * 1e3:.2f}-{dist.max_diameter * 1e3:.2f} mm generated")
+        dist = distribution(settings)
+        progress(f"bed: {sim.particles.count} particles of {dist.min_diameter * 1e3:.2f}-"
+                 f"{dist.max_diameter * 1e3:.2f} mm generated")
     settle(sim, settings.settle_time)
     cut = DeletionRegion(RegionBox((-hw - 1.0, -hd - 1.0, geometry.fill_height), (hw + 1.0, hd + 1.0, 10.0)), name="cut")
     sim.deletion_regions.append(cut)
@@ -125,7 +151,7 @@ def make_bed(geometry: RigGeometry, settings: ScoopSettings, progress=None) -> S
         progress(f"bed: cut at {geometry.fill_height * 1e3:.0f} mm, {cut.deleted_count} particles removed, "
                  f"{sim.particles.count} left ({sim.particles.mass.sum():.2f} kg)")
     settle(sim, settings.resettle_time)
-    return sim
+    return sim, case
 
 
 def bed_surface_height(sim: Simulation, geometry: RigGeometry) -> float:
@@ -166,10 +192,14 @@ class ScoopRun:
     snapshots: list = field(default_factory=list)
     wall_seconds: float = 0.0
     stalled: bool = False
+    # The case the run was built from (with the bed's particles when the bed was made here; a bed
+    # given as a state dict brings its particles with it).
+    case: Case | None = field(default=None, repr=False)
 
     def as_dict(self, with_snapshots: bool = False) -> dict:
         """JSON-ready dict (snapshots only if asked: they are large)."""
         d = asdict(self)
+        d.pop("case")
         if not with_snapshots:
             d.pop("snapshots")
         return d
@@ -207,17 +237,19 @@ def run_scoop(frequency: float, geometry: RigGeometry | None = None, drive: RigD
     geometry = geometry or RigGeometry()
     drive = drive or RigDrive()
     settings = settings or ScoopSettings()
-    sim = new_simulation(geometry, settings)
     if bed is None:
-        sim = make_bed(geometry, settings, progress)
+        sim, case = _make_bed(geometry, settings, progress)
     else:
+        case = scoop_case(geometry, settings)
+        sim = build_simulation(case)
         sim.load_state_dict(bed)
     t0 = sim.time
     # The machine starts at the DEM time of the bed; its ramp starts then.
     m = rig_machine(drive, frequency, machine, center=geometry.center, theta0=geometry.start_angle, fmu_dir=fmu_dir,
                     t_start=t0)
     coupled = CoupledSimulation(sim, m)
-    run = ScoopRun(frequency, machine, sim.particles.count, settings.particle_scale, float(sim.particles.mass.sum()))
+    run = ScoopRun(frequency, machine, sim.particles.count, settings.particle_scale, float(sim.particles.mass.sum()),
+                   case=case)
     end_angle = geometry.start_angle + 2.0 * math.pi * settings.revolutions
     snaps = sorted(2.0 * math.pi + math.radians(a) for a in snapshot_angles_deg)
     start_wall = _time.perf_counter()

@@ -15,10 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dembody.bodies import RigidBody
 from dembody.coupling import CoupledSimulation
-from dembody.engine.simulation import ContactSettings, Simulation
-from dembody.materials import Material, MaterialTable
+from dembody.io.case import Case, build_simulation, parse_case
 
 LENGTH = 1.0         # m
 RADIUS = 0.125       # m
@@ -45,10 +43,12 @@ class ImpactResult:
     impact_time: float
     energy_error: float          # (kinetic energy after) / (kinetic energy before) - 1
     series: dict = field(default_factory=dict, repr=False)
+    case: Case | None = field(default=None, repr=False)  # the case of the run
 
     def to_json(self, with_series: bool = False) -> dict:
         """Plain data (the time series only if asked)."""
         d = asdict(self)
+        d.pop("case")
         if not with_series:
             d.pop("series")
         return d
@@ -98,6 +98,28 @@ def make_machine(machine: str, work_dir: Path):
     raise ValueError(f"machine = {machine!r} is unknown; allowed: {', '.join(MACHINES)}")
 
 
+def impact_case(start, youngs_modulus: float = 1e7, dt: float = 5e-5, end: float = 1.0,
+                contact_lead: float = 0.0) -> Case:
+    """The case of the pendulum impact: frictionless, undamped steel (`youngs_modulus` [Pa]) without
+    gravity (the machine has it), the bob `bob` carrying one sphere at the pendulum's initial
+    position `start` [m], the struck sphere resting where the bob passes the bottom, `contact_lead`
+    [m] closer than touching (see `run_impact`)."""
+    return parse_case({
+        "name": "pendulum_impact",
+        "description": "coupling verification: an MBS pendulum's sphere strikes a resting sphere",
+        "domain": {"min": (-3, -3, -1), "max": (3, 3, 1)},
+        "gravity": (0, 0, 0),
+        "materials": {"steel": {"density": DENSITY, "poisson_ratio": 0.3, "youngs_modulus": youngs_modulus,
+                                "restitution": 1.0, "friction": 0.0, "rolling_friction": 0.0}},
+        "contact": {"rolling": "none"},
+        "bodies": [{"name": "bob", "material": "steel", "position": np.asarray(start, float).tolist(),
+                    "spheres": [{"diameter": 2 * RADIUS}]}],
+        "spheres": [{"material": "steel", "position": (-2 * RADIUS + contact_lead, -LENGTH, 0.0),
+                     "diameter": 2 * RADIUS}],
+        "time": {"step": dt, "end": end, "allow_unsafe_step": True},
+    }, "pendulum impact")
+
+
 def run_impact(machine: str = "builtin", youngs_modulus: float = 1e7, dt: float = 5e-5, end: float = 1.0,
                work_dir: str | Path | None = None, record_every: int = 20,
                contact_lead: float | None = None) -> ImpactResult:
@@ -114,23 +136,14 @@ def run_impact(machine: str = "builtin", youngs_modulus: float = 1e7, dt: float 
     if work_dir is None:
         own_dir = tempfile.TemporaryDirectory(prefix="dembody-impact-")
         work_dir = own_dir.name
-    steel = Material(name="steel", density=DENSITY, poisson_ratio=0.3, youngs_modulus=youngs_modulus,
-                     restitution=1.0, friction=0.0, rolling_friction=0.0)
-    table = MaterialTable()
-    table.add(steel)
-    sim = Simulation(table, ContactSettings(rolling="none"), dt=dt, gravity=(0, 0, 0),
-                     domain=((-3, -3, -1), (3, 3, 1)), bodies=[RigidBody("bob", [], material="steel")],
-                     allow_unsafe_time_step=True)
     m = make_machine(machine, Path(work_dir))
     try:
-        coupled = CoupledSimulation(sim, m)
-        coupled.machine.initialize(0.0)
-        start = coupled.machine.body_states()["bob"].position.copy()
-        # The bob sphere sits on the pendulum; the struck sphere rests where the bob passes the bottom.
-        sim.insert_spheres([start, [-2 * RADIUS + contact_lead, -LENGTH, 0.0]], [2 * RADIUS, 2 * RADIUS], "steel")
+        m.initialize(0.0)
+        start = m.body_states()["bob"].position.copy()
+        case = impact_case(start, youngs_modulus, dt, end, contact_lead)
+        sim = build_simulation(case)
         bob_id, struck_id = int(sim.particles.ids[0]), int(sim.particles.ids[1])
-        sim.body("bob").set_reference_state(start, (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
-        sim.attach_particles([bob_id], "bob")
+        coupled = CoupledSimulation(sim, m)
         coupled.initialize()
         times, e_pend, e_struck, v_pend, v_struck, touching = [], [], [], [], [], []
         steps = int(round(end / dt))
@@ -170,7 +183,7 @@ def run_impact(machine: str = "builtin", youngs_modulus: float = 1e7, dt: float 
                         pendulum_speed_before=float(v_pend[before]), pendulum_speed_after=float(v_pend[after]),
                         impact_time=float(times[hit]), energy_error=ke_after / ke_before - 1.0,
                         series={"time": times.tolist(), "pendulum_energy": e_pend, "struck_energy": e_struck,
-                                "pendulum_speed": v_pend.tolist(), "struck_speed": v_struck.tolist()})
+                                "pendulum_speed": v_pend.tolist(), "struck_speed": v_struck.tolist()}, case=case)
 
 
 def plot_impact(results: list[ImpactResult], path: str | Path) -> Path:
