@@ -142,7 +142,7 @@ def run_impact(machine: str = "builtin", youngs_modulus: float = 1e7, dt: float 
         start = m.body_states()["bob"].position.copy()
         case = impact_case(start, youngs_modulus, dt, end, contact_lead)
         sim = build_simulation(case)
-        bob_id, struck_id = int(sim.particles.ids[0]), int(sim.particles.ids[1])
+        struck_id = int(sim.particles.ids[1])  # the bob's sphere is the first (its body inserts it)
         coupled = CoupledSimulation(sim, m)
         coupled.initialize()
         times, e_pend, e_struck, v_pend, v_struck, touching = [], [], [], [], [], []
