@@ -32,7 +32,8 @@ import settled_bed as bed  # noqa: E402  (the bed's dt and cache folder)
 from mesh_cases import case_dict  # noqa: E402  (PVC and steel, as the other mesh cases)
 from dembody.engine.simulation import Simulation  # noqa: E402
 from dembody.geometry.mesh import TriangleMesh  # noqa: E402
-from dembody.io.case import Case, build_simulation, parse_case  # noqa: E402
+from dembody.io.case import Case, parse_case  # noqa: E402
+from dembody.io.build import build_simulation  # noqa: E402
 from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
 from dembody.particles.distributions import SizeUniform  # noqa: E402
 from dembody.studies.common import mesh_entry  # noqa: E402

@@ -27,7 +27,8 @@ from dembody.calibration.common import (DT_HALVINGS, BulkParameters, StudyUnstab
 from dembody.calibration.heap import HeapFit, heap_angle
 from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion
-from dembody.io.case import Case, build_simulation, parse_case
+from dembody.io.case import Case, parse_case
+from dembody.io.build import build_simulation
 
 MIN_CYLINDER_DIAMETERS = 10.0  # cylinder diameter / largest particle diameter, at least
 CHECK_INTERVAL = 0.02  # s of simulated time between the rest, stability and progress checks

@@ -31,7 +31,8 @@ from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diame
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion
-from dembody.io.case import Case, build_simulation, parse_case
+from dembody.io.case import Case, parse_case
+from dembody.io.build import build_simulation
 
 
 @dataclass(frozen=True)

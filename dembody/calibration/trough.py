@@ -29,7 +29,8 @@ from dembody.calibration.common import BulkParameters, check_diameters, mode_con
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import Simulation
 from dembody.geometry.mesh import plate
-from dembody.io.case import Case, build_simulation, parse_case
+from dembody.io.case import Case, parse_case
+from dembody.io.build import build_simulation
 from dembody.studies.common import mesh_entry
 
 OUTER_RADIUS = 0.5  # m, the 1000 mm trough

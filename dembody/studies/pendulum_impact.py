@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from dembody.coupling import CoupledSimulation
-from dembody.io.case import Case, build_simulation, parse_case
+from dembody.io.case import Case, parse_case
+from dembody.io.build import build_simulation
 
 LENGTH = 1.0         # m
 RADIUS = 0.125       # m

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from dembody.engine.simulation import Simulation
-from dembody.io.case import Case, build_simulation, parse_case
+from dembody.io.case import Case, parse_case
+from dembody.io.build import build_simulation
 from dembody.particles.distributions import SizeUniform
 from dembody.studies.common import pvc_steel_case_part
 
