@@ -29,6 +29,7 @@ from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionCylinder
+from dembody.studies.result import StudyResult
 
 MIN_CYLINDER_DIAMETERS = 10.0  # cylinder diameter / largest particle diameter, at least
 CHECK_INTERVAL = 0.02  # s of simulated time between the rest, stability and progress checks
@@ -95,10 +96,16 @@ def config_for(mode: str, **changes) -> CylinderLiftConfig:
 
 
 @dataclass
-class CylinderLiftResult:
+class CylinderLiftResult(StudyResult):
     """Outcome of one cylinder-lift run: the heap angle [deg] (mean of the directions), its spread,
     particle count, settled column packing fraction and height [m], heap height [m] and foot radius
-    [m], simulated [s] and wall-clock [s] time, the parameters and configuration, and the fit."""
+    [m], simulated [s] and wall-clock [s] time, the parameters and configuration, and the fit.
+    `save` writes result.json, heap.npz (final particle positions and radii) and heap.png."""
+
+    plot_file = "heap.png"
+    array_file = "heap.npz"
+    array_fields = ("positions", "radii")
+    dict_excluded = ("fit",)
 
     angle: float
     angle_std: float
@@ -123,29 +130,17 @@ class CylinderLiftResult:
     column_at_rest: bool | None = None
     heap_at_rest: bool | None = None
 
-    def summary(self) -> dict:
-        """JSON-ready result (without the particle arrays)."""
-        d = {k: v for k, v in asdict(self).items() if k not in ("fit", "positions", "radii")}
+    def to_dict(self) -> dict:
+        """JSON-ready result (without the particle arrays), the fit's summary last."""
+        d = super().to_dict()
         d["fit"] = self.fit.summary()
         return d
 
-    def save(self, folder: str | Path, command: str | None = None) -> Path:
-        """Write result.json, heap.npz (final particle positions and radii) and the plots to `folder`."""
-        from dembody.io.files import atomic_write_bytes, atomic_write_text, ensure_writable_folder
+    def plot(self, path: str | Path) -> Path:
+        """The heap's 32 surface profiles with their fitted lines, and a top view."""
         from dembody.calibration.plots import plot_heap
 
-        folder = ensure_writable_folder(folder)
-        summary = self.summary()
-        if command:
-            summary["command"] = command
-        import io
-
-        buf = io.BytesIO()
-        np.savez_compressed(buf, positions=self.positions, radii=self.radii)
-        atomic_write_bytes(folder / "heap.npz", buf.getvalue())
-        plot_heap(self, folder / "heap.png")
-        atomic_write_text(folder / "result.json", json.dumps(summary, indent=2) + "\n")
-        return folder
+        return plot_heap(self, path)
 
 
 def build_cylinder_lift(params: BulkParameters, config: CylinderLiftConfig) -> tuple[Simulation, WallMotion]:

@@ -17,7 +17,6 @@ G below the upper floor. Measured:
 
 from __future__ import annotations
 
-import json
 import math
 import time as _time
 from dataclasses import asdict, dataclass, field
@@ -33,6 +32,7 @@ from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion, WallPlane, WallRectangle
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
+from dembody.studies.result import StudyResult
 
 
 @dataclass(frozen=True)
@@ -94,9 +94,14 @@ def config_for(mode: str, **changes) -> DrawdownConfig:
 
 
 @dataclass
-class DrawdownResult:
+class DrawdownResult(StudyResult):
     """Draw-down outcome: shear angle in the upper box [deg] (per side), angle of repose in the lower
-    box [deg] (per flank), mass flow [kg/s], masses [kg], the upper box's mass history, run facts."""
+    box [deg] (per flank), mass flow [kg/s], masses [kg], the upper box's mass history, run facts.
+    `save` writes result.json, state.npz (final positions and radii) and drawdown.png."""
+
+    plot_file = "drawdown.png"
+    array_file = "state.npz"
+    array_fields = ("positions", "radii")
 
     shear_angle: float
     shear_angles: list[float]
@@ -118,27 +123,11 @@ class DrawdownResult:
     radii: np.ndarray = field(repr=False)
     dt_attempts: list = field(default_factory=list)  # [{"dt": s, "unstable": reason or None}], the last one ran
 
-    def summary(self) -> dict:
-        """JSON-ready result (without the particle arrays)."""
-        return {k: v for k, v in asdict(self).items() if k not in ("positions", "radii")}
-
-    def save(self, folder: str | Path, command: str | None = None) -> Path:
-        """Write result.json, state.npz and drawdown.png to `folder`."""
-        import io
-
+    def plot(self, path: str | Path) -> Path:
+        """Side view of the final state (x-z) and the upper box's mass over time."""
         from dembody.calibration.plots import plot_drawdown
-        from dembody.io.files import atomic_write_bytes, atomic_write_text, ensure_writable_folder
 
-        folder = ensure_writable_folder(folder)
-        summary = self.summary()
-        if command:
-            summary["command"] = command
-        buf = io.BytesIO()
-        np.savez_compressed(buf, positions=self.positions, radii=self.radii)
-        atomic_write_bytes(folder / "state.npz", buf.getvalue())
-        plot_drawdown(self, folder / "drawdown.png")
-        atomic_write_text(folder / "result.json", json.dumps(summary, indent=2) + "\n")
-        return folder
+        return plot_drawdown(self, path)
 
 
 def build_drawdown(params: BulkParameters, config: DrawdownConfig) -> tuple[Simulation, WallMotion, float]:

@@ -98,13 +98,13 @@ def run_point(study: str, mode: str, params: dict, config: dict) -> dict:
         from dembody.calibration.cylinder_lift import config_for, run_cylinder_lift
 
         res = run_cylinder_lift(p, mode=mode, config=config_for(mode, **config))
-        out = res.summary()
+        out = res.to_dict()
         out["_arrays"] = {"positions": res.positions, "radii": res.radii}
     elif study == "drawdown":
         from dembody.calibration.drawdown import config_for as dd_config, run_drawdown
 
         res = run_drawdown(p, mode=mode, config=dd_config(mode, **config))
-        out = res.summary()
+        out = res.to_dict()
         out["_arrays"] = {"positions": res.positions, "radii": res.radii}
     elif study == "synthetic":
         out = synthetic_point(p, **config)

@@ -16,7 +16,6 @@ The dissertation measured up to 20 rpm and simulated 25 and 30 rpm; both grow li
 
 from __future__ import annotations
 
-import json
 import math
 import time as _time
 from dataclasses import asdict, dataclass, field
@@ -33,6 +32,7 @@ from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
 from dembody.geometry.mesh import plate
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
+from dembody.studies.result import StudyResult, json_safe
 
 OUTER_RADIUS = 0.5  # m, the 1000 mm trough
 
@@ -96,8 +96,11 @@ class TroughSpeedResult:
 
 
 @dataclass
-class TroughResult:
-    """All speeds, linear fits (slope per rpm, intercept) of force and angle, parameters, config."""
+class TroughResult(StudyResult):
+    """All speeds, linear fits (slope per rpm, intercept) of force and angle, parameters, config.
+    `save` writes result.json and trough.png."""
+
+    plot_file = "trough.png"
 
     speeds: list[TroughSpeedResult]
     force_fit: tuple[float, float]
@@ -108,24 +111,17 @@ class TroughResult:
     positions: np.ndarray = field(repr=False, default=None)
     radii: np.ndarray = field(repr=False, default=None)
 
-    def summary(self) -> dict:
-        """JSON-ready result."""
-        return {"speeds": [asdict(s) for s in self.speeds], "force_fit_N_per_rpm": list(self.force_fit),
-                "angle_fit_deg_per_rpm": list(self.angle_fit), "parameters": self.parameters,
-                "config": self.config, "mode": self.mode}
+    def to_dict(self) -> dict:
+        """JSON-ready result (per speed, the fits, parameters, config, mode; no particle arrays)."""
+        return json_safe({"speeds": self.speeds, "force_fit_N_per_rpm": list(self.force_fit),
+                          "angle_fit_deg_per_rpm": list(self.angle_fit), "parameters": self.parameters,
+                          "config": self.config, "mode": self.mode})
 
-    def save(self, folder: str | Path, command: str | None = None) -> Path:
-        """Write result.json and trough.png to `folder`."""
+    def plot(self, path: str | Path) -> Path:
+        """Blade force and dynamic angle over speed."""
         from dembody.calibration.plots import plot_trough
-        from dembody.io.files import atomic_write_text, ensure_writable_folder
 
-        folder = ensure_writable_folder(folder)
-        summary = self.summary()
-        if command:
-            summary["command"] = command
-        plot_trough(self, folder / "trough.png")
-        atomic_write_text(folder / "result.json", json.dumps(summary, indent=2) + "\n")
-        return folder
+        return plot_trough(self, path)
 
 
 def build_trough(params: BulkParameters, config: TroughConfig, rpm: float) -> Simulation:

@@ -27,6 +27,7 @@ from dembody.elevator.description import ElevatorDescription
 from dembody.elevator.design_inputs import (DEFLECTION_FACTOR, BeltTraction, ChainTraction,
                                             DesignInputs, resolve_curve)
 from dembody.elevator.simulated import SimulatedScoopingWork
+from dembody.studies.result import StudyResult
 
 Discharge = Literal["gravity", "mixed", "centrifugal"]
 
@@ -279,8 +280,11 @@ class ScoopingVariant:
 
 
 @dataclass
-class DesignResult:
-    """Everything `design_elevator` computed, with text, JSON and figure output."""
+class DesignResult(StudyResult):
+    """Everything `design_elevator` computed, with text, JSON and figure output (`save`: result.json
+    and design.png)."""
+
+    plot_file = "design.png"
 
     inputs: list[Quantity]
     results: list[Quantity]

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -21,10 +21,16 @@ import numpy as np
 from dembody.elevator.bucket_belt import (BucketBeltParams, MachineBucketBelt, RevolutionKinematics,
                                           bucket_body_mesh, logger_specific_force, revolution_kinematics)
 from dembody.geometry.bucket import BucketGeometry
+from dembody.studies.result import StudyResult
 
 
 @dataclass
-class KinematicsSummary:
+class KinematicsSummary(StudyResult):
+    """One bucket over one lap (`kinematics_summary`): the belt and joint parameters, Fr^2 and the
+    discharge class, extreme deviation angles [deg], angular velocities [rad/s] and accelerations
+    [rad/s^2], centre-of-mass speeds [m/s], the logger's specific force [m/s^2]. No figure of its own
+    (`plot_kinematics` needs the time series); `save` writes result.json."""
+
     belt_speed_m_per_s: float
     stiffness_n_m_per_rad: float
     damping_n_m_s_per_rad: float
@@ -60,9 +66,6 @@ class KinematicsSummary:
     logger_z_max_m_per_s2: float = 0.0
     logger_z_drum_centripetal_m_per_s2: float = 0.0   # -v^2 (r_T + z_L) / r_T^2 (stiff bucket on a drum)
     notes: list[str] = field(default_factory=list)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
     def to_text(self) -> str:
         s = self
@@ -449,10 +452,9 @@ def plot_bucket_meshes(params: BucketBeltParams, path: str | Path,
 def stored_results(out_dir: str | Path, speeds=STORED_SPEEDS) -> dict:
     """docs/results/elevator_kinematics: kinematics.json, com_speed_profiles.png (the `speeds`),
     logger_specific_force.png (all speeds of Table 5-1) and bucket_meshes.png, at the defaults."""
-    import subprocess
-
     from dembody.elevator.buckets import printed_test_elevator_tables
     from dembody.elevator.speeds import TABLE_5_1_FROUDE_RADIUS_M
+    from dembody.io.provenance import git_commit, source_tree_dirty
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -490,13 +492,7 @@ def stored_results(out_dir: str | Path, speeds=STORED_SPEEDS) -> dict:
                      "min_com_speed_m_per_s": summary.min_com_speed_m_per_s,
                      "max_com_speed_m_per_s": summary.max_com_speed_m_per_s,
                      "com_speed_on_drum_m_per_s": summary.com_speed_on_drum_m_per_s})
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                check=True).stdout.strip()
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "dembody"], capture_output=True,
-                                    text=True).stdout.strip())
-    except (OSError, subprocess.CalledProcessError):
-        commit, dirty = "unknown", False
+    commit, dirty = git_commit(short=False) or "unknown", bool(source_tree_dirty())
     p = BucketBeltParams()
     result = {
         "command": f".venv/bin/python -m dembody.elevator.kinematics_report {out_dir}",

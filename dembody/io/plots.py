@@ -12,13 +12,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import meshio  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dembody.io.files import temporary_sibling  # noqa: E402
+from dembody.io.files import give_default_permissions, temporary_sibling  # noqa: E402
 
 
 def _save(fig, path: Path) -> None:
     tmp = temporary_sibling(path, ".png")
     try:
         fig.savefig(tmp, dpi=110)
+        give_default_permissions(tmp)
         tmp.replace(path)
     finally:
         plt.close(fig)

@@ -30,6 +30,7 @@ from dembody.mbs.integrators import IntegratorRK4
 from dembody.mbs.motor import FrequencyRamp, MotorKloss
 from dembody.mbs.motor_rotor import BREAKDOWN_SCALINGS, MachineMotorRotor
 from dembody.mbs.protocol import BodyLoad
+from dembody.studies.result import StudyResult
 
 RIG_BODY = "cross"
 MACHINE_KINDS = ("builtin", "fmu")
@@ -194,9 +195,11 @@ def machine_signals(machine) -> dict[str, float]:
 
 
 @dataclass
-class DriveRun:
+class DriveRun(StudyResult):
     """Time series of an uncoupled drive run: t [s], frequency [Hz], cross speed [rpm], motor speed [rpm],
-    motor torque [N m], power [W], cross angle [rad]."""
+    motor torque [N m], power [W], cross angle [rad]. `save` writes result.json and drive.png."""
+
+    plot_file = "drive.png"
 
     frequency: float
     t: np.ndarray
@@ -217,9 +220,15 @@ class DriveRun:
         """True when the cross made at least one full revolution."""
         return bool(np.max(np.abs(self.angle_rad)) >= 2.0 * math.pi)
 
-    def as_dict(self, stride: int = 1) -> dict:
+    def to_dict(self, stride: int = 1) -> dict:
         """Plain lists for JSON (every `stride`-th sample)."""
         return {k: (v[::stride].tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+
+    def plot(self, path: str | Path, title: str | None = None) -> Path:
+        """Motor power and cross speed over time."""
+        from dembody.rig.series import _plot_curves
+
+        return _plot_curves([self], title or f"drive at {self.frequency:g} Hz", Path(path))
 
 
 def run_drive(drive: RigDrive, frequency: float, duration: float, kind: str = "builtin", dt: float = 1e-3,

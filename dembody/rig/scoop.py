@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -28,6 +29,7 @@ from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
 from dembody.rig.drive import RIG_BODY, RigDrive, check_frequency, machine_signals, rig_machine
 from dembody.rig.geometry import RigGeometry, rotation_about_y
+from dembody.studies.result import StudyResult
 from dembody.studies.settled_bed import settle
 
 
@@ -144,10 +146,13 @@ def bed_surface_height(sim: Simulation, geometry: RigGeometry) -> float:
 
 
 @dataclass
-class ScoopRun:
+class ScoopRun(StudyResult):
     """Result of one series-III run: time series (t [s], frequency [Hz], cross speed [rpm], motor
     torque [N m], power [W], torque of the particles on the cross about the axis [N m] (bucket torque),
-    bucket fill [kg], cross angle [rad]), the scoop events and snapshots for section views."""
+    bucket fill [kg], cross angle [rad]), the scoop events and snapshots for section views.
+    `save` writes result.json (without the snapshots) and scoop.png."""
+
+    plot_file = "scoop.png"
 
     frequency: float
     machine: str
@@ -167,12 +172,18 @@ class ScoopRun:
     wall_seconds: float = 0.0
     stalled: bool = False
 
-    def as_dict(self, with_snapshots: bool = False) -> dict:
+    def to_dict(self, with_snapshots: bool = False) -> dict:
         """JSON-ready dict (snapshots only if asked: they are large)."""
-        d = asdict(self)
+        d = super().to_dict()
         if not with_snapshots:
             d.pop("snapshots")
         return d
+
+    def plot(self, path: str | Path) -> Path:
+        """Speed, power, bucket torque and bucket fill over time (Fig. 4-31/4-32)."""
+        from dembody.rig.series import plot_scoop
+
+        return plot_scoop(self, Path(path))
 
 
 def scoop_events(run: ScoopRun, geometry: RigGeometry) -> list[dict]:

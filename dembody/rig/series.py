@@ -222,7 +222,7 @@ def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: Rig
             runs.append(r)
             summaries.append(drive_summary(r, s))
             progress(f"series {s} {f:g} Hz: peak {r.peak_power:.1f} W, started {r.started}")
-        atomic_write_text(out / f"series_{s}.json", json.dumps([r.as_dict(stride=10) for r in runs]))
+        atomic_write_text(out / f"series_{s}.json", json.dumps([r.to_dict(stride=10) for r in runs]))
         _plot_curves(runs, f"series {s}: {'no load' if s == 'I' else '4 kg at 0.129 m'} ({machine} machine)",
                      out / f"series_{s}.png")
     if summaries:
@@ -241,7 +241,7 @@ def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: Rig
         scoops = []
         for f in freqs["III"]:
             r = run_scoop(f, geometry, drive, settings, machine, bed=bed, progress=progress)
-            atomic_write_text(out / f"series_III_{f:g}Hz.json", json.dumps(r.as_dict()))
+            atomic_write_text(out / f"series_III_{f:g}Hz.json", json.dumps(r.to_dict()))
             atomic_write_text(out / f"series_III_{f:g}Hz_sections.json", json.dumps(r.snapshots))
             plot_scoop(r, out / f"series_III_{f:g}Hz.png")
             plot_sections(r, out / f"series_III_{f:g}Hz_sections.png", geometry)

@@ -9,17 +9,20 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from dembody.engine.walls import WallMotion, WallRectangle
+from dembody.studies.result import StudyResult
 from dembody.studies.settled_bed import build_settling_bed, settle
 
 
 @dataclass
-class PaddleResult:
-    """Outcome of one paddle run."""
+class PaddleResult(StudyResult):
+    """Outcome of one paddle run: the modulus reading, Young's modulus [Pa], step [s] and its fraction
+    of the Rayleigh time, paddle speed [m/s], largest overlap / radius, largest particle speed [m/s],
+    particles lost, and whether the run stayed stable. No figure (`save` writes result.json)."""
 
     reading: str
     youngs_modulus: float
@@ -75,5 +78,5 @@ def run_paddle(reading: str = "young", paddle_speed: float = 1.0, count: int = 3
 
 
 if __name__ == "__main__":
-    results = [asdict(run_paddle(reading, speed)) for reading in ("young", "shear") for speed in (0.5, 2.0)]
+    results = [run_paddle(reading, speed).to_dict() for reading in ("young", "shear") for speed in (0.5, 2.0)]
     print(json.dumps(results, indent=2))

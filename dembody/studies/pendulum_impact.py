@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import math
 import tempfile
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +19,7 @@ from dembody.bodies import RigidBody
 from dembody.coupling import CoupledSimulation
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.materials import Material, MaterialTable
+from dembody.studies.result import StudyResult
 
 LENGTH = 1.0         # m
 RADIUS = 0.125       # m
@@ -29,8 +30,11 @@ MACHINES = ("builtin", "fmu-cs", "fmu-me")
 
 
 @dataclass
-class ImpactResult:
-    """Energies [J], speeds [m/s], times [s] of one pendulum-impact run."""
+class ImpactResult(StudyResult):
+    """Energies [J], speeds [m/s], times [s] of one pendulum-impact run; `save` writes result.json
+    (without the time series) and pendulum_impact.png (energies and speeds over time)."""
+
+    plot_file = "pendulum_impact.png"
 
     machine: str
     youngs_modulus: float
@@ -46,12 +50,16 @@ class ImpactResult:
     energy_error: float          # (kinetic energy after) / (kinetic energy before) - 1
     series: dict = field(default_factory=dict, repr=False)
 
-    def to_json(self, with_series: bool = False) -> dict:
+    def to_dict(self, with_series: bool = False) -> dict:
         """Plain data (the time series only if asked)."""
-        d = asdict(self)
+        d = super().to_dict()
         if not with_series:
             d.pop("series")
         return d
+
+    def plot(self, path: str | Path) -> Path:
+        """Energy over time (like Fig. 4-11) and speeds (like Fig. 4-12)."""
+        return plot_impact([self], path)
 
 
 def _pendulum_fmu(interface: str, work_dir: Path):
@@ -225,7 +233,7 @@ def sweep(moduli=(1e4, 1e5, 1e6, 5e6, 1e7, 1e8, 1e9, 1e10), steps=(1e-4, 1e-5, 1
 
 
 if __name__ == "__main__":
-    print(json.dumps(run_impact().to_json(), indent=2))
+    print(json.dumps(run_impact().to_dict(), indent=2))
 
 
 def impact_checks(results: list[ImpactResult]) -> dict[str, bool]:

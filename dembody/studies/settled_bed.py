@@ -12,6 +12,7 @@ from dembody.engine.walls import WallBox
 from dembody.materials import MaterialTable, preset
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
+from dembody.studies.result import StudyResult
 
 
 def build_settling_bed(count: int = 5000, min_diameter: float = 0.0025, max_diameter: float = 0.006,
@@ -38,8 +39,9 @@ def build_settling_bed(count: int = 5000, min_diameter: float = 0.0025, max_diam
 
 
 @dataclass
-class BedMeasures:
-    """Settled-bed measures: max overlap / radius, packing fraction in the interior, bed height [m]."""
+class BedMeasures(StudyResult):
+    """Settled-bed measures: max overlap / radius, packing fraction in the interior, bed height [m],
+    kinetic energy [J]. No figure (`save` writes result.json)."""
 
     max_overlap_ratio: float
     packing_fraction: float

@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 import fmpy
 from dembody.fmi.build import FmuBuildError, build_fmu, model_guid
-from dembody.fmi.cli import app as fmu_app
+from dembody.cli.fmu import app as fmu_app
 from dembody.fmi.models import MODELS
 from dembody.mbs import BodyLoad, FrequencyRamp, MachineMotorRotor, MachinePendulum
 from dembody.mbs.integrators import IntegratorRK4
@@ -27,7 +27,7 @@ def fmus(tmp_path_factory):
 
 def cli():
     root = typer.Typer()
-    root.add_typer(fmu_app, name="fmu")  # as dembody/cli.py registers it
+    root.add_typer(fmu_app, name="fmu")  # as dembody/cli/main.py registers it
 
     @root.command()
     def version() -> None:

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from dembody.mbs import MachineMotorRotor, MachinePendulum
 from dembody.mbs.integrators import IntegratorRK45
 from dembody.mbs.spec import MachineSpecError, build_machine, parse_machine
-from dembody.verify_cli import app as verify_app
+from dembody.cli.verify import app as verify_app
 
 
 def test_machine_sections_build_the_models():
@@ -46,7 +46,7 @@ def test_bad_machine_sections_name_the_field(data, message):
 
 def cli():
     root = typer.Typer()
-    root.add_typer(verify_app, name="verify")  # as dembody/cli.py registers it
+    root.add_typer(verify_app, name="verify")  # as dembody/cli/main.py registers it
 
     @root.command()
     def version() -> None:  # a second command keeps `verify` a sub-command

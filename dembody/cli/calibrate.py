@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shlex
 import sys
 import warnings
 from pathlib import Path
@@ -10,17 +9,10 @@ from typing import Optional
 
 import typer
 
+from dembody.cli.common import command_line, fail
+
 app = typer.Typer(help="Bulk calibration: virtual angle-of-repose, draw-down and trough tests; sweeps; report.",
                   no_args_is_help=True, add_completion=False)
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code=2)
-
-
-def _command() -> str:
-    return "dembody " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
 def _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction, friction_convention):
@@ -82,7 +74,7 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
                f"high, column packing {result.column_packing:.3f}; {result.simulated_time:.2f} s simulated in "
                f"{result.wall_seconds:.0f} s at dt = {result.config['dt']:g} s")
     if out is not None:
-        typer.echo(f"results in {result.save(out, command=_command())}")
+        typer.echo(f"results in {result.save(out, command=command_line())}")
 
 
 def _study_inputs(config_for, mode: str, seed: int, changes: dict, dt_halvings: int, *bulk):
@@ -92,7 +84,7 @@ def _study_inputs(config_for, mode: str, seed: int, changes: dict, dt_halvings: 
             raise ValueError(f"--dt-halvings = {dt_halvings} is invalid; allowed: 0, 1, 2, ...")
         return _params(*bulk), config_for(mode, seed=seed, **changes)
     except ValueError as err:
-        _fail(str(err))
+        fail(str(err))
 
 
 @app.command()
@@ -103,9 +95,9 @@ def refit(folder: Path = typer.Argument(..., help="Folder of a stored cylinder-l
     from dembody.calibration.cylinder_lift import refit_stored
 
     try:
-        fit = refit_stored(folder, low=low, high=high, command=_command())
+        fit = refit_stored(folder, low=low, high=high, command=command_line())
     except (ValueError, OSError) as err:
-        _fail(str(err))
+        fail(str(err))
     typer.echo(f"refit ({fit.summary()['method']}): {fit.angle:.2f} +- {fit.angle_std:.2f} deg over "
                f"{len(fit.angles)} directions, window {fit.windows[0][0] * 1e3:.1f}-{fit.windows[0][1] * 1e3:.1f} mm, "
                f"heap height {fit.heap_height * 1e3:.1f} mm; written to {folder / 'refit.json'}")
@@ -131,7 +123,7 @@ def drawdown(mode: str = MODE, friction: float = FRICTION, rolling_friction: flo
                f"{r.mass_flow:.4g} kg/s, lower box {r.mass_lower:.4g} kg of {r.mass_initial:.4g} kg; "
                f"{r.particles} particles, {r.simulated_time:.2f} s simulated in {r.wall_seconds:.0f} s")
     if out is not None:
-        typer.echo(f"results in {r.save(out, command=_command())}")
+        typer.echo(f"results in {r.save(out, command=command_line())}")
 
 
 @app.command()
@@ -153,7 +145,7 @@ def trough(mode: str = MODE, friction: float = FRICTION, rolling_friction: float
         params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction, friction_convention)
         config = config_for(mode, **changes)
     except ValueError as err:
-        _fail(str(err) if "invalid" in str(err) or "unknown" in str(err) else f"--speeds = {speeds!r} is invalid; "
+        fail(str(err) if "invalid" in str(err) or "unknown" in str(err) else f"--speeds = {speeds!r} is invalid; "
               "allowed: comma-separated numbers [rpm]")
     r = run_trough(params, mode=mode, config=config, progress=_Progress(quiet))
     for s in r.speeds:
@@ -161,7 +153,7 @@ def trough(mode: str = MODE, friction: float = FRICTION, rolling_friction: float
                    f"dynamic angle {s.angle:.2f} +- {s.angle_std:.2f} deg, pile {s.pile_height * 1e3:.1f} mm")
     typer.echo(f"fits: force {r.force_fit[0]:.4g} N/rpm, angle {r.angle_fit[0]:.4g} deg/rpm")
     if out is not None:
-        typer.echo(f"results in {r.save(out, command=_command())}")
+        typer.echo(f"results in {r.save(out, command=command_line())}")
 
 
 @app.command()
@@ -191,7 +183,7 @@ def sweep(folder: Path = typer.Argument(..., help="Sweep folder (one JSON per gr
         outcome = run_sweep(spec, folder, scheduler=scheduler, workers=workers, serial=serial, timeout=timeout,
                             max_runs=max_runs, progress=not quiet)
     except (ValueError, SweepError) as err:
-        _fail(str(err))
+        fail(str(err))
     typer.echo(f"sweep {folder}: {len(outcome.ran)} run now, {len(outcome.skipped)} found done, "
                f"{len(outcome.failed)} failed")
     for name, err in outcome.failed.items():
@@ -221,5 +213,5 @@ def report(folders: list[Path] = typer.Argument(..., help="Sweep folders (aor an
     try:
         build_report(folders, out)
     except (ValueError, SweepError) as err:
-        _fail(str(err))
+        fail(str(err))
     typer.echo((Path(out) / "report.md").read_text())

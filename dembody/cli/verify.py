@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import shlex
-import subprocess
 from pathlib import Path
 from typing import Optional
 
 import typer
+
+from dembody.cli.common import echo_json, fail, output_folder, provenance
+from dembody.io.files import atomic_write_text
 
 app = typer.Typer(help="Verification studies (closed-form checks of the machine models).", no_args_is_help=True)
 
@@ -15,20 +17,6 @@ app = typer.Typer(help="Verification studies (closed-form checks of the machine 
 @app.callback()
 def _group() -> None:
     """Verification studies of the machine side (a group even with one command)."""
-
-
-def _fail(msg: str) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code=2)
-
-
-def _commit() -> str | None:
-    try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                             cwd=Path(__file__).resolve().parent, timeout=5)
-        return out.stdout.strip() or None if out.returncode == 0 else None
-    except (OSError, subprocess.SubprocessError):
-        return None
 
 
 @app.command()
@@ -49,18 +37,15 @@ def pendulum(
     try:
         result = verify_pendulum(t_end=t_end, euler_step=euler_step, adaptive=adaptive, rtol=rtol, atol=atol)
     except ValueError as err:
-        _fail(str(err))
-        return
+        fail(str(err))
     command = (f"dembody verify pendulum --t-end {t_end:g} --euler-step {euler_step:g} --adaptive {adaptive} "
                f"--rtol {rtol:g} --atol {atol:g}")
     if out is not None:
         command += f" --out {shlex.quote(str(out))}"
-    from dembody import __version__
-
-    result.provenance = {"command": command, "commit": _commit(), "dembody_version": __version__}
+    result.provenance = provenance(command, version=True)
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "pendulum.json").write_text(result.to_json() + "\n", encoding="utf-8")
+        output_folder(out)
+        atomic_write_text(out / "pendulum.json", result.to_json() + "\n")
         result.plot(out / "pendulum.png")
         typer.echo(f"wrote {out / 'pendulum.json'} and {out / 'pendulum.png'}", err=True)
     if plot is not None:
@@ -91,13 +76,13 @@ def pendulum_impact(
 
     machines = study.MACHINES if machine == "all" else (machine,)
     if any(m not in study.MACHINES for m in machines):
-        _fail(f"--machine = {machine!r} is unknown; allowed: {', '.join(study.MACHINES)}, all")
+        fail(f"--machine = {machine!r} is unknown; allowed: {', '.join(study.MACHINES)}, all")
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
+        output_folder(out)
     command = "dembody verify pendulum-impact " + " ".join(
         [f"--machine {machine}", f"--youngs-modulus {youngs_modulus:g}", f"--dt {dt:g}", f"--t-end {t_end:g}"]
         + (["--sweep"] if sweep else []) + (["--quick"] if quick else []))
-    provenance = {"command": command, "commit": _commit()}
+    stamp = provenance(command)
     if sweep:
         moduli = (1e5, 1e6, 5e6, 1e7, 1e9) if quick else (1e4, 1e5, 1e6, 5e6, 1e7, 1e8, 1e9, 1e10)
         steps = (1e-4, 5e-5) if quick else (1e-4, 5e-5, 1e-5)
@@ -107,9 +92,9 @@ def pendulum_impact(
         e_pot = study.MASS * study.G * study.LENGTH
         for r in rows:
             r["within_1_percent"] = abs(r["struck_energy"] / e_pot - 1.0) < 0.01
-        data = {"potential_energy": e_pot, "machine": machines[0], "rows": rows, "provenance": provenance}
+        data = {"potential_energy": e_pot, "machine": machines[0], "rows": rows, "provenance": stamp}
         if out is not None:
-            (out / "pendulum_impact_sweep.json").write_text(json.dumps(data, indent=2) + "\n")
+            atomic_write_text(out / "pendulum_impact_sweep.json", json.dumps(data, indent=2) + "\n")
             study.plot_sweep(rows, e_pot, out / "pendulum_impact_sweep.png")
         typer.echo(json.dumps(data, indent=2) if as_json else "\n".join(
             f"Y = {r['youngs_modulus']:8.0e} Pa  dt = {r['dt']:7.0e} s  struck energy {r['struck_energy']:8.2f} J  "
@@ -120,14 +105,14 @@ def pendulum_impact(
         try:
             results.append(study.run_impact(m, youngs_modulus=youngs_modulus, dt=dt, end=t_end))
         except (ValueError, RuntimeError) as err:
-            _fail(str(err))
+            fail(str(err))
     checks = study.impact_checks(results)
-    data = {"results": [r.to_json() for r in results], "checks": checks, "provenance": provenance}
+    data = {"results": [r.to_dict() for r in results], "checks": checks, "provenance": stamp}
     if out is not None:
-        (out / "pendulum_impact.json").write_text(json.dumps(data, indent=2) + "\n")
+        atomic_write_text(out / "pendulum_impact.json", json.dumps(data, indent=2) + "\n")
         study.plot_impact(results, out / "pendulum_impact.png")
     if as_json:
-        typer.echo(json.dumps(data, indent=2))
+        echo_json(data)
     else:
         for r in results:
             typer.echo(f"{r.machine:8s} E_pot {r.potential_energy:.2f} J, kinetic before {r.kinetic_energy_before:.2f} J, "

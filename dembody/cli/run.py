@@ -1,41 +1,16 @@
-"""The `dembody` command line: a thin layer over the Python API."""
+"""`dembody run / check / plot`: run a case file, check it, plot a finished run."""
 
 from __future__ import annotations
 
-import sys
 import warnings
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from dembody.calibration.cli import app as calibrate_app
-from dembody.elevator.cli import app as elevator_app
-from dembody.fmi.cli import app as fmu_app
-from dembody.geometry.bucket_cli import bucket_command
-from dembody.rig.cli import rig_command
-from dembody.verify_cli import app as verify_app
-
-app = typer.Typer(help="dembody: coupled DEM and multibody simulation of bulk-handling machines.",
-                  no_args_is_help=True, add_completion=False)
-app.add_typer(elevator_app, name="elevator")
-app.add_typer(verify_app, name="verify")
-app.add_typer(fmu_app, name="fmu")
-app.command("bucket")(bucket_command)
-app.command("rig")(rig_command)
-app.add_typer(calibrate_app, name="calibrate")
+from dembody.cli.common import fail, warn_to_stderr
 
 
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code=2)
-
-
-def _warn_to_stderr(message, category, filename, lineno, file=None, line=None) -> None:
-    print(f"warning: {message}", file=sys.stderr)
-
-
-@app.command()
 def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."),
         out: Path = typer.Option(..., "--out", "-o", help="Output folder."),
         restart: bool = typer.Option(False, "--restart", help="Continue from the latest checkpoint in --out."),
@@ -48,35 +23,33 @@ def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."
     from dembody.io.files import OutputError
     from dembody.io.runner import RunError, run_case
 
-    warnings.showwarning = _warn_to_stderr
+    warnings.showwarning = warn_to_stderr
     try:
         case = load_case(case_file)
         summary = run_case(case, out, restart=restart, overwrite=overwrite, until=until, threads=threads,
                            progress=not quiet)
     except (CaseError, OutputError, ValueError, RunError) as err:
-        _fail(str(err))
+        fail(str(err))
     resumed = f" (resumed from {summary.resumed_from.name})" if summary.resumed_from else ""
     typer.echo(f"finished {case.name}: t = {summary.time:.6g} s, {summary.steps} steps in {summary.wall_seconds:.1f} s "
                f"({summary.steps_per_second:.0f} steps/s, {summary.particles} particles){resumed}; "
                f"results in {summary.out_dir} (open particles.pvd in ParaView)")
 
 
-@app.command()
 def check(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml).")) -> None:
     """Validate a case, insert its particles and print the time-step estimates."""
     from dembody.io.case import CaseError, build_simulation, load_case
 
-    warnings.showwarning = _warn_to_stderr
+    warnings.showwarning = warn_to_stderr
     try:
         case = load_case(case_file)
         sim = build_simulation(case)
     except (CaseError, ValueError) as err:
-        _fail(str(err))
+        fail(str(err))
     typer.echo(f"case {case.name}: {sim.particles.count} particles, {sim.walls.count} wall primitives")
     typer.echo(sim.check_time_step())
 
 
-@app.command()
 def plot(run_dir: Path = typer.Argument(..., help="Output folder of a run."),
          frames: int = typer.Option(4, "--frames", min=1, help="Number of side views.")) -> None:
     """Plot a run: timeseries.png and side views of the particles (side_views.png)."""
@@ -84,26 +57,10 @@ def plot(run_dir: Path = typer.Argument(..., help="Output folder of a run."),
     from dembody.io.plots import plot_side_views, plot_timeseries
 
     if not (run_dir / "timeseries.csv").exists():
-        _fail(f"{str(run_dir)!r} holds no run (timeseries.csv missing)")
+        fail(f"{str(run_dir)!r} holds no run (timeseries.csv missing)")
     typer.echo(plot_timeseries(run_dir))
     entries = read_collection(run_dir / "particles.pvd")
     if entries:
         picks = sorted({round(k * (len(entries) - 1) / max(frames - 1, 1)) for k in range(frames)})
         chosen = [entries[k] for k in picks]
         typer.echo(plot_side_views([run_dir / f for _, f in chosen], [t for t, _ in chosen], run_dir / "side_views.png"))
-
-
-@app.command()
-def version() -> None:
-    """Print the dembody version."""
-    from dembody import __version__
-    typer.echo(__version__)
-
-
-def main() -> None:
-    """Console-script entry point."""
-    app()
-
-
-if __name__ == "__main__":
-    main()

@@ -7,12 +7,9 @@ from typing import Optional
 
 import typer
 
+from dembody.cli.common import fail
+
 app = typer.Typer(help="FMUs: build the example FMUs from their C sources, inspect an FMU.", no_args_is_help=True)
-
-
-def _fail(msg: str) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code=2)
 
 
 @app.command()
@@ -28,8 +25,7 @@ def build(
     try:
         built = build_fmus(out, models=model or None, cc=cc)
     except FmuBuildError as err:
-        _fail(str(err))
-        return
+        fail(str(err))
     for name, path in built.items():
         typer.echo(f"{name}: {path}")
 
@@ -42,8 +38,7 @@ def info(fmu: Path = typer.Argument(..., help="an .fmu file")) -> None:
     try:
         md = open_model_description(fmu)
     except FmuError as err:
-        _fail(str(err))
-        return
+        fail(str(err))
     typer.echo(f"{md.modelName} (FMI {md.fmiVersion}, {', '.join(_interfaces(md))}): {md.description or ''}")
     for v in md.modelVariables:
         start = "" if v.start is None else f" start={v.start}"

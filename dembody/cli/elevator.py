@@ -8,12 +8,9 @@ from typing import Optional
 
 import typer
 
+from dembody.cli.common import echo_json, fail, output_folder
+
 app = typer.Typer(help="Bucket-elevator tools.", no_args_is_help=True)
-
-
-def _fail(msg: str) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code=2)
 
 
 @app.command()
@@ -38,9 +35,8 @@ def design(
         result = design_elevator(c.description, c.inputs, simulated_wss=sim, base_dir=c.base_dir,
                                  title=c.title)
     except (CaseError, ValueError) as exc:
-        _fail(str(exc))
-        return
-    text = result.to_json() if as_json else result.to_text()
+        fail(str(exc))
+    text = json.dumps(result.to_dict(), indent=2, ensure_ascii=False) if as_json else result.to_text()
     if output is not None:
         output.parent.mkdir(parents=True, exist_ok=True)
         output.write_text(text if text.endswith("\n") else text + "\n", encoding="utf-8")
@@ -67,13 +63,12 @@ def buckets(
         try:
             rows = bk.lookup_bucket(size)
         except ValueError as exc:
-            _fail(str(exc))
-            return
+            fail(str(exc))
         if not rows:
-            _fail(f"bucket size {size!r} is not in Tables 2-4 to 2-7; sizes there: "
+            fail(f"bucket size {size!r} is not in Tables 2-4 to 2-7; sizes there: "
                   f"{', '.join(bk.known_sizes())}")
         if as_json:
-            typer.echo(json.dumps([asdict(r) for r in rows], indent=2))
+            echo_json([asdict(r) for r in rows])
         else:
             for r in rows:
                 p = r.printed
@@ -131,7 +126,7 @@ def kinematics(
 
     def check(name, value, ok, allowed):
         if not (math.isfinite(value) and ok):
-            _fail(f"{name} = {value!r} is not allowed (allowed: {allowed})")
+            fail(f"{name} = {value!r} is not allowed (allowed: {allowed})")
 
     check("--speed", speed, 0.0 < speed <= 50.0, "0 < v <= 50 m/s")
     check("--stiffness", stiffness, stiffness > 0.0, "k > 0 N m/rad")
@@ -145,7 +140,7 @@ def kinematics(
         check("--logger-z", logger_z, abs(logger_z) <= 5.0, "|z| <= 5 m")
     if vtk is not None:
         if vtk_frames < 1:
-            _fail(f"--vtk-frames = {vtk_frames!r} is not allowed (allowed: integer >= 1)")
+            fail(f"--vtk-frames = {vtk_frames!r} is not allowed (allowed: integer >= 1)")
         check("--vtk-dt", vtk_dt, vtk_dt > 0.0, "dt > 0 s")
 
     from dembody.elevator.bucket_belt import BucketBeltParams, logger_specific_force
@@ -161,13 +156,14 @@ def kinematics(
         logger_pos = (logger_x, params.com_offset_m if logger_z is None else logger_z)
         summary, kin = kinematics_summary(params, logger_position_body_m=logger_pos)
     except ValueError as exc:
-        _fail(str(exc))
-        return
+        fail(str(exc))
     result = summary.to_dict()
     if out is not None:
         import numpy as np
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+
+        from dembody.io.files import atomic_write_text
+        output_folder(out)
+        atomic_write_text(out / "summary.json", json.dumps(result, indent=2) + "\n")
         cols = {"time_s": kin.time_s, "belt_position_m": kin.belt_position_m,
                 "deviation_angle_rad": kin.deviation_angle_rad,
                 "bucket_angular_velocity_rad_per_s": kin.bucket_angular_velocity_rad_per_s,

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Optional
 
 import typer
 
+from dembody.cli.common import echo_json, fail
 from dembody.geometry.bucket import STEEL_DENSITY, BucketGeometry
 
 
@@ -42,8 +42,7 @@ def bucket_command(
                            arc_segments=arc_segments, mount_height_m=mount_height)
         summary = bucket_summary(g, density)
     except ValueError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(code=2)
+        fail(str(exc))
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         bucket_mesh(g).save_stl(out, binary=not ascii_stl)
@@ -51,4 +50,7 @@ def bucket_command(
     if png is not None:
         png.parent.mkdir(parents=True, exist_ok=True)
         summary["png"] = plot_bucket(g, png)
-    typer.echo(json.dumps(summary, indent=2) if as_json else summary_text(summary))
+    if as_json:
+        echo_json(summary)
+    else:
+        typer.echo(summary_text(summary))

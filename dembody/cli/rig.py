@@ -9,10 +9,7 @@ from typing import Optional
 
 import typer
 
-
-def _fail(msg: str) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code=2)
+from dembody.cli.common import echo_json, fail, output_folder
 
 
 def rig_command(
@@ -70,16 +67,15 @@ def rig_command(
             else:
                 run = run_drive_series(s, f, drive, machine, allow_above_rated=allow_above_rated)
                 result = drive_summary(run, s)
-                out.mkdir(parents=True, exist_ok=True)
+                output_folder(out)
                 from dembody.io.files import atomic_write_text
-                from dembody.rig.series import _plot_curves
 
-                atomic_write_text(out / f"series_{s}_{f:g}Hz.json", json.dumps(run.as_dict()))
-                _plot_curves([run], f"series {s}, {f:g} Hz ({machine} machine)", out / f"series_{s}_{f:g}Hz.png")
+                atomic_write_text(out / f"series_{s}_{f:g}Hz.json", json.dumps(run.to_dict()))
+                run.plot(out / f"series_{s}_{f:g}Hz.png", title=f"series {s}, {f:g} Hz ({machine} machine)")
     except ValueError as err:
-        _fail(str(err))
+        fail(str(err))
     if as_json:
-        typer.echo(json.dumps(result, indent=1))
+        echo_json(result, indent=1)
     else:
         typer.echo(_text(result))
     typer.echo(f"results in {out}", err=True)

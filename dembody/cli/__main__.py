@@ -1,0 +1,5 @@
+"""`python -m dembody.cli ...`."""
+
+from dembody.cli.main import main
+
+main()

@@ -1,0 +1,42 @@
+"""The `dembody` command line: a thin layer over the Python API. The root app gathers the groups."""
+
+from __future__ import annotations
+
+import typer
+
+from dembody.cli.bucket import bucket_command
+from dembody.cli.calibrate import app as calibrate_app
+from dembody.cli.elevator import app as elevator_app
+from dembody.cli.fmu import app as fmu_app
+from dembody.cli.rig import rig_command
+from dembody.cli.run import check, plot, run
+from dembody.cli.verify import app as verify_app
+
+app = typer.Typer(help="dembody: coupled DEM and multibody simulation of bulk-handling machines.",
+                  no_args_is_help=True, add_completion=False)
+# Registration order is the order of `dembody --help` (commands first, then groups).
+app.add_typer(elevator_app, name="elevator")
+app.add_typer(verify_app, name="verify")
+app.add_typer(fmu_app, name="fmu")
+app.command("bucket")(bucket_command)
+app.command("rig")(rig_command)
+app.add_typer(calibrate_app, name="calibrate")
+app.command()(run)
+app.command()(check)
+app.command()(plot)
+
+
+@app.command()
+def version() -> None:
+    """Print the dembody version."""
+    from dembody import __version__
+    typer.echo(__version__)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":
+    main()
