@@ -8,6 +8,8 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from dembody.studies.result import StudyResult
+
 # ---------------------------------------------------------------------------------------------
 # Result objects
 # ---------------------------------------------------------------------------------------------
@@ -58,8 +60,11 @@ class ScoopingVariant:
 
 
 @dataclass
-class DesignResult:
-    """Everything `design_elevator` computed, with text, JSON and figure output."""
+class DesignResult(StudyResult):
+    """Everything `design_elevator` computed, with text, JSON and figure output (`save`: result.json
+    and design.png)."""
+
+    plot_file = "design.png"
 
     inputs: list[Quantity]
     results: list[Quantity]

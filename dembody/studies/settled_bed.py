@@ -13,7 +13,6 @@ from dembody.io.build import build_simulation
 from dembody.particles.distributions import SizeUniform
 from dembody.studies.common import pvc_steel_case_part
 
-
 def settling_bed_case(count: int = 5000, min_diameter: float = 0.0025, max_diameter: float = 0.006,
                       dt: float = 5e-5, seed: int = 1, insertion_fraction: float = 0.3,
                       bed_aspect: float = 1.2, rolling: str = "epsd2", **material_changes) -> Case:
@@ -40,6 +39,8 @@ def settling_bed_case(count: int = 5000, min_diameter: float = 0.0025, max_diame
                        "count": count, "seed": seed}],
         "time": {"step": dt, "end": 1.0, "allow_unsafe_step": True},
     }, "settled bed")
+from dembody.particles.insertion import RegionBox
+from dembody.studies.result import StudyResult
 
 
 def build_settling_bed(count: int = 5000, min_diameter: float = 0.0025, max_diameter: float = 0.006,
@@ -53,8 +54,9 @@ def build_settling_bed(count: int = 5000, min_diameter: float = 0.0025, max_diam
 
 
 @dataclass
-class BedMeasures:
-    """Settled-bed measures: max overlap / radius, packing fraction in the interior, bed height [m]."""
+class BedMeasures(StudyResult):
+    """Settled-bed measures: max overlap / radius, packing fraction in the interior, bed height [m],
+    kinetic energy [J]. No figure (`save` writes result.json)."""
 
     max_overlap_ratio: float
     packing_fraction: float
