@@ -29,9 +29,6 @@ from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion
 from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
-from dembody.engine.walls import WallCylinder, WallMotion, WallPlane
-from dembody.particles.distributions import SizeUniform
-from dembody.particles.insertion import RegionCylinder
 from dembody.studies.result import StudyResult
 
 MIN_CYLINDER_DIAMETERS = 10.0  # cylinder diameter / largest particle diameter, at least

@@ -32,9 +32,6 @@ from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion
 from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
-from dembody.engine.walls import WallMotion, WallPlane, WallRectangle
-from dembody.particles.distributions import SizeUniform
-from dembody.particles.insertion import RegionBox
 from dembody.studies.result import StudyResult
 
 

@@ -31,8 +31,6 @@ from dembody.geometry.mesh import plate
 from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
 from dembody.studies.common import mesh_entry
-from dembody.particles.distributions import SizeUniform
-from dembody.particles.insertion import RegionBox
 from dembody.studies.result import StudyResult, json_safe
 
 OUTER_RADIUS = 0.5  # m, the 1000 mm trough

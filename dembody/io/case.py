@@ -7,6 +7,8 @@ import math
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
+import numpy as np
+
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid, MotionSuperposition, RigidBody

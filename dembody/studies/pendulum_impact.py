@@ -18,8 +18,6 @@ import numpy as np
 from dembody.coupling import CoupledSimulation
 from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
-from dembody.engine.simulation import ContactSettings, Simulation
-from dembody.materials import Material, MaterialTable
 from dembody.studies.result import StudyResult
 
 LENGTH = 1.0         # m

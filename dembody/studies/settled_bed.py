@@ -39,7 +39,6 @@ def settling_bed_case(count: int = 5000, min_diameter: float = 0.0025, max_diame
                        "count": count, "seed": seed}],
         "time": {"step": dt, "end": 1.0, "allow_unsafe_step": True},
     }, "settled bed")
-from dembody.particles.insertion import RegionBox
 from dembody.studies.result import StudyResult
 
 
