@@ -38,7 +38,8 @@ def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."
 
 def check(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml).")) -> None:
     """Validate a case, insert its particles and print the time-step estimates."""
-    from dembody.io.case import CaseError, build_simulation, load_case
+    from dembody.io.build import build_simulation
+    from dembody.io.case import CaseError, load_case
 
     warnings.showwarning = warn_to_stderr
     try:

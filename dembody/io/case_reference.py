@@ -245,7 +245,7 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "OutputSpec.vtk": ("", "Write VTK frames and .pvd series for ParaView."),
     "OutputSpec.checkpoint_interval": ("s", "Simulated time between checkpoints (default: none)."),
     "NeighbourSpec.skin": ("m", "Verlet skin added to the contact distance (default: 0.4 x largest radius)."),
-    # machines (dembody/mbs/spec.py)
+    # machines (dembody/io/machine_spec.py)
     "IntegratorSpec.method": ("", "Integration method of the machine."),
     "IntegratorSpec.step": ("s", "Largest sub-step of a fixed-step method."),
     "IntegratorSpec.rtol": (NO_UNIT, "Relative tolerance of an adaptive method."),
