@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from dembody.fmi.variable_map import STATE_SIZE, FmuVariableMap, parse_variable_map
-from dembody.mbs.protocol import BodyLoad, BodyState, check_load_names
+from dembody.mbs.protocol import BodyLoad, BodyState, MachineArraysFromDicts, check_load_names
 
 log = logging.getLogger("dembody.fmi")
 
@@ -166,7 +166,7 @@ def _buffer(n: int):
 
 
 # ----------------------------------------------------------------------------------- MachineFmu
-class MachineFmu:
+class MachineFmu(MachineArraysFromDicts):
     """An FMU as a machine model.
 
     fmu: path of the .fmu; variables: `FmuVariableMap` (or its dict form); interface:

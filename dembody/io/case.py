@@ -13,7 +13,8 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid, MotionSuperposition, RigidBody
-from dembody.engine.simulation import ContactSettings, DeletionRegion, Simulation
+from dembody.engine.model import ContactSettings
+from dembody.engine.simulation import DeletionRegion, Simulation
 from dembody.geometry import mesh as meshes
 from dembody.geometry.rotation import axis_angle_matrix, matrix_to_quaternion
 from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
@@ -77,18 +78,6 @@ class InteractionSpec(Strict):
     friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
     rolling_friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
     cohesion_energy_density: float | None = Field(None, ge=0)
-
-
-class ContactSpec(Strict):
-    """Contact model choice (see `ContactSettings`)."""
-
-    normal: Literal["hertz", "hooke"] = "hertz"
-    rolling: Literal["none", "cdt", "epsd", "epsd2"] = "epsd2"
-    limit_normal_force: bool = False
-    friction_convention: Literal["dembody", "liggghts"] = "dembody"
-    epsd_damping_ratio: float = Field(0.3, ge=0)
-    hooke_normal_stiffness: float = Field(0.0, ge=0, description="N/m")
-    hooke_tangential_stiffness: float | None = Field(None, ge=0, description="N/m")
 
 
 # ---------------------------------------------------------------- regions and sizes
@@ -552,7 +541,7 @@ class Case(Strict):
     gravity: Vector = (0.0, 0.0, -9.81)
     materials: dict[str, MaterialSpec] = Field(min_length=1)
     interactions: list[InteractionSpec] = []
-    contact: ContactSpec = ContactSpec()
+    contact: ContactSettings = ContactSettings()
     spheres: list[SphereSpec] = []
     particles: list[InsertionSpec] = []
     insertions: list[RateInsertionSpec] = []
@@ -684,13 +673,8 @@ def build_simulation(case: Case, insert: bool = True) -> Simulation:
         table.overrides[frozenset(inter.materials)] = PairOverride(
             restitution=inter.restitution, friction=inter.friction, rolling_friction=inter.rolling_friction,
             cohesion_energy_density=inter.cohesion_energy_density)
-    c = case.contact
     try:
-        contact = ContactSettings(normal=c.normal, rolling=c.rolling, limit_normal_force=c.limit_normal_force,
-                                  friction_convention=c.friction_convention, epsd_damping_ratio=c.epsd_damping_ratio,
-                                  hooke_normal_stiffness=c.hooke_normal_stiffness,
-                                  hooke_tangential_stiffness=c.hooke_tangential_stiffness)
-        sim = Simulation(table, contact, dt=case.time.step, gravity=case.gravity,
+        sim = Simulation(table, case.contact, dt=case.time.step, gravity=case.gravity,
                          domain=(case.domain.min, case.domain.max), walls=[w.build() for w in case.walls],
                          skin=case.neighbour.skin,
                          deletion_regions=[DeletionRegion(d.region.build(), d.name) for d in case.deletion],

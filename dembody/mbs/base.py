@@ -8,10 +8,10 @@ import math
 import numpy as np
 
 from dembody.mbs.integrators import IntegratorRK4
-from dembody.mbs.protocol import BodyLoad, BodyState, check_load_names
+from dembody.mbs.protocol import BodyLoad, BodyState, MachineArraysFromDicts, check_load_names
 
 
-class MachineOde:
+class MachineOde(MachineArraysFromDicts):
     """Base of built-in models with state vector y; subclasses define `_initial_state()`,
     `_rhs(t, y)`, `_write_states()` (fill `self._states` from `self.y`) and `_take_loads(loads)`.
 

@@ -89,6 +89,11 @@ class MachineModel(Protocol):
     Call order: `initialize(t0)`, then repeatedly `body_states()` / `apply_loads(...)` /
     `step(t, dt)`, and finally `terminate()` (also on errors; implementations are context
     managers where they hold resources).
+
+    Two doors carry the same numbers: dicts by body name (`body_states` / `apply_loads`) and arrays
+    with rows in `body_names()` order (`body_state_arrays` / `apply_load_arrays`, what the coupling
+    loop uses). A machine that has only the dict door inherits the array door from
+    `MachineArraysFromDicts`.
     """
 
     def body_names(self) -> list[str]:
@@ -111,9 +116,75 @@ class MachineModel(Protocol):
         """States of all bodies at the model's current time."""
         ...
 
+    def body_state_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """States of all bodies as arrays, rows in `body_names()` order: positions [n, 3] (m) and
+        velocities [n, 3] (m/s) of the reference points, quaternions [n, 4] (w, x, y, z), angular
+        velocities [n, 3] (rad/s)."""
+        ...
+
+    def apply_load_arrays(self, force, torque) -> None:
+        """Loads for the next `step` as arrays, rows in `body_names()` order: force [n, 3] (N) and
+        torque [n, 3] (N m, about the reference points); same meaning as `apply_loads`."""
+        ...
+
     def terminate(self) -> None:
         """Release resources; safe to call more than once."""
         ...
+
+
+class MachineArraysFromDicts:
+    """The array door of `MachineModel` built on its dict door: a base class for machines that
+    implement `body_names`, `body_states` and `apply_loads` only. The arrays hold the dicts' values
+    unchanged, so both doors give the same numbers bit for bit."""
+
+    def body_state_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """`MachineModel.body_state_arrays` from `body_states()`."""
+        states = self.body_states()
+        rows = [states[name] for name in self.body_names()]
+        return tuple(np.array([getattr(st, attr) for st in rows], dtype=np.float64).reshape(len(rows), width)
+                     for attr, width in (("position", 3), ("quaternion", 4), ("velocity", 3),
+                                         ("angular_velocity", 3)))
+
+    def apply_load_arrays(self, force, torque) -> None:
+        """`MachineModel.apply_load_arrays` through `apply_loads` (one `BodyLoad` per body)."""
+        force, torque = np.asarray(force, np.float64), np.asarray(torque, np.float64)
+        names = self.body_names()
+        if force.shape != (len(names), 3) or torque.shape != (len(names), 3):
+            raise ValueError(f"apply_load_arrays: force and torque have shapes {force.shape}, {torque.shape}; "
+                             f"allowed: ({len(names)}, 3) for the bodies {', '.join(names)}")
+        self.apply_loads({name: BodyLoad(force[k].copy(), torque[k].copy()) for k, name in enumerate(names)})
+
+
+class MachineThroughDicts(MachineArraysFromDicts):
+    """Any machine seen through its dict door only (its own array door hidden): to compare the
+    doors, or to drive a machine whose arrays are not to be used."""
+
+    def __init__(self, machine: MachineModel) -> None:
+        self.machine = machine
+
+    def body_names(self) -> list[str]:
+        """The wrapped machine's body names."""
+        return self.machine.body_names()
+
+    def initialize(self, t0: float) -> None:
+        """The wrapped machine's `initialize`."""
+        self.machine.initialize(t0)
+
+    def apply_loads(self, loads: dict[str, BodyLoad]) -> None:
+        """The wrapped machine's `apply_loads`."""
+        self.machine.apply_loads(loads)
+
+    def step(self, t: float, dt: float) -> None:
+        """The wrapped machine's `step`."""
+        self.machine.step(t, dt)
+
+    def body_states(self) -> dict[str, BodyState]:
+        """The wrapped machine's `body_states`."""
+        return self.machine.body_states()
+
+    def terminate(self) -> None:
+        """The wrapped machine's `terminate`."""
+        self.machine.terminate()
 
 
 @runtime_checkable
