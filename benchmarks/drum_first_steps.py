@@ -48,7 +48,7 @@ def liggghts_steps(drum, state: dict, steps: int, binary: str) -> np.ndarray:
     with tempfile.TemporaryDirectory(prefix="dembody_drum_steps_") as work:
         harness.run_liggghts(drum, 1, steps, 0, binary, keep_dir=Path(work), mesh_loads_every=1)
         text = (Path(work) / "stdout.txt").read_text()
-    rows = np.array([r for r in harness._thermo_rows(text) if len(r) > 3])
+    rows = np.array([r for r in harness.thermo_rows(text) if len(r) > 3])
     return rows[1:, 3:9]  # row 0 is the run's start (step 0)
 
 

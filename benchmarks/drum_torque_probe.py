@@ -5,7 +5,7 @@ The drum case of `mesh_cases.py` (20,000-sphere bed, 17,389 spheres left around 
 (0.2 s each), in LIGGGHTS (1 rank; 4,000 and 12,000 steps) and in dembody (1 thread) with the state as
 it is, with all contact history cleared at the start (LIGGGHTS starts without history), and with the
 positions jittered by 0.1 um (the chaotic spread of a window mean), and with LIGGGHTS' friction
-convention (`ContactSettings.friction_convention = 'liggghts'`). Result:
+convention (`ContactSettings(friction_convention='liggghts')`). Result:
 `docs/results/benchmarks_issue7/drum_torque_probe.json` (read in docs/performance.md); `--variants`
 runs a subset, `--no-liggghts` skips the LIGGGHTS runs.
 
@@ -31,6 +31,8 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 import settled_bed as bed  # noqa: E402
 
+from dembody.engine.model import ContactSettings  # noqa: E402
+
 WARMUP, WINDOW, WINDOWS = 1000, 4000, 3
 
 
@@ -43,11 +45,11 @@ def restart_drum(drum, state: dict, clear_history: bool, friction_convention: st
     """Load `state` into `drum` with the given friction convention, optionally without any contact
     history (LIGGGHTS starts without it)."""
     drum.load_state_dict(state)
-    drum.contact.friction_convention = friction_convention
+    drum.set_contact(ContactSettings(**{**drum.contact.model_dump(), "friction_convention": friction_convention}))
     if clear_history:
-        drum._pair_hist[:] = 0.0
-        drum._wall_hist[:] = 0.0
-        drum._mesh_slots.history[:] = 0.0
+        drum.state.pair_hist[:] = 0.0
+        drum.state.wall_hist[:] = 0.0
+        drum.state.mesh_slots.history[:] = 0.0
 
 
 def dembody_windows(drum, state: dict, clear_history: bool, jitter: float,

@@ -9,7 +9,7 @@ ten buckets. In one process, from the same start, for the dict path (`body_state
 - full: us per coupled DEM step (everything, including the triangle-grid rebuild), for the dict path
   with the grid over all triangles (the code before issue 5's door: "before"), the array path with
   that grid, and the array path with the grid of only the triangles near the particles ("after",
-  the default; `simulation.SUBSET_GRID_FRACTION`).
+  the default; `body_meshes.SUBSET_GRID_FRACTION`).
 Usage: .venv/bin/python benchmarks/elevator_coupling.py [--steps N] [--repeat R] [--json]
 """
 
@@ -36,19 +36,16 @@ def door_us(use_arrays: bool, steps: int, repeat: int) -> tuple[float, np.ndarra
         t0 = time.perf_counter()
         for _ in range(steps):
             machine.step(machine.t, sim.dt)
-            cs._set_states()
-            sim._in_hook = True          # as inside a step: the meshes follow at the update
-            sim._update_meshes()
-            sim._in_hook = False
+            cs.pull_states()             # outside a step: the meshes follow at once
         best = min(best, (time.perf_counter() - t0) / steps * 1e6)
-    return best, sim._tri_world.copy()
+    return best, sim.meshes.tri_world.copy()
 
 
 def full_us(use_arrays: bool, steps: int, subset_grid: bool = True) -> tuple[float, np.ndarray]:
-    import dembody.engine.simulation as simulation
+    import dembody.engine.body_meshes as body_meshes
 
-    saved = simulation.SUBSET_GRID_FRACTION
-    simulation.SUBSET_GRID_FRACTION = saved if subset_grid else 0.0
+    saved = body_meshes.SUBSET_GRID_FRACTION
+    body_meshes.SUBSET_GRID_FRACTION = saved if subset_grid else 0.0
     try:
         cs, _ = belt_simulation(loaded_buckets=range(10, 20), use_arrays=use_arrays)
         cs.step(2)                        # compile, first lists
@@ -56,7 +53,7 @@ def full_us(use_arrays: bool, steps: int, subset_grid: bool = True) -> tuple[flo
         cs.step(steps)
         wall = time.perf_counter() - t0
     finally:
-        simulation.SUBSET_GRID_FRACTION = saved
+        body_meshes.SUBSET_GRID_FRACTION = saved
     order = np.argsort(cs.sim.particles.ids)
     return wall / steps * 1e6, cs.sim.particles.position[order].copy()
 

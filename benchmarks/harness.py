@@ -495,8 +495,6 @@ def _liggghts_meshes(sim, models: str, mesh_dir: Path | None) -> list[str]:
     mesh of a moving body."""
     if not sim.bodies:
         return []
-    if getattr(sim, "body_state_hook", None) is not None:
-        raise NotImplementedError("LIGGGHTS deck: bodies driven by a body_state_hook are not translated")
     if mesh_dir is None:
         raise ValueError("LIGGGHTS deck: a simulation with bodies needs a folder for the STL files")
     lo, hi = sim.domain
@@ -602,7 +600,7 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
     return "\n".join(line for line in lines if line is not None)
 
 
-def _thermo_rows(text: str) -> list[list[float]]:
+def thermo_rows(text: str) -> list[list[float]]:
     """The thermo rows (numbers) of the last run in a LIGGGHTS log."""
     heads = list(re.finditer(r"^\s*Step\s+Atoms", text, re.MULTILINE))
     if not heads:
@@ -665,7 +663,7 @@ def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir
         if breakdown:
             result["breakdown"] = breakdown  # seconds by LIGGGHTS' own loop categories (pair, modify, ...)
         if mesh_loads_every > 0 and sim.bodies:
-            rows = np.array([r for r in _thermo_rows(text) if len(r) > 3][1:])  # the first: the run's start
+            rows = np.array([r for r in thermo_rows(text) if len(r) > 3][1:])  # the first: the run's start
             if len(rows):
                 loads = rows[:, 3:].mean(axis=0).reshape(-1, 6)
                 result["mesh_loads"] = loads.tolist()

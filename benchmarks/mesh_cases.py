@@ -250,7 +250,7 @@ def relax(sim, log) -> dict:
     d = sim.diagnostics()
     info = {"simulated_s": sim.time - start, "wall_s": time.perf_counter() - t0, "rms_speed": bed.rms_speed(sim),
             "quiet": bed.rms_speed(sim) <= QUIET_SPEED, "max_overlap_ratio": d.max_overlap_ratio,
-            "mesh_contacts": int(np.asarray(sim._mesh_contacts).sum())}
+            "mesh_contacts": int(np.asarray(sim.state.mesh_contacts).sum())}
     log(f"  relaxed in {info['wall_s']:.1f} s wall ({info['simulated_s']:.3f} s simulated, rms speed "
         f"{info['rms_speed'] * 1e3:.2f} mm/s{'' if info['quiet'] else ', NOT quiet'}, "
         f"{info['mesh_contacts']:,} mesh contacts)")

@@ -44,6 +44,7 @@ import numpy as np  # noqa: E402
 
 import mesh_cases  # noqa: E402
 import settled_bed as bed  # noqa: E402
+from dembody.engine.model import ContactSettings  # noqa: E402
 from dembody.studies.settled_bed import measure_bed, settle  # noqa: E402
 
 
@@ -73,7 +74,7 @@ def main(argv=None) -> int:
     if not binary:
         raise SystemExit("LIGGGHTS is not installed (Debian package liggghts)")
     sim = bed.build_bed(args.particles)
-    sim.contact.friction_convention = args.friction_convention
+    sim.set_contact(ContactSettings(**{**sim.contact.model_dump(), "friction_convention": args.friction_convention}))
     p = sim.particles
     top = float(np.max(p.position[:, 2] + p.radius))
     duration = math.sqrt(2.0 * top / float(np.linalg.norm(sim.gravity))) + args.extra
@@ -122,7 +123,7 @@ def main(argv=None) -> int:
     if args.drum_steps > 0:
         ns = argparse.Namespace(cache_dir=bed.CACHE_DIR, resettle=False)
         drum, state, _ = mesh_cases.case_state("drum", args.drum_particles, 0, ns, args.threads, print)
-        drum.contact.friction_convention = args.friction_convention
+        drum.set_contact(ContactSettings(**{**drum.contact.model_dump(), "friction_convention": args.friction_convention}))
         lig = harness.run_liggghts(drum, args.ranks, args.drum_steps, args.drum_warmup, binary, mesh_loads_every=10)
         drum.load_state_dict(state)
         drum.step(args.drum_warmup)

@@ -53,10 +53,10 @@ def step_model(sim) -> dict:
     restored state flags every listed pair until its first load evaluation)."""
     sim.step(1)
     n = sim.particles.count
-    pairs = len(sim._partners)
-    active = sim._pair_active.astype(bool)
+    pairs = len(sim.state.partners)
+    active = sim.state.pair_active.astype(bool)
     contacts = int(active.sum())
-    cross = int(np.sum(sim._rev_slot[active] >= 0))
+    cross = int(np.sum(sim.state.rev_slot[active] >= 0))
     walls = sim.walls.count
     b = (n * (BYTES_PER_PARTICLE + walls) + pairs * BYTES_PER_PAIR + contacts * BYTES_PER_CONTACT
          + cross * BYTES_PER_CROSS_CONTACT)

@@ -82,7 +82,7 @@ def liggghts_run(mu: float, mur: float, dt: float, duration: float, binary: str)
                              env=dict(os.environ, OMP_NUM_THREADS="1"))
         if run.returncode != 0:
             raise RuntimeError(run.stdout[-2000:] + run.stderr[-2000:])
-        rows = harness._thermo_rows((work / "log").read_text())
+        rows = harness.thermo_rows((work / "log").read_text())
     finally:
         shutil.rmtree(work, ignore_errors=True)
     start = int(sim.particles.count)

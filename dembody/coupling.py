@@ -63,11 +63,12 @@ class CoupledSimulation:
         """Start the machine at the simulation's time and put the bodies where it says."""
         self.machine.initialize(self.sim.time)
         self._machine_time = self.sim.time
-        self._set_states()
+        self.pull_states()
         self.sim.prepare()
         self._initialized = True
 
-    def _set_states(self) -> None:
+    def pull_states(self) -> None:
+        """Move the mapped bodies to the machine's current states (at their reference points)."""
         pos, quat, vel, omega = self.machine.body_state_arrays()
         m = self._machine_rows
         self.sim.set_body_states(pos[m], quat[m], vel[m], omega[m], indices=self._sim_rows, at_reference_point=True)
@@ -86,7 +87,7 @@ class CoupledSimulation:
         self.machine.step(self._machine_time, self.every * sim.dt)
         # Times as t0 + n dt, not a running sum (FMUs compare communication points).
         self._machine_time = sim.step_count * sim.dt
-        self._set_states()
+        self.pull_states()
 
     def _apply_loads(self) -> None:
         force_all, torque_all = self.sim.body_load_arrays()

@@ -25,7 +25,7 @@ def spheres_in_buckets(machine: MachineBucketBelt, geometry: BucketGeometry, buc
     the flat inner bottom of each bucket in `buckets` (indices), at the machine's current poses."""
     t, r = geometry.wall_thickness_m, 0.5 * diameter
     z_bottom = -geometry.resolved_mount_height() + t
-    x_mid = t + geometry.bottom_radius_m + 0.5 * max(geometry._inner_bottom_length() - geometry.bottom_radius_m, 0.0)
+    x_mid = t + geometry.bottom_radius_m + 0.5 * max(geometry.inner_bottom_length() - geometry.bottom_radius_m, 0.0)
     ys = (np.arange(per_bucket) - 0.5 * (per_bucket - 1)) * 1.2 * diameter
     local_bucket = np.c_[np.full(per_bucket, x_mid), ys, np.full(per_bucket, z_bottom + r + 0.2 * r)]
     local_body = local_bucket @ BUCKET_TO_BODY.T

@@ -17,6 +17,7 @@ from dembody.bodies import RigidBody
 from dembody.engine import body_poses, mesh_contact
 from dembody.engine.model import BodyTriangles
 from dembody.engine.state import SimulationState
+from dembody.geometry.rotation import quaternions_to_matrices
 from dembody.particles.state import ParticleState
 
 # Bin only the triangles near the particles when they are fewer than this share of all (0: never).
@@ -64,6 +65,59 @@ class BodyMeshes:
             b = bodies[k]
             b.position, b.quaternion, b.velocity, b.angular_velocity = x[j], q[j], v[j], w[j]
         self._pending = (idx, x, q, v, w, rot)
+
+    def set_states(self, positions, quaternions, velocities, angular_velocities, indices=None,
+                   at_reference_point: bool = False) -> None:
+        """`Simulation.set_body_states` (see there): the arrays checked, the quaternions normalised,
+        the reference-point states moved to the body origins, stored for the next `update`."""
+        nb = len(self.bodies)
+        idx = np.arange(nb) if indices is None else np.asarray(indices, dtype=np.int64).reshape(-1)
+        n = len(idx)
+        if n and (idx.min() < 0 or idx.max() >= nb or len(np.unique(idx)) != n):
+            raise ValueError(f"set_body_states: indices = {idx.tolist()} are invalid; allowed: distinct rows "
+                             f"0 ... {nb - 1} of the simulation's bodies")
+        arrays = []
+        for name, value, width in (("positions", positions, 3), ("quaternions", quaternions, 4),
+                                   ("velocities", velocities, 3), ("angular_velocities", angular_velocities, 3)):
+            a = np.array(value, dtype=float, copy=True)
+            if a.shape != (n, width):
+                raise ValueError(f"set_body_states: {name} has shape {a.shape}; allowed: ({n}, {width}) "
+                                 f"for {n} bodies")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"set_body_states: {name} holds non-finite values; allowed: finite values")
+            arrays.append(a)
+        x, q, v, w = arrays
+        norm = np.linalg.norm(q, axis=1)
+        if np.any(norm <= 0.0):
+            raise ValueError(f"set_body_states: quaternion of body {int(idx[np.argmax(norm <= 0)])} is zero; "
+                             "allowed: non-zero (w, x, y, z)")
+        q /= norm[:, None]
+        rot = quaternions_to_matrices(q)
+        if at_reference_point:
+            offset = np.einsum("nij,nj->ni", rot, self.triangles.reference_local[idx])
+            x -= offset
+            v -= np.cross(w, offset)
+        self.store_states(idx, x, q, v, w, rot)
+
+    def apply_motions(self, t: float) -> None:
+        """Move every body with a prescribed motion to time t [s] (`RigidBody.apply_motion`, for all of
+        them at once): the motions' transforms one by one, the states from them in one compiled call
+        (`body_poses.motion_states`), stored as `store_states` stores them for the next `update`."""
+        rows = [k for k, b in enumerate(self.bodies) if b.motion is not None]
+        if not rows:
+            return
+        n = len(rows)
+        r, d, omega, d_dot = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        x0, r0 = np.empty((n, 3)), np.empty((n, 3, 3))
+        for j, k in enumerate(rows):
+            body = self.bodies[k]
+            r[j], d[j], omega[j], d_dot[j] = body.motion.transform(t)
+            x0[j], r0[j] = body.initial_pose
+        position, quaternion, velocity, rotation = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3, 3))
+        if not body_poses.motion_states(r, d, omega, d_dot, x0, r0, position, quaternion, velocity, rotation):
+            raise ValueError(f"motions at t = {t} s give non-finite body states for the bodies "
+                             f"{[self.bodies[k].name for k in rows]}; allowed: finite transforms")
+        self.store_states(np.asarray(rows, np.int64), position, quaternion, velocity, omega, rotation)
 
     def forget_poses(self) -> None:
         """Recompute every body's triangles, and the rows of carried particles, at the next use (after

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from dembody.bodies import RigidBody
 from dembody.engine.walls import Wall
@@ -21,10 +22,20 @@ from dembody.materials import MaterialTable
 from dembody.physics import contact as laws
 
 
-def _check_choice(field: str, value: str, allowed: dict) -> str:
-    if value not in allowed:
-        raise ValueError(f"contact.{field} = {value!r} is unknown; allowed: {', '.join(allowed)}")
-    return value
+def _settings_error(err: ValidationError) -> str:
+    """One line per problem of a `ContactSettings` call, naming the field, the value and what is allowed."""
+    lines = []
+    for e in err.errors():
+        field = ".".join(str(p) for p in e["loc"])
+        if e["type"] == "literal_error":
+            lines.append(f"contact.{field} = {e['input']!r} is unknown; allowed: {e['ctx']['expected'].replace(' or ', ', ').replace(chr(39), '')}")
+        elif e["type"] == "extra_forbidden":
+            lines.append(f"contact.{field} is unknown; allowed: {', '.join(ContactSettings.model_fields)}")
+        elif "error" in e.get("ctx", {}):
+            lines.append(str(e["ctx"]["error"]))
+        else:
+            lines.append(f"contact.{field} = {e['input']!r} is invalid; allowed: {e['msg'].lower()}")
+    return "; ".join(lines)
 
 
 class ContactSettings(BaseModel):
@@ -40,28 +51,20 @@ class ContactSettings(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    normal: str = "hertz"
-    rolling: str = "epsd2"
+    normal: Literal[tuple(laws.NORMAL_MODELS)] = "hertz"
+    rolling: Literal[tuple(laws.ROLLING_MODELS)] = "epsd2"
     limit_normal_force: bool = False
-    friction_convention: str = "dembody"
+    friction_convention: Literal[tuple(laws.FRICTION_CONVENTIONS)] = "dembody"
     epsd_damping_ratio: float = Field(0.3, ge=0)
     hooke_normal_stiffness: float = Field(0.0, ge=0, description="N/m")
     hooke_tangential_stiffness: float | None = Field(None, ge=0, description="N/m")
 
-    @field_validator("normal")
-    @classmethod
-    def _known_normal(cls, v: str) -> str:
-        return _check_choice("normal", v, laws.NORMAL_MODELS)
-
-    @field_validator("rolling")
-    @classmethod
-    def _known_rolling(cls, v: str) -> str:
-        return _check_choice("rolling", v, laws.ROLLING_MODELS)
-
-    @field_validator("friction_convention")
-    @classmethod
-    def _known_convention(cls, v: str) -> str:
-        return _check_choice("friction_convention", v, laws.FRICTION_CONVENTIONS)
+    def __init__(self, **values) -> None:
+        # Called directly (not as a case section): a ValueError naming field, value and what is allowed.
+        try:
+            super().__init__(**values)
+        except ValidationError as err:
+            raise ValueError(_settings_error(err)) from None
 
     @model_validator(mode="after")
     def _hooke_stiffness(self) -> "ContactSettings":

@@ -17,18 +17,16 @@ from __future__ import annotations
 
 import contextlib
 import os
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from dembody.bodies import RigidBody
-from dembody.engine import body_poses, kernels, mesh_contact, neighbours, time_step_check
+from dembody.engine import kernels, mesh_contact, neighbours, time_step_check
 from dembody.engine.body_meshes import BodyMeshes, rows_of
 from dembody.engine.model import BodyTriangles, ContactSettings, SimulationModel
-from dembody.engine.state import SimulationState
+from dembody.engine.state import DeletionRegion, Diagnostics, SimulationState
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_masks
-from dembody.geometry.rotation import quaternions_to_matrices
 from dembody.materials import MaterialTable
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
@@ -39,31 +37,6 @@ __all__ = ["ContactSettings", "DeletionRegion", "Diagnostics", "Simulation", "SE
 
 # Particles: below this a step runs on one thread (DEMBODY_SERIAL_BELOW=0 keeps all threads, for tests).
 SERIAL_BELOW = int(os.environ.get("DEMBODY_SERIAL_BELOW", "2000"))
-
-
-@dataclass
-class Diagnostics:
-    """Per-output summary of the state."""
-
-    time: float
-    step: int
-    particles: int
-    kinetic_energy: float          # J
-    max_overlap_ratio: float       # max overlap / radius
-    contacts: int                  # particle-particle + particle-wall contacts
-    neighbour_rebuilds: int
-    deleted_mass: float            # kg, cumulative, in deletion regions
-    inserted_mass: float = 0.0     # kg, cumulative, by rate insertions
-
-
-@dataclass
-class DeletionRegion:
-    """Particles whose centre enters `region` are removed and their mass counted."""
-
-    region: Region
-    name: str = "deletion"
-    deleted_mass: float = 0.0
-    deleted_count: int = 0
 
 
 class _Part:
@@ -126,6 +99,14 @@ class Simulation:
         self._drifted = False         # the last step_finish did the next step's half kick and drift
         self.set_bodies(self.bodies)
 
+    def set_contact(self, contact: ContactSettings) -> None:
+        """Use `contact` from the next step on: a new model with its pair table and codes (for
+        comparison runs that restore one state under two conventions). The codes stay fixed while
+        stepping: refused between `step_begin` and `step_finish`."""
+        if self._mid_step:
+            raise RuntimeError("set_contact: a step is begun; allowed: between steps")
+        self.model = self.model.replace(contact=contact)
+
     @property
     def walls_spec(self) -> list[Wall]:
         """The analytic walls as specified (a copy; add walls with `add_walls`)."""
@@ -148,15 +129,7 @@ class Simulation:
         """Add spheres at `positions` [m] with `diameters` [m] of `material` (name)."""
         k = self.materials.index(material)
         density = self.materials.materials[k].density
-        s = self.state
-        first = s.particles.count
-        rows = s.particles.add_spheres(positions, 0.5 * np.asarray(diameters, float), density, k, velocity)
-        self._grow_wall_history()
-        # Rows may hold data of deleted particles: the new ones start without contacts.
-        s.wall_hist[first:s.particles.count] = 0.0
-        s.wall_active[first:s.particles.count] = 0
-        for name, arr in s.mesh_slots.arrays().items():
-            arr[first:s.particles.count] = -1 if name == "body" else 0.0
+        rows = self.state.add_spheres(positions, 0.5 * np.asarray(diameters, float), density, k, velocity)
         self._rebuild_due = len(rows) > 0 or self._rebuild_due
         self._forces_valid = False
 
@@ -177,31 +150,12 @@ class Simulation:
     def add_walls(self, walls: list[Wall]) -> None:
         """Add analytic walls during a run (contacts with the existing walls keep their history)."""
         self.model = self.model.replace(walls=self.model.walls + tuple(walls))
-        old_count = self.walls.count
         self.walls = build_wall_arrays(list(self.model.walls), self.materials.index)
         self.walls.update(self.time)
-        s = self.state
-        cap = s.wall_hist.shape[0]
-        hist = np.zeros((cap, self.walls.count, laws.HISTORY_SLOTS))
-        hist[:, :old_count] = s.wall_hist
-        active = np.ones((cap, self.walls.count), np.uint8)
-        active[:, :old_count] = s.wall_active
-        s.wall_hist, s.wall_active = hist, active
+        self.state.set_wall_count(self.walls.count)
         if self._lists_valid:
             self._update_wall_near()
         self._forces_valid = False
-
-    def _grow_wall_history(self) -> None:
-        s = self.state
-        cap = s.particles.capacity
-        s.mesh_slots.grow(cap)
-        if s.wall_hist.shape[0] < cap:
-            grown = np.zeros((cap, self.walls.count, laws.HISTORY_SLOTS))
-            grown[: s.wall_hist.shape[0]] = s.wall_hist
-            s.wall_hist = grown
-            active = np.ones((cap, self.walls.count), np.uint8)
-            active[: s.wall_active.shape[0]] = s.wall_active
-            s.wall_active = active
 
     # ------------------------------------------------------------------ bodies
     def set_bodies(self, bodies: list[RigidBody]) -> None:
@@ -212,37 +166,13 @@ class Simulation:
         s = self.state
         if bodies and not s.mesh_slots.enabled:  # the slots exist only while there are bodies
             s.mesh_slots = mesh_contact.MeshContactState(s.particles.capacity, enabled=True)
-        nb = len(bodies)
-        s.body_state, s.body_loads, s.body_load_sum, s.body_load_steps = (np.zeros((nb, 13)), np.zeros((nb, 6)),
-                                                                           np.zeros((nb, 6)), 0)
+        s.reset_bodies(len(bodies))
         self.meshes = BodyMeshes(bodies, self.model.triangles)
-        self._apply_motions()
-        self.meshes.update()
-
-    def _apply_motions(self) -> None:
-        """Move every body with a prescribed motion to the current time (`RigidBody.apply_motion`, for
-        all of them at once): the motions' transforms one by one, the states from them in one
-        compiled call (`body_poses.motion_states`), stored as `set_body_states` stores them; the mesh
-        update waits for the meshes' next `update` (one compiled re-posing call)."""
-        rows = [k for k, b in enumerate(self.bodies) if b.motion is not None]
-        if not rows:
-            return
-        n = len(rows)
-        r, d, omega, d_dot = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-        x0, r0 = np.empty((n, 3)), np.empty((n, 3, 3))
-        for j, k in enumerate(rows):
-            body = self.bodies[k]
-            r[j], d[j], omega[j], d_dot[j] = body.motion.transform(self.time)
-            x0[j], r0[j] = body.initial_pose
-        position, quaternion, velocity, rotation = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3, 3))
-        if not body_poses.motion_states(r, d, omega, d_dot, x0, r0, position, quaternion, velocity, rotation):
-            raise ValueError(f"motions at t = {self.time} s give non-finite body states for the bodies "
-                             f"{[self.bodies[k].name for k in rows]}; allowed: finite transforms")
-        self.meshes.store_states(np.asarray(rows, np.int64), position, quaternion, velocity, omega, rotation)
+        self.apply_motions()
 
     def apply_motions(self) -> None:
         """Move the bodies with prescribed motions to the current time and their meshes with them."""
-        self._apply_motions()
+        self.meshes.apply_motions(self.time)
         self.meshes.update()
 
     def set_body_states(self, positions, quaternions, velocities, angular_velocities, indices=None,
@@ -256,34 +186,7 @@ class Simulation:
         `RigidBody.set_reference_state`); otherwise of the body origin. The bodies' attributes are
         set (as views of fresh arrays); the world triangles follow in one compiled call, at
         `step_finish` when called between `step_begin` and it, else at once."""
-        nb = len(self.bodies)
-        idx = np.arange(nb) if indices is None else np.asarray(indices, dtype=np.int64).reshape(-1)
-        n = len(idx)
-        if n and (idx.min() < 0 or idx.max() >= nb or len(np.unique(idx)) != n):
-            raise ValueError(f"set_body_states: indices = {idx.tolist()} are invalid; allowed: distinct rows "
-                             f"0 ... {nb - 1} of the simulation's bodies")
-        arrays = []
-        for name, value, width in (("positions", positions, 3), ("quaternions", quaternions, 4),
-                                   ("velocities", velocities, 3), ("angular_velocities", angular_velocities, 3)):
-            a = np.array(value, dtype=float, copy=True)
-            if a.shape != (n, width):
-                raise ValueError(f"set_body_states: {name} has shape {a.shape}; allowed: ({n}, {width}) "
-                                 f"for {n} bodies")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"set_body_states: {name} holds non-finite values; allowed: finite values")
-            arrays.append(a)
-        x, q, v, w = arrays
-        norm = np.linalg.norm(q, axis=1)
-        if np.any(norm <= 0.0):
-            raise ValueError(f"set_body_states: quaternion of body {int(idx[np.argmax(norm <= 0)])} is zero; "
-                             "allowed: non-zero (w, x, y, z)")
-        q /= norm[:, None]
-        rot = quaternions_to_matrices(q)
-        if at_reference_point:
-            offset = np.einsum("nij,nj->ni", rot, self.model.triangles.reference_local[idx])
-            x -= offset
-            v -= np.cross(w, offset)
-        self.meshes.store_states(idx, x, q, v, w, rot)
+        self.meshes.set_states(positions, quaternions, velocities, angular_velocities, indices, at_reference_point)
         if not self._mid_step:
             self.meshes.update()
 
@@ -403,12 +306,8 @@ class Simulation:
 
     def _index_pairs(self, n: int) -> None:
         """Pair blocks, reverse index and load rows of the current list of n particles."""
-        s = self.state
-        s.pair_block_rows = 1 if self._keep_pair_forces else neighbours.pair_block_rows(n)
-        s.rev_offsets, s.rev_slot = neighbours.reverse_index(s.offsets, s.partners, n, s.pair_block_rows)
-        s.partner_loads = np.zeros((int(s.rev_offsets[-1]), 6))
+        self.state.index_pairs(n, 1 if self._keep_pair_forces else neighbours.pair_block_rows(n))
         self._pair_forces_fresh = False  # partner_loads hold every pair's force once evaluated so
-        s.pair_active = np.ones(len(s.partners), np.uint8)  # the first evaluation clears what is not in contact
 
     @property
     def keep_pair_forces(self) -> bool:
@@ -540,7 +439,7 @@ class Simulation:
         s.time = s.step_count * self.dt
         self.walls.update(s.time)
         if self.bodies:
-            self._apply_motions()
+            self.meshes.apply_motions(s.time)
 
     def step_finish(self, fuse_next: bool = False) -> None:
         """Second part of the step `step_begin` began: meshes and carried particles follow the bodies,
@@ -621,29 +520,16 @@ class Simulation:
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, np.ndarray]:
         """Everything that determines the future of the run (for exact restarts): `state.to_dict()`
-        after the counters of deletion regions, insertions and bodies are copied into the state."""
+        after `state.capture` of the bodies' states and the counters of deletion regions and insertions."""
         self.prepare()
         s = self.state
-        s.deletion_mass = np.array([r.deleted_mass for r in self.deletion_regions])
-        s.deletion_count = np.array([r.deleted_count for r in self.deletion_regions])
-        s.insertion_state = np.array([[i.inserted_mass, i.inserted_count, i.batches] for i in self.insertions],
-                                     dtype=float).reshape(-1, 3)
-        s.body_state = np.array([np.r_[b.position, b.quaternion, b.velocity, b.angular_velocity]
-                                 for b in self.bodies]).reshape(-1, 13)
-        s.body_loads = np.array([np.r_[b.force, b.torque] for b in self.bodies]).reshape(-1, 6)
+        s.capture(self.bodies, self.deletion_regions, self.insertions)
         return s.to_dict()
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
         """Restore a `state_dict`; the next step continues exactly as the original run would."""
         s = self.state = SimulationState.from_dict(d, self._new_state())
-        for r, m, c in zip(self.deletion_regions, s.deletion_mass, s.deletion_count):
-            r.deleted_mass, r.deleted_count = float(m), int(c)
-        for ins, row in zip(self.insertions, s.insertion_state):
-            ins.inserted_mass, ins.inserted_count, ins.batches = float(row[0]), int(row[1]), int(row[2])
-        for k, b in enumerate(self.bodies):
-            st = s.body_state[k]
-            b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
-            b.force, b.torque = s.body_loads[k, :3].copy(), s.body_loads[k, 3:].copy()
+        s.release(self.bodies, self.deletion_regions, self.insertions)
         self.meshes.force[:], self.meshes.torque[:] = s.body_loads[:, :3], s.body_loads[:, 3:]
         self._index_pairs(s.particles.count)
         self.meshes.forget_poses()

@@ -23,8 +23,34 @@ import numpy as np
 
 from dembody.engine import neighbours
 from dembody.engine.mesh_contact import MeshContactState
+from dembody.particles.insertion import Region
 from dembody.particles.state import ParticleState
 from dembody.physics.contact import HISTORY_SLOTS
+
+@dataclass
+class Diagnostics:
+    """Per-output summary of the state."""
+
+    time: float
+    step: int
+    particles: int
+    kinetic_energy: float          # J
+    max_overlap_ratio: float       # max overlap / radius
+    contacts: int                  # particle-particle + particle-wall contacts
+    neighbour_rebuilds: int
+    deleted_mass: float            # kg, cumulative, in deletion regions
+    inserted_mass: float = 0.0     # kg, cumulative, by rate insertions
+
+
+@dataclass
+class DeletionRegion:
+    """Particles whose centre enters `region` are removed and their mass [kg] and count counted."""
+
+    region: Region
+    name: str = "deletion"
+    deleted_mass: float = 0.0
+    deleted_count: int = 0
+
 
 # How a checkpointed field is stored: a scalar, an array, the live particle rows of a capacity-sized
 # array, one key per row (`bodies/<k>/...`), or a component with its own to_dict/from_dict.
@@ -96,6 +122,72 @@ class SimulationState:
     rev_slot: np.ndarray = derived(_zeros(0, np.int64))
     partner_loads: np.ndarray = derived(_zeros((0, 6)))
     pair_active: np.ndarray = derived(_zeros(0, np.uint8))
+
+    # ------------------------------------------------------------------ rows and columns
+    def add_spheres(self, positions, radii, density: float, material: int, velocity=None) -> np.ndarray:
+        """`ParticleState.add_spheres` with the contact arrays grown to the capacity; the new rows
+        start without contacts (they may hold data of deleted particles). Returns the new rows."""
+        p = self.particles
+        first = p.count
+        rows = p.add_spheres(positions, radii, density, material, velocity)
+        cap = p.capacity
+        self.mesh_slots.grow(cap)
+        if self.wall_hist.shape[0] < cap:
+            hist = np.zeros((cap,) + self.wall_hist.shape[1:])
+            hist[: self.wall_hist.shape[0]] = self.wall_hist
+            active = np.ones((cap, self.wall_hist.shape[1]), np.uint8)
+            active[: self.wall_active.shape[0]] = self.wall_active
+            self.wall_hist, self.wall_active = hist, active
+        self.wall_hist[first:p.count] = 0.0
+        self.wall_active[first:p.count] = 0
+        for name, arr in self.mesh_slots.arrays().items():
+            arr[first:p.count] = -1 if name == "body" else 0.0
+        return rows
+
+    def set_wall_count(self, count: int) -> None:
+        """Room for `count` walls (walls added last): the existing walls' history is kept."""
+        cap, old = self.wall_hist.shape[0], self.wall_hist.shape[1]
+        hist = np.zeros((cap, count, HISTORY_SLOTS))
+        hist[:, :old] = self.wall_hist
+        active = np.ones((cap, count), np.uint8)
+        active[:, :old] = self.wall_active
+        self.wall_hist, self.wall_active = hist, active
+
+    def index_pairs(self, n: int, block_rows: int) -> None:
+        """Pair blocks of `block_rows` rows, reverse index and load rows of the list of n particles;
+        every pair flagged active (the first evaluation clears what is not in contact)."""
+        self.pair_block_rows = block_rows
+        self.rev_offsets, self.rev_slot = neighbours.reverse_index(self.offsets, self.partners, n, block_rows)
+        self.partner_loads = np.zeros((int(self.rev_offsets[-1]), 6))
+        self.pair_active = np.ones(len(self.partners), np.uint8)
+
+    def reset_bodies(self, count: int) -> None:
+        """Body arrays for `count` new bodies, load sums at zero."""
+        self.body_state, self.body_loads, self.body_load_sum = (np.zeros((count, 13)), np.zeros((count, 6)),
+                                                                np.zeros((count, 6)))
+        self.body_load_steps = 0
+
+    # ------------------------------------------------------------------ checkpoints
+    def capture(self, bodies, deletion_regions, insertions) -> None:
+        """Copy the counters kept on the deletion regions and insertions and the bodies' states and
+        loads into the state (before `to_dict`)."""
+        self.deletion_mass = np.array([r.deleted_mass for r in deletion_regions])
+        self.deletion_count = np.array([r.deleted_count for r in deletion_regions])
+        self.insertion_state = np.array([[i.inserted_mass, i.inserted_count, i.batches] for i in insertions],
+                                        dtype=float).reshape(-1, 3)
+        self.body_state = np.array([np.r_[b.position, b.quaternion, b.velocity, b.angular_velocity]
+                                    for b in bodies]).reshape(-1, 13)
+        self.body_loads = np.array([np.r_[b.force, b.torque] for b in bodies]).reshape(-1, 6)
+
+    def release(self, bodies, deletion_regions, insertions) -> None:
+        """The inverse of `capture` (after `from_dict`)."""
+        for r, m, c in zip(deletion_regions, self.deletion_mass, self.deletion_count):
+            r.deleted_mass, r.deleted_count = float(m), int(c)
+        for ins, row in zip(insertions, self.insertion_state):
+            ins.inserted_mass, ins.inserted_count, ins.batches = float(row[0]), int(row[1]), int(row[2])
+        for b, st, loads in zip(bodies, self.body_state, self.body_loads):
+            b.set_state(st[0:3], st[3:7], st[7:10], st[10:13])
+            b.force, b.torque = loads[:3].copy(), loads[3:].copy()
 
     @staticmethod
     def checkpoint_fields() -> list[dataclasses.Field]:

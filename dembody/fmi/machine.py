@@ -533,6 +533,17 @@ class MachineFmu(MachineArraysFromDicts):
             raise FmuError(f"{self.label} has no variables {', '.join(map(repr, missing))}")
         return self._call("fmi2GetReal", self._fmu.getReal, [by[n].valueReference for n in names])
 
+    @property
+    def extracted_folder(self) -> str | None:
+        """Folder the FMU is extracted to while an instance exists (None before `initialize` and after
+        `terminate`, when it is removed)."""
+        return self._unzip
+
+    @property
+    def instantiated(self) -> bool:
+        """Whether an FMU instance is held (from `initialize` until `terminate` or a failed start)."""
+        return self._fmu is not None
+
     def terminate(self) -> None:
         """Terminate and free the FMU instance and remove the extracted files (idempotent)."""
         fmu, self._fmu = self._fmu, None

@@ -92,7 +92,7 @@ class BucketGeometry:
                 or a < 0.0 or a >= MAX_FRONT_ANGLE_DEG:
             raise _range_error("front_angle_deg", a, f"0 <= angle < {MAX_FRONT_ANGLE_DEG:g} deg")
         # The inner front line must meet the inner bottom line right of the inner back wall.
-        bottom_len = self._inner_bottom_length()
+        bottom_len = self.inner_bottom_length()
         if bottom_len < 0.0:
             a_max = math.degrees(math.atan((self.projection_m - t - t / math.cos(math.radians(a)))
                                            / (self.height_m - t)))
@@ -130,7 +130,7 @@ class BucketGeometry:
         a = math.radians(self.front_angle_deg)
         return self.projection_m - self.wall_thickness_m / math.cos(a) - (self.height_m - z) * math.tan(a)
 
-    def _inner_bottom_length(self) -> float:
+    def inner_bottom_length(self) -> float:
         """Length of the inner bottom line between the inner back wall and the inner front line [m]."""
         return self._inner_front_x(self.wall_thickness_m) - self.wall_thickness_m
 
@@ -139,7 +139,7 @@ class BucketGeometry:
         t, h = self.wall_thickness_m, self.height_m
         k_front = math.tan(math.radians(45.0 + 0.5 * self.front_angle_deg))  # fillet at 90 + angle
         cos_a = math.cos(math.radians(self.front_angle_deg))
-        limits = [self._inner_bottom_length() / (1.0 + 1.0 / k_front),   # both fillets on the bottom
+        limits = [self.inner_bottom_length() / (1.0 + 1.0 / k_front),   # both fillets on the bottom
                   h - t,                                                   # back wall
                   (h - t) / cos_a * k_front]                               # front wall
         return max(0.0, min(limits))

@@ -71,10 +71,10 @@ def read_collection(path: str | Path) -> list[tuple[float, str]]:
 def write_meshes_vtk(sim: Simulation, path: str | Path) -> None:
     """All body meshes in their current world position as one VTK grid of triangles (.vtu), with the
     body index as cell data."""
-    tri = sim._tri_world
+    tri = sim.meshes.tri_world
     n = len(tri)
     mesh = meshio.Mesh(points=tri.reshape(-1, 3), cells=[("triangle", np.arange(3 * n, dtype=np.int64).reshape(-1, 3))],
-                       cell_data={"body": [sim._tri_body.astype(np.int32)]})
+                       cell_data={"body": [sim.meshes.tri_body.astype(np.int32)]})
     _write_vtu(mesh, path)
 
 

@@ -187,6 +187,11 @@ class _Embedded:
         """Forget the carried step size."""
         self._h = None
 
+    @property
+    def step_size(self) -> float | None:
+        """The step size [s] carried into the next interval (None before the first and after `reset`)."""
+        return self._h
+
     def _stages(self, rhs, t, y, h, k0):
         ks = [k0]
         for c, a in zip(self._C[1:], self._A[1:]):

@@ -175,13 +175,14 @@ class RigGeometry:
         local = (np.asarray(points, float) - self.center) @ rot_c        # world -> cross frame
         rot_b, shift = self.bucket_to_cross()
         xb = (local - shift) @ rot_b                                       # cross -> bucket frame
-        poly = self._inner_polygon()
+        poly = self.inner_polygon()
         from matplotlib.path import Path
 
         inside = Path(poly).contains_points(np.c_[xb[:, 0], xb[:, 2]])
         return inside & (np.abs(xb[:, 1]) < 0.5 * g.inner_width)
 
-    def _inner_polygon(self) -> np.ndarray:
+    def inner_polygon(self) -> np.ndarray:
+        """The bucket's inner cross-section polygon [m] (`bucket_shapes.inner_section_polygon`)."""
         return bucket_shapes.inner_section_polygon(self.bucket)
 
     def water_fill_volume(self) -> float:

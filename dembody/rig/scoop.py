@@ -277,7 +277,7 @@ def _snapshot(sim: Simulation, geometry: RigGeometry, theta: float, target: floa
     p = sim.particles
     sl = np.abs(p.position[:, 1]) < half_thickness
     rot = rotation_about_y(theta)
-    outline = geometry._inner_polygon()
+    outline = geometry.inner_polygon()
     rot_b, shift = geometry.bucket_to_cross()
     pts = np.c_[outline[:, 0], np.zeros(len(outline)), outline[:, 1]] @ rot_b.T + shift
     world = pts @ rot.T + geometry.center

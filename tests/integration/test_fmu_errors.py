@@ -145,7 +145,7 @@ def test_guid_mismatch_fails_instantiation_and_cleans_up(pendulum_fmu, tmp_path)
     m = MachineFmu(bad, MAP)
     with pytest.raises(FmuError, match="fmi2Instantiate failed.*GUID .* does not match this binary"):
         m.initialize(0.0)
-    assert m._fmu is None and m._unzip is None
+    assert not m.instantiated and m.extracted_folder is None
 
 
 def test_loads_for_unknown_bodies_are_refused(pendulum_fmu):
@@ -161,7 +161,7 @@ def test_dropped_machine_frees_itself(pendulum_fmu):
 
     m = MachineFmu(pendulum_fmu, MAP)
     m.initialize(0.0)
-    path = m._unzip
+    path = m.extracted_folder
     del m
     gc.collect()
     assert not os.path.exists(path)

@@ -115,25 +115,25 @@ def test_instance_and_files_are_freed_on_every_exit_path(fmus):
     block by an exception frees too, and so does a failed initialize."""
     m = MachineFmu(fmus["pendulum"], PENDULUM_MAP)
     m.initialize(0.0)
-    unzip = m._unzip
+    unzip = m.extracted_folder
     assert os.path.isdir(unzip)
     m.terminate()
     m.terminate()
-    assert m._fmu is None and not os.path.exists(unzip)
+    assert not m.instantiated and not os.path.exists(unzip)
     with pytest.raises(FmuError, match="after terminate"):
         m.step(0.0, 1e-3)
     with pytest.raises(ZeroDivisionError):
         with MachineFmu(fmus["pendulum"], PENDULUM_MAP) as m2:
             m2.initialize(0.0)
-            unzip2 = m2._unzip
+            unzip2 = m2.extracted_folder
             1 / 0
-    assert m2._fmu is None and not os.path.exists(unzip2)
+    assert not m2.instantiated and not os.path.exists(unzip2)
     m3 = MachineFmu(fmus["pendulum"], PENDULUM_MAP, parameters={"fail_at_time": 0.0})
     m3.initialize(0.0)  # the failure comes at the first doStep
     with pytest.raises(FmuError):
         m3.step(0.0, 1e-3)
     m3.terminate()
-    assert m3._fmu is None
+    assert not m3.instantiated
     m3.initialize(0.0)  # a new instance after a failure
     assert m3.body_states()["bob"].position == pytest.approx([1.0, 0.0, 0.0], abs=1e-15)
     m3.terminate()

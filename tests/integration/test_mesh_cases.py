@@ -105,7 +105,7 @@ def test_stl_body_from_case_file(tmp_path):
             "time": {"step": 5e-5, "end": 0.01}}
     (tmp_path / "case.yaml").write_text(yaml.safe_dump(case))
     sim = build_simulation(load_case(tmp_path / "case.yaml"))
-    assert len(sim._tri_world) == 32
+    assert len(sim.meshes.tri_world) == 32
 
 
 def test_stl_with_nan_vertex_is_refused(tmp_path):

@@ -179,4 +179,4 @@ def test_friction_convention_reaches_the_engine(tmp_path):
     assert sim.contact.friction_convention == "liggghts"
     assert sim.friction_convention != build_simulation(parse_case(SMALL_CASE), insert=False).friction_convention
     bad(tmp_path, lambda c: c.update(contact={"friction_convention": "edem"}), "contact.friction_convention",
-        "'dembody' or 'liggghts'")
+        "'edem' is unknown; allowed: dembody, liggghts")

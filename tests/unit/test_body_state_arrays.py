@@ -37,26 +37,26 @@ def test_set_body_states_matches_the_per_body_door(at_ref):
     a.set_body_states(x, q, v, w, at_reference_point=at_ref)
     for k, body in enumerate(b.bodies):
         (body.set_reference_state if at_ref else body.set_state)(x[k], q[k], v[k], w[k])
-    b._update_meshes()
+    b.update_meshes()
     for ba, bb in zip(a.bodies, b.bodies):
         for attr in ("position", "quaternion", "velocity", "angular_velocity"):
             assert np.allclose(getattr(ba, attr), getattr(bb, attr), rtol=0, atol=1e-14), attr
         assert np.allclose(ba.reference_point_world(), bb.reference_point_world(), atol=1e-14)
-    assert np.allclose(a._tri_world, b._tri_world, rtol=0, atol=1e-14)
-    assert np.allclose(a._body_arrays, b._body_arrays, rtol=0, atol=1e-14)
+    assert np.allclose(a.meshes.tri_world, b.meshes.tri_world, rtol=0, atol=1e-14)
+    assert np.allclose(a.meshes.body_arrays, b.meshes.body_arrays, rtol=0, atol=1e-14)
     k = 2
     expected = a.bodies[k].meshes[0].vertices[a.bodies[k].meshes[0].triangles] @ quaternion_to_matrix(q[k]).T
-    assert np.allclose(a._tri_world[a._body_rows[k]], expected + a.bodies[k].position, atol=1e-14)
+    assert np.allclose(a.meshes.tri_world[a.meshes.body_rows[k]], expected + a.bodies[k].position, atol=1e-14)
 
 
 def test_set_body_states_subset_keeps_the_others():
     s = _sim()
-    before = s._tri_world.copy()
+    before = s.meshes.tri_world.copy()
     x, q, v, w = _random_states(2, seed=3)
     s.set_body_states(x, q, v, w, indices=[3, 1])
     assert np.allclose(s.bodies[3].position, x[0]) and np.allclose(s.bodies[1].position, x[1])
     for k in (0, 2):
-        assert np.array_equal(s._tri_world[s._body_rows[k]], before[s._body_rows[k]])
+        assert np.array_equal(s.meshes.tri_world[s.meshes.body_rows[k]], before[s.meshes.body_rows[k]])
         assert np.array_equal(s.bodies[k].position, np.zeros(3))
 
 
@@ -97,7 +97,7 @@ def test_coupled_elevator_array_path_equals_dict_path():
         assert cs.use_arrays == arrays
         cs.step(150)
         runs.append((cs.sim.particles.position.copy(), machine.theta.copy(), cs.sim.take_mean_body_loads(),
-                     cs.sim._tri_world.copy()))
+                     cs.sim.meshes.tri_world.copy()))
     (xa, ta, fa, tra), (xd, td, fd, trd) = runs
     assert np.abs(fa[10:14, :3]).max() > 1e-3          # the spheres pushed their buckets (mean force, N)
     assert np.allclose(xa, xd, rtol=0, atol=1e-12)
@@ -126,7 +126,7 @@ def test_subset_triangle_grid_gives_the_full_grid_contacts(moving, monkeypatch):
     """Particles in one corner of a 7,200-triangle plate: the grid of only the triangles near them
     gives the same particle motion and body load as the full grid (to round-off), also when a
     particle rolls away and forces a rebuild of the subset grid."""
-    import dembody.engine.simulation as simmod
+    import dembody.engine.body_meshes as simmod
 
     runs, builds = [], []
     real_bin = simmod.mesh_contact.bin_triangles
@@ -141,10 +141,10 @@ def test_subset_triangle_grid_gives_the_full_grid_contacts(moving, monkeypatch):
         builds.append(0)
         sim = _plate_sim(moving)
         sim.step(400)
-        used_subset = sim._tri_grid_box is not None
+        used_subset = sim.meshes.grid_box is not None
         order = np.argsort(sim.particles.ids)
         runs.append((sim.particles.position[order].copy(), sim.take_mean_body_loads()[0], used_subset,
-                     len(sim._tri_grid[4])))
+                     len(sim.meshes.grid[4])))
     (xa, fa, sub_a, items_a), (xb, fb, sub_b, items_b) = runs
     assert sub_a and not sub_b and items_a < items_b / 10
     assert np.allclose(xa, xb, rtol=0, atol=1e-12)
@@ -170,7 +170,7 @@ def test_matrices_to_quaternions_matches_the_single_conversion():
 
 
 def test_engine_motion_path_equals_each_bodys_apply_motion():
-    """`Simulation._apply_motions` (all prescribed motions at once, through `set_body_states`) puts
+    """`Simulation.apply_motions` (all prescribed motions at once, through `set_body_states`) puts
     every body and its triangles where `RigidBody.apply_motion` does, body by body (1e-15)."""
     def sim():
         table = MaterialTable()
@@ -189,16 +189,15 @@ def test_engine_motion_path_equals_each_bodys_apply_motion():
     a.bodies[2].set_state([0.3, 0.1, 0.0], [0.9, 0.1, 0.0, 0.4], [0.0, 0.2, 0.0], [1.0, 0.0, 0.0])
     b.bodies[2].set_state([0.3, 0.1, 0.0], [0.9, 0.1, 0.0, 0.4], [0.0, 0.2, 0.0], [1.0, 0.0, 0.0])
     a.time = b.time = 0.137
-    a._apply_motions()
-    a._update_meshes()
+    a.apply_motions()
     for body in b.bodies:
         body.apply_motion(b.time)
-    b._update_meshes()
+    b.update_meshes()
     for ba, bb in zip(a.bodies, b.bodies):
         for name in ("position", "quaternion", "velocity", "angular_velocity"):
             np.testing.assert_allclose(getattr(ba, name), getattr(bb, name), atol=1e-15, err_msg=f"{ba.name} {name}")
     assert np.linalg.norm(a.bodies[0].angular_velocity) == pytest.approx(12.0)   # the motion did act
-    np.testing.assert_allclose(a._tri_world, b._tri_world, atol=1e-15)
+    np.testing.assert_allclose(a.meshes.tri_world, b.meshes.tri_world, atol=1e-15)
 
 
 def test_motion_with_non_finite_transform_is_refused_with_the_body_named():
@@ -208,4 +207,4 @@ def test_motion_with_non_finite_transform_is_refused_with_the_body_named():
     sim = _sim(2)
     sim.bodies[1].motion = MotionFunction(lambda t: (np.eye(3), [np.nan, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]))
     with pytest.raises(ValueError, match=r"non-finite body states for the bodies \['b1'\]"):
-        sim._apply_motions()
+        sim.apply_motions()

@@ -56,7 +56,7 @@ def test_rk45_carries_its_step_size_between_intervals():
     integ.advance(oscillator, 0.5, y, 0.5)
     assert integ.evaluations - n1 < n1
     integ.reset()
-    assert integ._h is None
+    assert integ.step_size is None
 
 
 def test_rk45_reports_step_size_underflow():

@@ -80,7 +80,7 @@ def test_drum_case_same_result_for_one_and_two_threads(tmp_path, monkeypatch):
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
         runs.append(sim)
     a, b = runs
-    assert int(a._mesh_contacts.sum()) > 20   # the drum is touched: a real comparison
+    assert int(a.state.mesh_contacts.sum()) > 20   # the drum is touched: a real comparison
     for name in ("position", "velocity", "angular_velocity"):
         assert np.array_equal(getattr(a.particles, name), getattr(b.particles, name)), name
     assert np.array_equal(a.bodies[0].torque, b.bodies[0].torque)
@@ -128,11 +128,11 @@ def test_pair_blocks_give_the_loads_of_the_reverse_index_path(monkeypatch):
         sim.keep_pair_forces = keep
         sim.load_state_dict(state)
         sim.compute_forces()
-        assert sim._pair_block_rows == (1 if keep else 40)
+        assert sim.state.pair_block_rows == (1 if keep else 40)
         loads.append((sim.particles.force.copy(), sim.particles.torque.copy(), sim.pair_contact_count()))
     (f_blocks, t_blocks, contacts), (f_all, t_all, contacts_all) = loads
     assert contacts == contacts_all > 100   # many contacts: a real comparison
-    assert int(np.sum(sim._rev_slot >= 0)) == len(sim._partners)   # the keep path: all through the index
+    assert int(np.sum(sim.state.rev_slot >= 0)) == len(sim.state.partners)   # the keep path: all through the index
     np.testing.assert_allclose(f_blocks, f_all, rtol=0, atol=1e-12 * np.abs(f_all).max())
     np.testing.assert_allclose(t_blocks, t_all, rtol=0, atol=1e-12 * np.abs(t_all).max())
 
@@ -150,6 +150,6 @@ def test_pair_blocks_same_bits_for_one_and_two_threads(monkeypatch):
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     a, b = runs
-    assert a.pair_contact_count() > 100 and int(np.sum(a._rev_slot >= 0)) > 100   # pairs across blocks
+    assert a.pair_contact_count() > 100 and int(np.sum(a.state.rev_slot >= 0)) > 100   # pairs across blocks
     for name in ("position", "velocity", "angular_velocity", "force", "torque"):
         assert np.array_equal(getattr(a.particles, name), getattr(b.particles, name)), name

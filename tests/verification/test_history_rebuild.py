@@ -48,7 +48,7 @@ def test_losing_history_would_be_detected():
     reference = sliding_pair()
     broken = sliding_pair()
     broken.force_rebuild()
-    broken._pair_hist[:] = 0.0
+    broken.state.pair_hist[:] = 0.0
     reference.step(1)
     broken.step(1)
     assert not np.allclose(pair_tangential_force(broken), pair_tangential_force(reference), rtol=1e-3)

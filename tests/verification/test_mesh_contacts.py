@@ -24,7 +24,7 @@ def sphere_on_tilted_floor(tilt_deg, local_xy, steps=30000):
                       reference_point=(0.01, -0.004, 0.0))
     # Friction and rolling resistance high enough that the sphere rests on the incline.
     sim = single_material_sim(dt=1e-5, gravity=(0, 0, -G), friction=0.9, rolling_friction=0.95, restitution=0.5)
-    sim._set_bodies([floor])
+    sim.set_bodies([floor])
     sim.insert_spheres([rot @ np.array([local_xy[0], local_xy[1], 0.999 * R])], [2 * R], "m")
     sim.step(steps)
     return sim, floor, rot @ np.array([0.0, 0.0, 1.0])
@@ -56,7 +56,7 @@ def test_drop_on_mesh_plate_rebounds_like_analytic_plane():
         walls = [] if use_mesh else [WallPlane((0, 0, 0), (0, 0, 1), "m")]
         sim = single_material_sim(walls=walls, dt=2e-7, restitution=0.5)
         if use_mesh:
-            sim._set_bodies([RigidBody("plate", [plate(0.02, 0.02, (4, 4))], material="m")])
+            sim.set_bodies([RigidBody("plate", [plate(0.02, 0.02, (4, 4))], material="m")])
         # Drop onto a shared vertex of the triangulation (the hardest spot).
         sim.insert_spheres([[0.0, 0.0, R + 1e-5]], [2 * R], "m", velocity=[[0, 0, -1.0]])
         sim.step(6000)
@@ -71,7 +71,7 @@ def test_sphere_dragged_to_plate_speed_in_friction_time():
     mu, speed = 0.3, 0.1
     belt = RigidBody("belt", [plate(0.4, 0.05, (40, 5))], material="m", motion=MotionLinear((speed, 0.0, 0.0)))
     sim = single_material_sim(dt=1e-5, gravity=(0, 0, -G), friction=mu, rolling_friction=0.6, restitution=0.5)
-    sim._set_bodies([belt])
+    sim.set_bodies([belt])
     sim.insert_spheres([[-0.1, 0.0, R - 1e-6]], [2 * R], "m")
     times, speeds = [], []
     for _ in range(60):
@@ -95,7 +95,7 @@ def test_rolling_over_triangle_edges_keeps_tangential_force():
     floor = RigidBody("floor", [plate(0.05, 0.01, (50, 10))], material="m", quaternion=matrix_to_quaternion(rot))
     sim = single_material_sim(dt=1e-5, gravity=(0, 0, -G), friction=0.5, rolling_friction=0.0, restitution=0.9,
                               contact=ContactSettings(rolling="none"))
-    sim._set_bodies([floor])
+    sim.set_bodies([floor])
     down = rot @ np.array([1.0, 0, 0])
     normal = rot @ np.array([0, 0, 1.0])
     sim.insert_spheres([rot @ np.array([-0.015, 0.0005, 0.9999 * R])], [2 * R], "m")
@@ -129,7 +129,7 @@ def test_torque_about_reference_point_that_rotates_with_paddle():
     paddle = RigidBody("paddle", [paddle_mesh], material="m", position=(0.05, 0.0, 0.0), reference_point=(0.02, 0, 0.01),
                        motion=MotionRotation(axis=(0, 0, 1), point=(0, 0, 0), angular_speed=omega))
     sim = single_material_sim(dt=1e-4)
-    sim._set_bodies([paddle])
+    sim.set_bodies([paddle])
     sim.step(1000)  # 0.1 s: the paddle now lies along y at x = 0, normal -x... (rotated by 90 deg)
     ref_now = paddle.reference_point_world()
     np.testing.assert_allclose(ref_now, [0.0, 0.07, 0.01], atol=1e-9)
