@@ -113,16 +113,8 @@ class Simulation:
         return list(self.model.walls)
 
     def _new_state(self) -> SimulationState:
-        """An empty state sized for this simulation's walls, bodies, deletion regions and insertions."""
-        s = SimulationState()
-        cap, nw, nb = s.particles.capacity, self.walls.count, len(self.bodies)
-        s.wall_hist = np.zeros((cap, nw, laws.HISTORY_SLOTS))
-        s.wall_active = np.ones((cap, nw), np.uint8)
-        s.mesh_slots = mesh_contact.MeshContactState(cap, enabled=nb > 0)
-        s.body_state, s.body_loads, s.body_load_sum = np.zeros((nb, 13)), np.zeros((nb, 6)), np.zeros((nb, 6))
-        s.deletion_mass, s.deletion_count = np.zeros(len(self.deletion_regions)), np.zeros(len(self.deletion_regions))
-        s.insertion_state = np.zeros((len(self.insertions), 3))
-        return s
+        return SimulationState.empty(self.walls.count, len(self.bodies), len(self.deletion_regions),
+                                     len(self.insertions))
 
     # ------------------------------------------------------------------ set-up
     def insert_spheres(self, positions, diameters, material: str, velocity=None) -> None:
@@ -251,23 +243,8 @@ class Simulation:
             s.skin = 0.4 * float(p.radius.max(initial=0.0))  # fixed by the first particles present
         n = p.count
         x = p.position
-        lo, hi = self.domain
-        inside, box_lo, box_hi = neighbours.inside_box(x, lo, hi)
-        keep = inside.copy()
-        if not inside.all():
-            s.lost_mass += float(p.mass[~inside].sum())
-            s.lost_count += int((~inside).sum())
-        deleted = False
-        for region in self.deletion_regions:
-            hit = region.region.contains(x) & keep
-            if hit.any():
-                region.deleted_mass += float(p.mass[hit].sum())
-                region.deleted_count += int(hit.sum())
-                keep &= ~hit
-                deleted = True
+        keep, box_lo, box_hi = s.mark_deletions(*self.domain, self.deletion_regions)
         n_kept = int(keep.sum())
-        if deleted and n_kept:
-            box_lo, box_hi = x[keep].min(axis=0), x[keep].max(axis=0)
         r_max = float(p.radius.max(initial=0.0))
         skin = s.skin or 0.0
         cutoff = max(2.0 * r_max + skin, 1e-9)
@@ -481,18 +458,7 @@ class Simulation:
     def diagnostics(self) -> Diagnostics:
         """Summary of the current state."""
         self.prepare()
-        s = self.state
-        n = s.particles.count
-        max_ratio = 0.0
-        contacts = 0
-        if n:
-            max_ratio = float(max(s.owner_max_overlap.max(), s.wall_max_overlap.max(),
-                                  s.mesh_max_overlap.max(initial=0.0)))
-            contacts = int(s.owner_contacts.sum() + s.wall_contacts.sum() + s.mesh_contacts.sum())
-        return Diagnostics(time=s.time, step=s.step_count, particles=n, kinetic_energy=s.particles.kinetic_energy(),
-                           max_overlap_ratio=max_ratio, contacts=contacts, neighbour_rebuilds=s.rebuilds,
-                           deleted_mass=sum(r.deleted_mass for r in self.deletion_regions),
-                           inserted_mass=sum(i.inserted_mass for i in self.insertions))
+        return self.state.diagnostics(self.deletion_regions, self.insertions)
 
     def pair_contact_forces(self) -> np.ndarray:
         """Force [N] on the owner of each particle pair in contact at the last load evaluation [K, 3].

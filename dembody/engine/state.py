@@ -123,6 +123,55 @@ class SimulationState:
     partner_loads: np.ndarray = derived(_zeros((0, 6)))
     pair_active: np.ndarray = derived(_zeros(0, np.uint8))
 
+    @classmethod
+    def empty(cls, walls: int, bodies: int, deletion_regions: int, insertions: int) -> "SimulationState":
+        """A state without particles, sized for the counts of walls, bodies, deletion regions and insertions."""
+        s = cls()
+        cap = s.particles.capacity
+        s.wall_hist = np.zeros((cap, walls, HISTORY_SLOTS))
+        s.wall_active = np.ones((cap, walls), np.uint8)
+        s.mesh_slots = MeshContactState(cap, enabled=bodies > 0)
+        s.reset_bodies(bodies)
+        s.deletion_mass, s.deletion_count = np.zeros(deletion_regions), np.zeros(deletion_regions)
+        s.insertion_state = np.zeros((insertions, 3))
+        return s
+
+    def mark_deletions(self, lower, upper, regions: list[DeletionRegion]):
+        """Particles to keep at a rebuild [n] (bool) and the box [m] of the kept centres: those outside
+        the domain box (lower, upper) are counted as lost, those in a deletion region by the region."""
+        p = self.particles
+        x = p.position
+        inside, box_lo, box_hi = neighbours.inside_box(x, lower, upper)
+        keep = inside.copy()
+        if not inside.all():
+            self.lost_mass += float(p.mass[~inside].sum())
+            self.lost_count += int((~inside).sum())
+        deleted = False
+        for region in regions:
+            hit = region.region.contains(x) & keep
+            if hit.any():
+                region.deleted_mass += float(p.mass[hit].sum())
+                region.deleted_count += int(hit.sum())
+                keep &= ~hit
+                deleted = True
+        if deleted and keep.any():
+            box_lo, box_hi = x[keep].min(axis=0), x[keep].max(axis=0)
+        return keep, box_lo, box_hi
+
+    def diagnostics(self, deletion_regions: list[DeletionRegion], insertions) -> Diagnostics:
+        """Summary of the state at the last load evaluation."""
+        n = self.particles.count
+        max_ratio, contacts = 0.0, 0
+        if n:
+            max_ratio = float(max(self.owner_max_overlap.max(), self.wall_max_overlap.max(),
+                                  self.mesh_max_overlap.max(initial=0.0)))
+            contacts = int(self.owner_contacts.sum() + self.wall_contacts.sum() + self.mesh_contacts.sum())
+        return Diagnostics(time=self.time, step=self.step_count, particles=n,
+                           kinetic_energy=self.particles.kinetic_energy(), max_overlap_ratio=max_ratio,
+                           contacts=contacts, neighbour_rebuilds=self.rebuilds,
+                           deleted_mass=sum(r.deleted_mass for r in deletion_regions),
+                           inserted_mass=sum(i.inserted_mass for i in insertions))
+
     # ------------------------------------------------------------------ rows and columns
     def add_spheres(self, positions, radii, density: float, material: int, velocity=None) -> np.ndarray:
         """`ParticleState.add_spheres` with the contact arrays grown to the capacity; the new rows
