@@ -144,16 +144,16 @@ def simulation_arrays(sim) -> dict[str, np.ndarray]:
     found: dict[str, np.ndarray] = {}
     for name, arr in sim.particles.arrays.items():
         found[f"particles.{name}"] = arr
-    for name, value in vars(sim).items():
-        if isinstance(value, np.ndarray):
-            found[name] = value
-    for name, value in vars(sim.walls).items():
-        if isinstance(value, np.ndarray):
-            found[f"walls.{name}"] = value
-    slots = getattr(sim, "_mesh_slots", None)
-    if slots is not None:  # per-particle mesh-contact slots (empty without bodies)
-        for name, arr in slots.arrays().items():
-            found[f"mesh_slots.{name}"] = arr
+    seen = {id(a) for a in found.values()}
+    parts = {"state": sim.state, "meshes": sim.meshes, "walls": sim.walls, "model.triangles": sim.model.triangles}
+    for part, holder in parts.items():
+        for name, value in vars(holder).items():
+            if isinstance(value, np.ndarray) and id(value) not in seen:  # shared arrays counted once
+                found[f"{part}.{name}"] = value
+                seen.add(id(value))
+    found["model.table"] = sim.table
+    for name, arr in sim.state.mesh_slots.arrays().items():  # per-particle mesh-contact slots (empty without bodies)
+        found[f"mesh_slots.{name}"] = arr
     return found
 
 
@@ -163,7 +163,7 @@ def memory_report(sim) -> dict:
     arrays = simulation_arrays(sim)
     total = int(sum(a.nbytes for a in arrays.values()))
     particle_part = int(sum(a.nbytes for k, a in arrays.items() if k.startswith("particles.")))
-    pairs = len(getattr(sim, "_partners", ()))
+    pairs = len(sim.state.partners)
     return {
         "particles": n,
         "array_bytes": total,

@@ -344,8 +344,8 @@ def broad_phase(sim) -> dict | None:
     """What the mesh kernel's broad phase looks at in the current state: per particle, the triangle
     entries in the grid cells its box overlaps, with the kernel's clamping of cells to the grid (a
     particle outside the triangles' bounds scans the nearest boundary cells) and without it (only
-    particles whose box reaches the grid). From the simulation's internal grid; None if absent."""
-    grid = getattr(sim, "_tri_grid", None)
+    particles whose box reaches the grid). From the simulation's triangle grid; None if absent."""
+    grid = sim.meshes.grid
     if grid is None:
         return None
     origin, cell, dims, start, _ = grid
@@ -374,7 +374,7 @@ def broad_phase(sim) -> dict | None:
         return total if clamp else np.where(reach, total, 0)
 
     clamped, reaching = scanned(True), scanned(False)
-    contacts = np.asarray(getattr(sim, "_mesh_contacts", np.zeros(0)))
+    contacts = np.asarray(sim.state.mesh_contacts)
     return {"grid_cells": [int(d) for d in dims], "cell_size": float(cell),
             "particles_scanning": int(np.count_nonzero(clamped)),
             "entries_per_scanning_particle": float(clamped.sum() / max(np.count_nonzero(clamped), 1)),

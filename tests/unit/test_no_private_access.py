@@ -1,8 +1,8 @@
 """No module reaches into another module's private names.
 
 The rule, checked on the syntax tree of every file in dembody/, benchmarks/ and tests/: an
-attribute whose name starts with one underscore (`obj._name`; dunder names such as `__dict__` are
-free) may be used on `self` or `cls` anywhere, and on any other object only inside the module that
+attribute whose name starts with one underscore (`obj._name`, also as `getattr(obj, "_name")`; dunder
+names such as `__dict__` are free) may be used on `self` or `cls` anywhere, and on any other object only inside the module that
 defines that name (as a function, a class, a module-level assignment or an assignment to
 `self._name` / `cls._name`). So a class may use the private parts of other instances of itself and
 a module its own private helpers, but `sim._tri_world` outside dembody/engine/ is an error: such
@@ -42,11 +42,17 @@ def private_reach_ins(path: Path) -> list[str]:
     own = _defined_names(tree)
     found = []
     for node in ast.walk(tree):
-        if not (isinstance(node, ast.Attribute) and _private(node.attr)):
+        if isinstance(node, ast.Attribute):
+            obj, name = node.value, node.attr
+        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+              and node.func.id in ("getattr", "hasattr", "setattr") and len(node.args) >= 2
+              and isinstance(node.args[1], ast.Constant) and isinstance(node.args[1].value, str)):
+            obj, name = node.args[0], node.args[1].value   # getattr(obj, "_name"): the same reach-in
+        else:
             continue
-        if isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"):
+        if not _private(name) or name in own:
             continue
-        if node.attr in own:
+        if isinstance(obj, ast.Name) and obj.id in ("self", "cls"):
             continue
         found.append(f"{path.relative_to(ROOT)}:{node.lineno}: {ast.unparse(node)}")
     return found
@@ -69,7 +75,7 @@ def test_rule_catches_a_reach_in(tmp_path):
         f = tmp_path / "m.py"
         f.write_text("class A:\n    def __init__(self):\n        self._own = 1\n\n"
                      "    def same(self, other):\n        return other._own + self._x + other.__dict__\n\n"
-                     "def f(sim):\n    return sim._tri_world\n")
-        assert private_reach_ins(f) == ["m.py:9: sim._tri_world"]
+                     "def f(sim):\n    return sim._tri_world, getattr(sim, '_partners', None)\n")
+        assert private_reach_ins(f) == ["m.py:9: sim._tri_world", "m.py:9: getattr(sim, '_partners', None)"]
     finally:
         ROOT = saved
