@@ -146,7 +146,8 @@ class MachineArraysFromDicts:
                                          ("angular_velocity", 3)))
 
     def apply_load_arrays(self, force, torque) -> None:
-        """`MachineModel.apply_load_arrays` through `apply_loads` (one `BodyLoad` per body)."""
+        """`MachineModel.apply_load_arrays` through `apply_loads`: one `BodyLoad` for every body (the
+        coupling gives zero rows to machine bodies it does not map)."""
         force, torque = np.asarray(force, np.float64), np.asarray(torque, np.float64)
         names = self.body_names()
         if force.shape != (len(names), 3) or torque.shape != (len(names), 3):
