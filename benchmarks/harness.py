@@ -146,16 +146,16 @@ def simulation_arrays(sim) -> dict[str, np.ndarray]:
     found: dict[str, np.ndarray] = {}
     for name, arr in sim.particles.arrays.items():
         found[f"particles.{name}"] = arr
-    for name, value in vars(sim).items():
-        if isinstance(value, np.ndarray):
-            found[name] = value
-    for name, value in vars(sim.walls).items():
-        if isinstance(value, np.ndarray):
-            found[f"walls.{name}"] = value
-    slots = getattr(sim, "_mesh_slots", None)
-    if slots is not None:  # per-particle mesh-contact slots (empty without bodies)
-        for name, arr in slots.arrays().items():
-            found[f"mesh_slots.{name}"] = arr
+    seen = {id(a) for a in found.values()}
+    parts = {"state": sim.state, "meshes": sim.meshes, "walls": sim.walls, "model.triangles": sim.model.triangles}
+    for part, holder in parts.items():
+        for name, value in vars(holder).items():
+            if isinstance(value, np.ndarray) and id(value) not in seen:  # shared arrays counted once
+                found[f"{part}.{name}"] = value
+                seen.add(id(value))
+    found["model.table"] = sim.table
+    for name, arr in sim.state.mesh_slots.arrays().items():  # per-particle mesh-contact slots (empty without bodies)
+        found[f"mesh_slots.{name}"] = arr
     return found
 
 
@@ -165,7 +165,7 @@ def memory_report(sim) -> dict:
     arrays = simulation_arrays(sim)
     total = int(sum(a.nbytes for a in arrays.values()))
     particle_part = int(sum(a.nbytes for k, a in arrays.items() if k.startswith("particles.")))
-    pairs = len(getattr(sim, "_partners", ()))
+    pairs = len(sim.state.partners)
     return {
         "particles": n,
         "array_bytes": total,
@@ -497,8 +497,6 @@ def _liggghts_meshes(sim, models: str, mesh_dir: Path | None) -> list[str]:
     mesh of a moving body."""
     if not sim.bodies:
         return []
-    if getattr(sim, "body_state_hook", None) is not None:
-        raise NotImplementedError("LIGGGHTS deck: bodies driven by a body_state_hook are not translated")
     if mesh_dir is None:
         raise ValueError("LIGGGHTS deck: a simulation with bodies needs a folder for the STL files")
     lo, hi = sim.domain
@@ -604,7 +602,7 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
     return "\n".join(line for line in lines if line is not None)
 
 
-def _thermo_rows(text: str) -> list[list[float]]:
+def thermo_rows(text: str) -> list[list[float]]:
     """The thermo rows (numbers) of the last run in a LIGGGHTS log."""
     heads = list(re.finditer(r"^\s*Step\s+Atoms", text, re.MULTILINE))
     if not heads:
@@ -667,7 +665,7 @@ def run_liggghts(sim, ranks: int, steps: int, warmup: int, binary: str, keep_dir
         if breakdown:
             result["breakdown"] = breakdown  # seconds by LIGGGHTS' own loop categories (pair, modify, ...)
         if mesh_loads_every > 0 and sim.bodies:
-            rows = np.array([r for r in _thermo_rows(text) if len(r) > 3][1:])  # the first: the run's start
+            rows = np.array([r for r in thermo_rows(text) if len(r) > 3][1:])  # the first: the run's start
             if len(rows):
                 loads = rows[:, 3:].mean(axis=0).reshape(-1, 6)
                 result["mesh_loads"] = loads.tolist()

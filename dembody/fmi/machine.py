@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from dembody.fmi.variable_map import STATE_SIZE, FmuVariableMap, parse_variable_map
-from dembody.mbs.protocol import BodyLoad, BodyState, check_load_names
+from dembody.mbs.protocol import BodyLoad, BodyState, MachineArraysFromDicts, check_load_names
 
 log = logging.getLogger("dembody.fmi")
 
@@ -166,7 +166,7 @@ def _buffer(n: int):
 
 
 # ----------------------------------------------------------------------------------- MachineFmu
-class MachineFmu:
+class MachineFmu(MachineArraysFromDicts):
     """An FMU as a machine model.
 
     fmu: path of the .fmu; variables: `FmuVariableMap` (or its dict form); interface:
@@ -532,6 +532,17 @@ class MachineFmu:
         if missing:
             raise FmuError(f"{self.label} has no variables {', '.join(map(repr, missing))}")
         return self._call("fmi2GetReal", self._fmu.getReal, [by[n].valueReference for n in names])
+
+    @property
+    def extracted_folder(self) -> str | None:
+        """Folder the FMU is extracted to while an instance exists (None before `initialize` and after
+        `terminate`, when it is removed)."""
+        return self._unzip
+
+    @property
+    def instantiated(self) -> bool:
+        """Whether an FMU instance is held (from `initialize` until `terminate` or a failed start)."""
+        return self._fmu is not None
 
     def terminate(self) -> None:
         """Terminate and free the FMU instance and remove the extracted files (idempotent)."""

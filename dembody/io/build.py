@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from dembody.bodies import RigidBody
-from dembody.engine.simulation import ContactSettings, DeletionRegion, Simulation
+from dembody.engine.simulation import DeletionRegion, Simulation
 from dembody.io.case import BodySpec, Case
 from dembody.io.machine_spec import FmuMachineSpec, MachineSpecError, MotorRotorSpec, PendulumSpec, parse_machine
 from dembody.io.schema import CaseError
@@ -80,13 +80,8 @@ def build_simulation(case: Case, insert: bool = True) -> Simulation:
         table.overrides[frozenset(inter.materials)] = PairOverride(
             restitution=inter.restitution, friction=inter.friction, rolling_friction=inter.rolling_friction,
             cohesion_energy_density=inter.cohesion_energy_density)
-    c = case.contact
     try:
-        contact = ContactSettings(normal=c.normal, rolling=c.rolling, limit_normal_force=c.limit_normal_force,
-                                  friction_convention=c.friction_convention, epsd_damping_ratio=c.epsd_damping_ratio,
-                                  hooke_normal_stiffness=c.hooke_normal_stiffness,
-                                  hooke_tangential_stiffness=c.hooke_tangential_stiffness)
-        sim = Simulation(table, contact, dt=case.time.step, gravity=case.gravity,
+        sim = Simulation(table, case.contact, dt=case.time.step, gravity=case.gravity,
                          domain=(case.domain.min, case.domain.max), walls=[w.build() for w in case.walls],
                          skin=case.neighbour.skin,
                          deletion_regions=[DeletionRegion(d.region.build(), d.name) for d in case.deletion],

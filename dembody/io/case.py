@@ -13,6 +13,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid, MotionSuperposition, RigidBody
 from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
+from dembody.engine.model import ContactSettings
 from dembody.geometry import mesh as meshes
 from dembody.geometry.rotation import axis_angle_matrix, matrix_to_quaternion
 from dembody.io.machine_spec import MachineSpec
@@ -66,18 +67,6 @@ class InteractionSpec(Strict):
     friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
     rolling_friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
     cohesion_energy_density: float | None = Field(None, ge=0)
-
-
-class ContactSpec(Strict):
-    """Contact model choice (see `ContactSettings`)."""
-
-    normal: Literal["hertz", "hooke"] = "hertz"
-    rolling: Literal["none", "cdt", "epsd", "epsd2"] = "epsd2"
-    limit_normal_force: bool = False
-    friction_convention: Literal["dembody", "liggghts"] = "dembody"
-    epsd_damping_ratio: float = Field(0.3, ge=0)
-    hooke_normal_stiffness: float = Field(0.0, ge=0, description="N/m")
-    hooke_tangential_stiffness: float | None = Field(None, ge=0, description="N/m")
 
 
 # ---------------------------------------------------------------- regions and sizes
@@ -575,7 +564,7 @@ class Case(Strict):
     gravity: Vector = (0.0, 0.0, -9.81)
     materials: dict[str, MaterialSpec] = Field(min_length=1)
     interactions: list[InteractionSpec] = []
-    contact: ContactSpec = ContactSpec()
+    contact: ContactSettings = ContactSettings()
     spheres: list[SphereSpec] = []
     particles: list[InsertionSpec] = []
     insertions: list[RateInsertionSpec] = []
