@@ -43,7 +43,7 @@ def single_material_case(walls=(), dt=1e-6, gravity=(0.0, 0.0, 0.0), contact=Non
         "domain": {"min": (-1, -1, -1), "max": (1, 1, 1)},
         "gravity": gravity,
         "materials": {"m": {"preset": "pvc", **material_changes}},
-        "contact": asdict(contact or ContactSettings()),
+        "contact": (contact or ContactSettings()).model_dump(),
         "walls": [wall_entry(w) for w in walls],
         "time": {"step": dt, "end": 1.0},
     }, "single-material test case")

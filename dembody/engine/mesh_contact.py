@@ -47,11 +47,13 @@ class MeshContactState:
         self.history = np.zeros((capacity, MESH_SLOTS, HISTORY_SLOTS))
         self.force = np.zeros((capacity, MESH_SLOTS, 3))
         self.point = np.zeros((capacity, MESH_SLOTS, 3))
+        # Rolling-resistance torque [N m] on the particle: the body takes it back (angular momentum).
+        self.rolling = np.zeros((capacity, MESH_SLOTS, 3))
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The slot arrays by name."""
         return {"body": self.body, "normal": self.normal, "history": self.history, "force": self.force,
-                "point": self.point}
+                "point": self.point, "rolling": self.rolling}
 
     def grow(self, capacity: int) -> None:
         """Make room for `capacity` particles."""
@@ -70,11 +72,11 @@ class MeshContactState:
         if not self.enabled:
             return
         _permute_slots(np.ascontiguousarray(order, np.int64), self.body, self.normal, self.history,
-                       self.force, self.point)
+                       self.force, self.point, self.rolling)
 
 
 @njit(cache=True, parallel=True)
-def _permute_slots(order, body, normal, history, force, point):
+def _permute_slots(order, body, normal, history, force, point, rolling):
     """MeshContactState.permute: rows k < len(order) take row order[k]; see there."""
     k_rows = order.shape[0]
     slots = body.shape[1]
@@ -92,12 +94,14 @@ def _permute_slots(order, body, normal, history, force, point):
     h_tmp = np.empty((m,) + history.shape[1:])
     f_tmp = np.empty((m,) + force.shape[1:])
     p_tmp = np.empty((m,) + point.shape[1:])
+    r_tmp = np.empty((m,) + rolling.shape[1:])
     for q in prange(m):
         o = order[rows[q]]
         n_tmp[q] = normal[o]
         h_tmp[q] = history[o]
         f_tmp[q] = force[o]
         p_tmp[q] = point[o]
+        r_tmp[q] = rolling[o]
     for k in prange(k_rows):
         for s in range(slots):
             body[k, s] = new_body[k, s]
@@ -107,6 +111,7 @@ def _permute_slots(order, body, normal, history, force, point):
         history[k] = h_tmp[q]
         force[k] = f_tmp[q]
         point[k] = p_tmp[q]
+        rolling[k] = r_tmp[q]
 
 
 @njit(cache=True, inline="always")
@@ -206,10 +211,11 @@ def mesh_scratch(n_triangles: int) -> tuple[np.ndarray, ...]:
 @njit(cache=True, parallel=True, error_model="numpy")
 def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edges, tri_vertices, edge_vertices,
                 body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
-                cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, table, dt, model, force,
-                torque, mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float, stamp, stamp_counter):
+                cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, slot_rolling, table, dt, model,
+                force, torque, mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float, stamp, stamp_counter):
     """Add the loads of all particle-triangle contacts to `force` [N] and `torque` [N m]; store each
-    kept contact's force on the particle and contact point in its slot (for the body loads).
+    kept contact's force on the particle, contact point and rolling torque in its slot (for the body
+    loads).
     `model`: the contact-model bundle (`physics.contact.contact_model_bundle`).
 
     Per particle: the grid cells its sphere overlaps (`_particle_cells`), its old history slots
@@ -248,7 +254,7 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
             fx, fy, fz, tx, ty, tz, n_slot, max_ratio = _apply_contacts(
                 i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
                 body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
-                slot_force, slot_point, overflow)
+                slot_force, slot_point, slot_rolling, overflow)
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz
@@ -452,7 +458,7 @@ def _match_slot(old, b, nx, ny, nz, used):
 @njit(cache=True, inline="always", error_model="numpy")
 def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
                     body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
-                    slot_force, slot_point, overflow):
+                    slot_force, slot_point, slot_rolling, overflow):
     """Contact law for the kept candidates of particle i, deepest first, each with the history of its
     matched old slot (`_match_slot`, none: fresh); fills the slots in that order. Returns the summed
     force [N] and torque [N m], the number of contacts and the largest overlap ratio:
@@ -502,6 +508,9 @@ def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, c
         slot_point[i, n_slot, 0] = c[6]
         slot_point[i, n_slot, 1] = c[7]
         slot_point[i, n_slot, 2] = c[8]
+        slot_rolling[i, n_slot, 0] = c[9]
+        slot_rolling[i, n_slot, 1] = c[10]
+        slot_rolling[i, n_slot, 2] = c[11]
         fx_sum, fy_sum, fz_sum, tx_sum, ty_sum, tz_sum, n_slot, max_ratio = add_surface_contact(
             fx_sum, fy_sum, fz_sum, tx_sum, ty_sum, tz_sum, n_slot, max_ratio, c, overlap, ri)
     return fx_sum, fy_sum, fz_sum, tx_sum, ty_sum, tz_sum, n_slot, max_ratio
@@ -514,9 +523,12 @@ def c_body_eq(tri_body, c_tri, a, b):
 
 
 @njit(cache=True)
-def body_loads(slot_body, slot_force, slot_point, n, reference_points, body_force, body_torque, contacts):
+def body_loads(slot_body, slot_force, slot_point, slot_rolling, n, reference_points, body_force, body_torque,
+               contacts):
     """Force [N] on each body (minus the particles' contact forces) and torque [N m] about its
-    reference point, summed over particles in a fixed order; particles without mesh contacts
+    reference point (the moment of those forces at the contact points, minus the particles'
+    rolling-resistance torques, so the bed's and the body's angular momentum balance exactly),
+    summed over particles in a fixed order; particles without mesh contacts
     (`contacts[i]` == 0, as counted by `mesh_forces`) are skipped."""
     body_force[:] = 0.0
     body_torque[:] = 0.0
@@ -534,6 +546,6 @@ def body_loads(slot_body, slot_force, slot_point, n, reference_points, body_forc
             body_force[b, 0] += fx
             body_force[b, 1] += fy
             body_force[b, 2] += fz
-            body_torque[b, 0] += ry * fz - rz * fy
-            body_torque[b, 1] += rz * fx - rx * fz
-            body_torque[b, 2] += rx * fy - ry * fx
+            body_torque[b, 0] += ry * fz - rz * fy - slot_rolling[i, s, 0]
+            body_torque[b, 1] += rz * fx - rx * fz - slot_rolling[i, s, 1]
+            body_torque[b, 2] += rx * fy - ry * fx - slot_rolling[i, s, 2]

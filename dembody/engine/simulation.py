@@ -346,7 +346,7 @@ class Simulation:
                 p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
                 bm.tri_world, tri.body, tri.edges, tri.vertices, tri.edge_vertices,
                 tri.body_material, bm.body_arrays[0], bm.body_arrays[1], bm.body_arrays[2],
-                origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point,
+                origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point, ms.rolling,
                 m.table, m.dt, m.contact_model, p.force, p.torque, s.mesh_contacts,
                 s.mesh_max_overlap, overflow,
                 *bm.scratch)
@@ -358,7 +358,7 @@ class Simulation:
                 kernels.finish_step(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
                                     p.inertia, m.dt, finish, s.x_ref, s.displacement2)
         if self.bodies:
-            mesh_contact.body_loads(s.mesh_slots.body, s.mesh_slots.force, s.mesh_slots.point,
+            mesh_contact.body_loads(s.mesh_slots.body, s.mesh_slots.force, s.mesh_slots.point, s.mesh_slots.rolling,
                                     p.count, bm.body_arrays[3], bm.force, bm.torque,
                                     s.mesh_contacts)
             bm.finish_loads(s, m.gravity)

@@ -308,5 +308,6 @@ def _component_from(prefix: str, d: dict, default, count: int):
     slots = MeshContactState(capacity, enabled=default.enabled)
     if slots.enabled:
         for name, arr in slots.arrays().items():
-            arr[:count] = d[f"{prefix}{name}"]
+            if f"{prefix}{name}" in d:  # checkpoints older than a slot array keep its fresh value
+                arr[:count] = d[f"{prefix}{name}"]
     return slots

@@ -439,8 +439,10 @@ def surface_contact(x, v, w, i, radius, mass, inertia, nx, ny, nz, overlap, cx, 
     surface moves with and sv [m/s], sw [rad/s] its velocity and angular velocity (3-tuples), so that
     the surface velocity at the contact point p is sv + sw x (p - c). The wall counts as infinitely
     large and heavy (R* = R, m* = m). model: the contact-model bundle (`contact_model_bundle`).
-    Returns the force [N] and torque [N m] on the particle and the
-    contact point [m]: (fx, fy, fz, tx, ty, tz, px, py, pz)."""
+    Returns the force [N] and torque [N m] on the particle, the contact point [m] and the part of the
+    torque that is not the moment of the contact force about the centre, the rolling resistance
+    [N m] (the surface's body takes it with the opposite sign):
+    (fx, fy, fz, tx, ty, tz, px, py, pz, mx, my, mz)."""
     li = radius - 0.5 * overlap
     px = x[i, 0] - li * nx
     py = x[i, 1] - li * ny
@@ -468,4 +470,4 @@ def surface_contact(x, v, w, i, radius, mass, inertia, nx, ny, nz, overlap, cx, 
     tx = -li * (ny * fz - nz * fy) + mx
     ty = -li * (nz * fx - nx * fz) + my
     tz = -li * (nx * fy - ny * fx) + mz
-    return fx, fy, fz, tx, ty, tz, px, py, pz
+    return fx, fy, fz, tx, ty, tz, px, py, pz, mx, my, mz

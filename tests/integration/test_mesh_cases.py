@@ -22,24 +22,51 @@ def drum_case(particles=500, end=1.2):
     return case
 
 
-def test_drum_torque_balances_moment_of_bed_weight():
-    """In steady rotation the bed's angular momentum is constant, so the mean torque the bed puts on
-    the drum about its axis equals the mean moment of the bed's weight about that axis,
-    sum r_i x m_i g (Newton-Euler for the bed; within 10 %)."""
+def bed_angular_momentum(p) -> np.ndarray:
+    """Angular momentum [kg m^2/s] of all particles about the origin: sum r x m v + I omega."""
+    n = p.count
+    return (np.sum(np.cross(p.position[:n], p.mass[:n, None] * p.velocity[:n]), axis=0)
+            + np.sum(p.inertia[:n, None] * p.angular_velocity[:n], axis=0))
+
+
+def external_moments(p, drum, gravity) -> tuple[np.ndarray, np.ndarray]:
+    """Moments [N m] about the origin on the bed: of its weight, sum r x m g, and of the drum's contact
+    loads (the reaction of the force and torque the bed puts on the drum about its reference point)."""
+    n = p.count
+    weight = np.sum(np.cross(p.position[:n], p.mass[:n, None] * gravity), axis=0)
+    from_drum = -(drum.torque + np.cross(drum.reference_point_world(), drum.force))
+    return weight, from_drum
+
+
+def test_drum_torque_balances_bed_angular_momentum():
+    """Angular-momentum balance of the tumbling bed over the averaging window (Newton-Euler for the
+    bed, no other walls in this case): L(t1) - L(t0) = integral of (moment of the weight + moment of
+    the drum's contact loads) dt. Velocity Verlet makes the discrete balance exact: per step
+    L_{n+1} - L_n = dt/2 (M_n + M_{n+1}) with pair loads cancelling and the drum receiving exactly the
+    reaction of every mesh contact (force, lever arm and rolling torque). So it holds to round-off
+    (1e-9 of the integrated moments) on any host, however the bed's paths differ between
+    floating-point paths. The physical claim of the old test follows: the mean drum torque balances
+    the mean moment of the bed's weight up to the change of the bed's angular momentum over the window."""
     case = parse_case(drum_case())
     sim = build_simulation(case)
     drum = sim.body("drum")
     g = np.asarray(case.gravity)
     sim.step(int(0.7 / sim.dt))
-    torques, moments = [], []
-    for _ in range(int(0.5 / sim.dt) // 20):
-        sim.step(20)
-        p = sim.particles
-        torques.append(drum.torque[1])
-        moments.append(np.sum(np.cross(p.position, p.mass[:, None] * g)[:, 1]))
-    mean_torque, mean_moment = np.mean(torques), np.mean(moments)
-    assert abs(mean_moment) > 0.01  # N m: the bed is lifted off-centre
-    assert mean_torque == pytest.approx(mean_moment, rel=0.10)
+    p = sim.particles
+    count, l0 = p.count, bed_angular_momentum(p)
+    previous = external_moments(p, drum, g)
+    weight_impulse, drum_impulse = np.zeros(3), np.zeros(3)
+    for _ in range(int(0.5 / sim.dt)):
+        sim.step(1)
+        current = external_moments(sim.particles, drum, g)
+        weight_impulse += 0.5 * sim.dt * (previous[0] + current[0])
+        drum_impulse += 0.5 * sim.dt * (previous[1] + current[1])
+        previous = current
+    assert sim.particles.count == count  # no particle left the drum
+    change = bed_angular_momentum(sim.particles) - l0
+    scale = np.abs(weight_impulse).max() + np.abs(drum_impulse).max()
+    assert abs(weight_impulse[1]) > 0.01 * 0.5  # N m s: the bed is lifted off-centre (mean moment > 0.01 N m)
+    np.testing.assert_allclose(change, weight_impulse + drum_impulse, rtol=0, atol=1e-9 * scale)
 
 
 def test_drum_case_writes_mesh_series_and_body_loads(tmp_path):

@@ -34,18 +34,22 @@ def sphere_on_tilted_floor(tilt_deg, local_xy, steps=30000):
                                                ("vertex", (0.0, 0.0))])
 def test_sphere_on_tilted_triangulated_floor_feels_one_plane(feature, local_xy):
     """On a floor of 200 triangles tilted 20 deg, a resting sphere on a face, an edge or a vertex of the
-    triangulation gets the normal force m g cos(tilt) within 0.5 % from exactly one contact, and the
-    body's torque about its reference point is r x F (r from that point to the contact point)."""
+    triangulation gets the normal force m g cos(tilt) within 0.5 % from exactly one contact. The
+    body's torque about its reference point is the moment of the contact force at the contact point
+    plus the reaction of the rolling-resistance couple (angular momentum: what the sphere receives,
+    the floor gives back), which equals r x F with r from the reference point to the sphere's CENTRE
+    minus the sphere's net torque, to round-off; the sphere rests, so its net torque is negligible and
+    the floor carries the weight along the vertical through the sphere's centre."""
     sim, floor, normal = sphere_on_tilted_floor(20.0, local_xy)
     m = sim.particles.mass[0]
     assert sim.total_wall_contacts() == 1
     f = floor.force
     assert -f @ normal == pytest.approx(m * G * math.cos(math.radians(20.0)), rel=0.005)
     assert np.linalg.norm(f) == pytest.approx(m * G, rel=0.005)  # it rests: the floor carries its weight
-    overlap = R - (sim.particles.position[0] - floor.position) @ normal
-    contact_point = sim.particles.position[0] - (R - 0.5 * overlap) * normal
-    expected_torque = np.cross(contact_point - floor.reference_point_world(), f)
-    np.testing.assert_allclose(floor.torque, expected_torque, rtol=1e-9, atol=1e-15)
+    centre, net_torque = sim.particles.position[0], sim.particles.torque[0]
+    expected_torque = np.cross(centre - floor.reference_point_world(), f)
+    np.testing.assert_allclose(floor.torque, expected_torque - net_torque, rtol=1e-9, atol=1e-15)
+    assert np.linalg.norm(net_torque) < 1e-3 * np.linalg.norm(expected_torque)  # at rest
     assert np.linalg.norm(expected_torque) > 1e-7  # the reference point is off the contact line
 
 
@@ -123,7 +127,8 @@ def test_rolling_over_triangle_edges_keeps_tangential_force():
 
 def test_torque_about_reference_point_that_rotates_with_paddle():
     """A paddle turning about z carries its reference point along; after a quarter turn the torque is
-    r x F about the point's current position, not its initial one."""
+    r x F about the point's current position, not its initial one (plus the reaction of the sphere's
+    rolling-resistance couple, which the spinning paddle's contact starts at once)."""
     omega = math.pi / 2 / 0.1  # quarter turn in 0.1 s
     paddle_mesh = plate(0.06, 0.04, (6, 4)).transformed(axis_angle_matrix((1, 0, 0), math.pi / 2))  # in x-z
     paddle = RigidBody("paddle", [paddle_mesh], material="m", position=(0.05, 0.0, 0.0), reference_point=(0.02, 0, 0.01),
@@ -139,6 +144,9 @@ def test_torque_about_reference_point_that_rotates_with_paddle():
     f = paddle.force
     assert f[0] > 0 and np.linalg.norm(f) > 1e-4
     contact_point = np.array([-0.5e-5, 0.05, 0.0])
-    np.testing.assert_allclose(paddle.torque, np.cross(contact_point - ref_now, f), rtol=1e-6, atol=1e-12)
+    p = sim.particles
+    rolling = p.torque[0] - np.cross(contact_point - p.position[0], p.force[0])  # the couple on the sphere
+    assert np.linalg.norm(rolling) > 0.0
+    np.testing.assert_allclose(paddle.torque, np.cross(contact_point - ref_now, f) - rolling, rtol=1e-6, atol=1e-12)
     ref_initial = np.array([0.07, 0.0, 0.01])
     assert not np.allclose(paddle.torque, np.cross(contact_point - ref_initial, f), rtol=1e-3)

@@ -16,6 +16,10 @@ Required here: positions rtol 1e-9 + atol 1e-12 m, velocities and spins rtol 1e-
 (m/s, rad/s), paddle force and torque rtol 1e-6 of the largest component; between the two by
 several orders of magnitude, which `test_tolerance_separates_round_off_from_change` checks.
 Regenerate only for a deliberate physics change: DEMBODY_WRITE_SNAPSHOT=1 pytest this file.
+One such change so far (issue 17): the paddle now also takes the reaction of the spheres'
+rolling-resistance couples at its mesh contacts (angular momentum of bed + paddle balances exactly);
+only the three torque entries of `body_loads` were replaced then (by 14 %, 10 % and 5 %); positions,
+velocities, spins and the paddle force are the original reference's.
 """
 
 from __future__ import annotations
