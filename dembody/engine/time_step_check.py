@@ -17,8 +17,7 @@ from dembody.engine.walls import WallArrays
 from dembody.materials import effective_mass
 from dembody.particles.state import ParticleState
 from dembody.physics import contact as laws
-from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, hertz_contact_time,
-                                      hertz_impact_overlap, hooke_contact_time, rayleigh_time,
+from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, rayleigh_time,
                                       sticking_mode_critical_step)
 
 
@@ -60,13 +59,11 @@ def time_step_estimates(model: SimulationModel, p: ParticleState, walls: WallArr
     speed = max_impact_speed or default_impact_speed(model, p, walls)
     rayleigh = math.inf
     contact = math.inf
+    normal = laws.normal_model_info(model.normal_model)
     for k, r_min, k2, r_eff, m_eff in smallest_contacts(model, p, walls):
         mat = model.materials.materials[k]
         rayleigh = min(rayleigh, rayleigh_time(r_min, mat.density, mat.shear, mat.poisson_ratio))
-        if model.normal_model == laws.NORMAL_HERTZ:
-            contact = min(contact, hertz_contact_time(m_eff, r_eff, model.table[k, k2, laws.COL_YOUNG], speed))
-        else:
-            contact = min(contact, hooke_contact_time(m_eff, model.contact.hooke_normal_stiffness))
+        contact = min(contact, normal.contact_time(model.table[k, k2], m_eff, r_eff, speed))
     return rayleigh, contact
 
 
@@ -80,17 +77,12 @@ def sticking_critical_step(model: SimulationModel, p: ParticleState, walls: Wall
         return math.inf
     speed = max_impact_speed or default_impact_speed(model, p, walls)
     critical = math.inf
+    normal = laws.normal_model_info(model.normal_model)
     for k, _, k2, r_eff, m_eff in smallest_contacts(model, p, walls):
         row = model.table[k, k2]
         if row[laws.COL_FRICTION] <= 0.0:
             continue
-        if model.normal_model == laws.NORMAL_HERTZ:
-            root = math.sqrt(r_eff * hertz_impact_overlap(m_eff, r_eff, row[laws.COL_YOUNG], speed))
-            k_t = 8.0 * row[laws.COL_SHEAR] * root
-            gamma_t = row[laws.COL_GAMMA_T] * math.sqrt(m_eff * root)
-        else:
-            k_t = row[laws.COL_KT_HOOKE]
-            gamma_t = -2.0 * row[laws.COL_BETA] * math.sqrt(k_t * m_eff)
+        k_t, gamma_t = normal.tangential_at_impact(row, m_eff, r_eff, speed)
         critical = min(critical, sticking_mode_critical_step(m_eff, k_t, gamma_t))
     return critical
 
