@@ -25,38 +25,16 @@ from dembody.bodies import RigidBody
 from dembody.engine import kernels, mesh_contact, neighbours, time_step_check
 from dembody.engine.body_meshes import BodyMeshes, rows_of
 from dembody.engine.model import BodyTriangles, ContactSettings, SimulationModel
-from dembody.engine.state import DeletionRegion, Diagnostics, SimulationState
+from dembody.engine.state import DeletionRegion, Diagnostics, SimulationState, PartAttribute
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_masks
 from dembody.materials import MaterialTable
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
-from dembody.particles.state import permute_rows
-from dembody.physics import contact as laws
 
 __all__ = ["ContactSettings", "DeletionRegion", "Diagnostics", "Simulation", "SERIAL_BELOW"]
 
 # Particles: below this a step runs on one thread (DEMBODY_SERIAL_BELOW=0 keeps all threads, for tests).
 SERIAL_BELOW = int(os.environ.get("DEMBODY_SERIAL_BELOW", "2000"))
-
-
-class _Part:
-    """A `Simulation` attribute that is the attribute of the same name of one of its parts:
-    of the frozen `model` (read-only) or of the `state` (read and write)."""
-
-    def __init__(self, part: str) -> None:
-        self.part = part
-
-    def __set_name__(self, owner, name: str) -> None:
-        self.name = name
-
-    def __get__(self, obj, owner=None):
-        return self if obj is None else getattr(getattr(obj, self.part), self.name)
-
-    def __set__(self, obj, value) -> None:
-        if self.part == "model":
-            raise AttributeError(f"Simulation.{self.name} is part of the frozen model; allowed: set it when "
-                                 "building the Simulation")
-        setattr(getattr(obj, self.part), self.name, value)
 
 
 class Simulation:
@@ -68,9 +46,9 @@ class Simulation:
     Parts: `model` (frozen), `state` (checkpointed), `meshes` (bodies); the attributes below read them.
     """
 
-    materials, contact, table, dt, gravity, domain = (_Part("model") for _ in range(6))
-    normal_model, rolling_model, friction_convention = (_Part("model") for _ in range(3))
-    particles, time, step_count, rebuilds, skin, lost_mass, lost_count = (_Part("state") for _ in range(7))
+    materials, contact, table, dt, gravity, domain = (PartAttribute("model") for _ in range(6))
+    normal_model, rolling_model, friction_convention = (PartAttribute("model") for _ in range(3))
+    particles, time, step_count, rebuilds, skin, lost_mass, lost_count = (PartAttribute("state") for _ in range(7))
 
     def __init__(self, materials: MaterialTable, contact: ContactSettings | None = None, dt: float = 5e-5,
                  gravity=(0.0, 0.0, -9.81), domain=((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0)),
@@ -238,43 +216,8 @@ class Simulation:
         """Delete particles outside the domain or in deletion regions, sort the rest by cell, rebuild
         the Verlet list and carry the contact history over."""
         s = self.state
-        p = s.particles
-        if s.skin is None and p.count:
-            s.skin = 0.4 * float(p.radius.max(initial=0.0))  # fixed by the first particles present
-        n = p.count
-        x = p.position
-        keep, box_lo, box_hi = s.mark_deletions(*self.domain, self.deletion_regions)
-        n_kept = int(keep.sum())
-        r_max = float(p.radius.max(initial=0.0))
-        skin = s.skin or 0.0
-        cutoff = max(2.0 * r_max + skin, 1e-9)
-        origin, cell_size, dims = neighbours.grid_for_box(box_lo, box_hi, n_kept, cutoff / neighbours.CELL_REACH)
-        cells = neighbours.cell_indices(x, origin, cell_size, dims)
-        order, cell_start = neighbours.counting_sort(cells, keep, int(np.prod(dims)))
-
-        n_listed = len(s.offsets) - 1 if self._lists_valid else 0
-        if self._lists_valid:
-            old_offsets, old_partner_ids, old_hist = s.offsets, p.ids[s.partners], s.pair_hist
-        else:
-            old_offsets = np.zeros(n + 1, np.int64)
-            old_partner_ids = np.zeros(0, np.int64)
-            old_hist = np.zeros((0, laws.HISTORY_SLOTS))
-        n_keep = len(order)
-        permute_rows(s.wall_hist, order)
-        permute_rows(s.wall_active, order)
-        if self.bodies:
-            s.mesh_slots.permute(order)
-        p.permute(order, n_keep)
-        s.offsets, s.partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order], cell_start, dims, skin)
-        s.pair_hist = np.zeros((len(s.partners), laws.HISTORY_SLOTS))
-        old_row_of = np.where(order < n_listed, order, -1)  # inserted particles have no old row
-        neighbours.transfer_history(old_row_of, s.offsets, s.partners, p.ids, old_offsets,
-                                    old_partner_ids, old_hist, s.pair_hist)
+        n_keep, r_max = s.rebuild_lists(self.domain, self.deletion_regions, self._lists_valid, bool(self.bodies))
         self._index_pairs(n_keep)
-        s.x_ref = p.position.copy()
-        s.displacement2 = np.zeros(n_keep)
-        s.owner_contacts, s.wall_contacts, s.mesh_contacts = (np.zeros(n_keep, np.int32) for _ in range(3))
-        s.owner_max_overlap, s.wall_max_overlap, s.mesh_max_overlap = (np.zeros(n_keep) for _ in range(3))
         self._update_wall_near()
         self._lists_valid = True
         self._rebuild_due = False

@@ -24,7 +24,7 @@ import numpy as np
 from dembody.engine import neighbours
 from dembody.engine.mesh_contact import MeshContactState
 from dembody.particles.insertion import Region
-from dembody.particles.state import ParticleState
+from dembody.particles.state import ParticleState, permute_rows
 from dembody.physics.contact import HISTORY_SLOTS
 
 @dataclass
@@ -202,6 +202,51 @@ class SimulationState:
         active[:, :old] = self.wall_active
         self.wall_hist, self.wall_active = hist, active
 
+    def rebuild_lists(self, domain, deletion_regions: list["DeletionRegion"], lists_valid: bool,
+                      with_bodies: bool) -> tuple[int, float]:
+        """Delete particles outside `domain` (lower, upper) [m] or in the deletion regions, sort the
+        rest by cell (spatial order), build the half Verlet list (cutoff 2 r_max + skin) and carry
+        the pair history over from the old list (`lists_valid`: the current list matches the
+        particles); reset the per-particle counters. Returns (particles kept, largest radius [m])."""
+        s = self
+        p = s.particles
+        if s.skin is None and p.count:
+            s.skin = 0.4 * float(p.radius.max(initial=0.0))  # fixed by the first particles present
+        n = p.count
+        x = p.position
+        keep, box_lo, box_hi = s.mark_deletions(*domain, deletion_regions)
+        n_kept = int(keep.sum())
+        r_max = float(p.radius.max(initial=0.0))
+        skin = s.skin or 0.0
+        cutoff = max(2.0 * r_max + skin, 1e-9)
+        origin, cell_size, dims = neighbours.grid_for_box(box_lo, box_hi, n_kept, cutoff / neighbours.CELL_REACH)
+        cells = neighbours.cell_indices(x, origin, cell_size, dims)
+        order, cell_start = neighbours.counting_sort(cells, keep, int(np.prod(dims)))
+
+        n_listed = len(s.offsets) - 1 if lists_valid else 0
+        if lists_valid:
+            old_offsets, old_partner_ids, old_hist = s.offsets, p.ids[s.partners], s.pair_hist
+        else:
+            old_offsets = np.zeros(n + 1, np.int64)
+            old_partner_ids = np.zeros(0, np.int64)
+            old_hist = np.zeros((0, HISTORY_SLOTS))
+        n_keep = len(order)
+        permute_rows(s.wall_hist, order)
+        permute_rows(s.wall_active, order)
+        if with_bodies:
+            s.mesh_slots.permute(order)
+        p.permute(order, n_keep)
+        s.offsets, s.partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order], cell_start, dims, skin)
+        s.pair_hist = np.zeros((len(s.partners), HISTORY_SLOTS))
+        old_row_of = np.where(order < n_listed, order, -1)  # inserted particles have no old row
+        neighbours.transfer_history(old_row_of, s.offsets, s.partners, p.ids, old_offsets,
+                                    old_partner_ids, old_hist, s.pair_hist)
+        s.x_ref = p.position.copy()
+        s.displacement2 = np.zeros(n_keep)
+        s.owner_contacts, s.wall_contacts, s.mesh_contacts = (np.zeros(n_keep, np.int32) for _ in range(3))
+        s.owner_max_overlap, s.wall_max_overlap, s.mesh_max_overlap = (np.zeros(n_keep) for _ in range(3))
+        return n_keep, r_max
+
     def index_pairs(self, n: int, block_rows: int) -> None:
         """Pair blocks of `block_rows` rows, reverse index and load rows of the list of n particles;
         every pair flagged active (the first evaluation clears what is not in contact)."""
@@ -311,3 +356,23 @@ def _component_from(prefix: str, d: dict, default, count: int):
             if f"{prefix}{name}" in d:  # checkpoints older than a slot array keep its fresh value
                 arr[:count] = d[f"{prefix}{name}"]
     return slots
+
+
+class PartAttribute:
+    """A `Simulation` attribute that is the attribute of the same name of one of its parts:
+    of the frozen `model` (read-only) or of the `state` (read and write)."""
+
+    def __init__(self, part: str) -> None:
+        self.part = part
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        return self if obj is None else getattr(getattr(obj, self.part), self.name)
+
+    def __set__(self, obj, value) -> None:
+        if self.part == "model":
+            raise AttributeError(f"Simulation.{self.name} is part of the frozen model; allowed: set it when "
+                                 "building the Simulation")
+        setattr(getattr(obj, self.part), self.name, value)
