@@ -27,19 +27,29 @@ from dembody.particles.insertion import Region
 from dembody.particles.state import ParticleState
 from dembody.physics.contact import HISTORY_SLOTS
 
+
+def _unit(unit: str):
+    """Field metadata: the unit of a diagnostic, the suffix of its CSV column ("" for counts, ratios)."""
+    return field(metadata={"unit": unit})
+
+
 @dataclass
 class Diagnostics:
-    """Per-output summary of the state."""
+    """Per-output summary of the state. Energies are those of the particles (carried ones
+    included): `kinetic_energy` = `translational_energy` + `rotational_energy`. The unit of each
+    field is in its metadata (`unit`), the suffix of its column in timeseries.csv."""
 
-    time: float
-    step: int
-    particles: int
-    kinetic_energy: float          # J
-    max_overlap_ratio: float       # max overlap / radius
-    contacts: int                  # particle-particle + particle-wall contacts
-    neighbour_rebuilds: int
-    deleted_mass: float            # kg, cumulative, in deletion regions
-    inserted_mass: float = 0.0     # kg, cumulative, by rate insertions
+    time: float = _unit("s")
+    step: int = _unit("")
+    particles: int = _unit("")
+    kinetic_energy: float = _unit("J")          # translational + rotational
+    translational_energy: float = _unit("J")    # sum of 1/2 m v^2
+    rotational_energy: float = _unit("J")       # sum of 1/2 I w^2 (spin)
+    max_overlap_ratio: float = _unit("")        # max overlap / radius
+    contacts: int = _unit("")                   # particle-particle + particle-wall contacts
+    neighbour_rebuilds: int = _unit("")
+    deleted_mass: float = _unit("kg")           # cumulative, in deletion regions
+    inserted_mass: float = field(default=0.0, metadata={"unit": "kg"})  # cumulative, by rate insertions
 
 
 @dataclass
@@ -166,8 +176,15 @@ class SimulationState:
             max_ratio = float(max(self.owner_max_overlap.max(), self.wall_max_overlap.max(),
                                   self.mesh_max_overlap.max(initial=0.0)))
             contacts = int(self.owner_contacts.sum() + self.wall_contacts.sum() + self.mesh_contacts.sum())
+        p = self.particles
+        v, w = p.velocity, p.angular_velocity
+        # The same two sums as ParticleState.kinetic_energy, so their total is that value bit for bit.
+        translational = 0.5 * np.sum(p.mass * np.einsum("ij,ij->i", v, v))
+        rotational = 0.5 * np.sum(p.inertia * np.einsum("ij,ij->i", w, w))
         return Diagnostics(time=self.time, step=self.step_count, particles=n,
-                           kinetic_energy=self.particles.kinetic_energy(), max_overlap_ratio=max_ratio,
+                           kinetic_energy=float(translational + rotational),
+                           translational_energy=float(translational), rotational_energy=float(rotational),
+                           max_overlap_ratio=max_ratio,
                            contacts=contacts, neighbour_rebuilds=self.rebuilds,
                            deleted_mass=sum(r.deleted_mass for r in deletion_regions),
                            inserted_mass=sum(i.inserted_mass for i in insertions))

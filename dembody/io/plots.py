@@ -1,4 +1,4 @@
-"""Plots of a run: the time series and a side view of the particles (matplotlib, no display needed)."""
+"""Plots of a run: the time series (with body loads) and side views of the particles (matplotlib, no display needed)."""
 
 from __future__ import annotations
 
@@ -27,21 +27,42 @@ def _save(fig, path: Path) -> None:
             tmp.unlink()
 
 
+PROJECTIONS = {"xz": (0, 2), "yz": (1, 2), "xy": (0, 1)}  # plane of a side view: (horizontal, vertical) axes
+
+
+def _read_csv(path: Path) -> list[dict]:
+    """Rows of a run's CSV, columns of files older than the unit suffixes renamed to today's."""
+    from dembody.io.output import LEGACY_COLUMNS
+
+    with open(path, newline="") as f:
+        return [{LEGACY_COLUMNS.get(k, k): v for k, v in row.items()} for row in csv.DictReader(f)]
+
+
 def plot_timeseries(run_dir: str | Path, path: str | Path | None = None) -> Path:
-    """Kinetic energy, contacts, max overlap and particle count over time from timeseries.csv."""
+    """Particle kinetic energy (total, translational, rotational; the machine's energy when it was
+    written), contacts, max overlap and particle count over time from timeseries.csv; with a
+    bodies.csv, a second row of panels with each body's force [N] and torque [N m] components."""
     run_dir = Path(run_dir)
-    with open(run_dir / "timeseries.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    t = np.array([float(r["time"]) for r in rows])
+    rows = _read_csv(run_dir / "timeseries.csv")
+    body_file = run_dir / "bodies.csv"
+    body_rows = _read_csv(body_file) if body_file.exists() else []
+    t = np.array([float(r["time_s"]) for r in rows])
 
-    def col(name):
-        return np.array([float(r[name]) for r in rows])
+    def col(name, source=rows):
+        return np.array([float(r[name]) if r[name] != "" else np.nan for r in source])
 
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
-    energy = col("kinetic_energy")
-    floor = max(float(energy.max(initial=0.0)) * 1e-12, 1e-300)
-    axes[0, 0].semilogy(t, np.maximum(energy, floor))
-    axes[0, 0].set_ylabel("kinetic energy [J]")
+    fig, axes = plt.subplots(3 if body_rows else 2, 2, figsize=(10, 9.5 if body_rows else 6.5), sharex=True)
+    energy = col("kinetic_energy_J")
+    floor = max(float(np.nanmax(energy, initial=0.0)) * 1e-12, 1e-300)
+    axes[0, 0].semilogy(t, np.maximum(energy, floor), label="particles, total")
+    for name, label, style in (("translational_energy_J", "translational", "--"),
+                               ("rotational_energy_J", "rotational (spin)", ":")):
+        if name in rows[0]:
+            axes[0, 0].semilogy(t, np.maximum(col(name), floor), style, label=label)
+    if "machine_energy_J" in rows[0]:
+        axes[0, 0].semilogy(t, np.maximum(col("machine_energy_J"), floor), "-.", label="machine")
+    axes[0, 0].set_ylabel("energy [J]")
+    axes[0, 0].legend(fontsize=8)
     axes[0, 1].plot(t, col("contacts"))
     axes[0, 1].set_ylabel("contacts [-]")
     axes[1, 0].plot(t, 100 * col("max_overlap_ratio"))
@@ -49,12 +70,25 @@ def plot_timeseries(run_dir: str | Path, path: str | Path | None = None) -> Path
     axes[1, 1].plot(t, col("particles"), label="particles in the domain")
     axes[1, 1].set_ylabel("particles [-]")
     ax2 = axes[1, 1].twinx()
-    ax2.plot(t, col("deleted_mass"), color="tab:red", label="removed")
-    if "inserted_mass" in rows[0]:
-        ax2.plot(t, col("inserted_mass"), color="tab:green", label="inserted")
+    ax2.plot(t, col("deleted_mass_kg"), color="tab:red", label="removed")
+    if "inserted_mass_kg" in rows[0]:
+        ax2.plot(t, col("inserted_mass_kg"), color="tab:green", label="inserted")
     ax2.set_ylabel("mass inserted / removed [kg]")
     ax2.legend(loc="center right", fontsize=8)
-    for ax in axes[1]:
+    if body_rows:
+        names = list(dict.fromkeys(r["body"] for r in body_rows))
+        for name in names:
+            mine = [r for r in body_rows if r["body"] == name]
+            tb = col("time_s", mine)
+            for c, color in zip("xyz", ("tab:blue", "tab:orange", "tab:green")):
+                style = "-" if len(names) == 1 or name == names[0] else "--"
+                axes[2, 0].plot(tb, col(f"f{c}_N", mine), style, color=color, label=f"{name} f{c}")
+                axes[2, 1].plot(tb, col(f"t{c}_N_m", mine), style, color=color, label=f"{name} t{c}")
+        axes[2, 0].set_ylabel("body force [N]")
+        axes[2, 1].set_ylabel("body torque about its reference point [N m]")
+        for ax in axes[2]:
+            ax.legend(fontsize=7, ncol=3)
+    for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     for ax in axes.flat:
         ax.grid(alpha=0.3)
@@ -66,30 +100,49 @@ def plot_timeseries(run_dir: str | Path, path: str | Path | None = None) -> Path
 
 
 def plot_side_views(vtu_files: list[str | Path], times: list[float], path: str | Path,
-                    axes_pair: tuple[int, int] = (0, 2)) -> Path:
-    """Side views (x-z by default) of particle frames, coloured by speed, circles to scale."""
+                    projection: str = "xz") -> Path:
+    """Side views of particle frames projected on `projection` ("xz", "yz" or "xy"), circles to
+    scale, coloured by speed [m/s]: one axis range [m] and one colour scale for all panels of the
+    figure, so the frames compare directly."""
     from matplotlib.collections import EllipseCollection
+    from matplotlib.colors import Normalize
 
-    fig, axes = plt.subplots(1, len(vtu_files), figsize=(3.2 * len(vtu_files), 4.2), squeeze=False)
-    for ax, f, t in zip(axes[0], vtu_files, times):
-        mesh = meshio.read(f)
-        x = mesh.points[:, axes_pair[0]]
-        z = mesh.points[:, axes_pair[1]]
+    if projection not in PROJECTIONS:
+        raise ValueError(f"projection = {projection!r} is invalid; allowed: {', '.join(PROJECTIONS)}")
+    h, v = PROJECTIONS[projection]
+    depth = 3 - h - v
+    meshes = [meshio.read(f) for f in vtu_files]
+    # One range and one colour scale over every frame.
+    lows, highs, top_speed = [], [], 1e-3
+    for mesh in meshes:
+        if len(mesh.points):
+            r = 0.5 * mesh.point_data["diameter"]
+            lows.append((mesh.points[:, [h, v]] - r[:, None]).min(axis=0))
+            highs.append((mesh.points[:, [h, v]] + r[:, None]).max(axis=0))
+            top_speed = max(top_speed, float(mesh.point_data["speed"].max()))
+    lo = np.min(lows, axis=0) if lows else np.zeros(2)
+    hi = np.max(highs, axis=0) if highs else np.ones(2)
+    pad = 0.03 * float(max(hi - lo)) + 1e-9
+    norm = Normalize(0.0, top_speed)
+    fig, axes = plt.subplots(1, len(meshes), figsize=(3.2 * len(meshes) + 1.0, 4.2), squeeze=False)
+    for ax, mesh, t in zip(axes[0], meshes, times):
         d = mesh.point_data["diameter"]
         speed = mesh.point_data["speed"]
-        order = np.argsort(mesh.points[:, 3 - sum(axes_pair)])  # back to front
-        coll = EllipseCollection(d[order], d[order], np.zeros(len(d)), units="xy", offsets=np.c_[x, z][order],
-                                 offset_transform=ax.transData, cmap="viridis", edgecolors="k", linewidths=0.1)
+        order = np.argsort(mesh.points[:, depth])  # back to front
+        coll = EllipseCollection(d[order], d[order], np.zeros(len(d)), units="xy",
+                                 offsets=mesh.points[order][:, [h, v]], offset_transform=ax.transData,
+                                 cmap="viridis", norm=norm, edgecolors="k", linewidths=0.1)
         coll.set_array(speed[order])
-        coll.set_clim(0.0, max(float(speed.max(initial=0.0)), 1e-3))
         ax.add_collection(coll)
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
         ax.set_aspect("equal")
-        ax.autoscale_view()
         ax.set_title(f"t = {t:.3g} s, {len(d)} particles", fontsize=9)
-        ax.set_xlabel("xyz"[axes_pair[0]] + " [m]")
-        ax.set_ylabel("xyz"[axes_pair[1]] + " [m]")
-        fig.colorbar(coll, ax=ax, shrink=0.6, label="speed [m/s]")
+        ax.set_xlabel("xyz"[h] + " [m]")
+        ax.set_ylabel("xyz"[v] + " [m]")
+    mappable = plt.cm.ScalarMappable(norm=norm, cmap="viridis")
     fig.tight_layout()
+    fig.colorbar(mappable, ax=list(axes[0]), shrink=0.6, label="speed [m/s]")
     out = Path(path)
     _save(fig, out)
     return out

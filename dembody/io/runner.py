@@ -3,11 +3,17 @@
 Output folder layout:
   case.yaml           the validated case as run
   run.json            metadata (version, threads, case digest, status, timings)
-  timeseries.csv      one row per output (time, particles, kinetic energy, overlap, contacts, rebuilds)
-  timeseries.png      plot of the time series
+  timeseries.csv      one row per output (time_s, particles, kinetic_energy_J = translational_energy_J +
+                      rotational_energy_J, overlap, contacts, rebuilds, masses; machine_energy_J when
+                      coupled with a machine that reports its energy)
+  timeseries.png      plot of the time series (with the body loads when there are bodies)
   particles.pvd       ParaView collection of particles/particles_NNNNNNNNN.vtu
-  meshes.pvd          ParaView collection of meshes/meshes_NNNNNNNNN.vtu (bodies in their current pose)
-  bodies.csv          per output and body: force and torque about its reference point, now and mean
+  walls.pvd           ParaView collection of walls/walls_NNNNNNNNN.vtu (analytic walls at the frame time;
+                      only when the case has walls)
+  meshes.pvd          ParaView collection of meshes/meshes_NNNNNNNNN.vtu (bodies in their current pose;
+                      only when the case has meshes)
+  paraview_scene.py   pvpython script opening the scene (pvpython paraview_scene.py)
+  bodies.csv          per output and body: force [N] and torque [N m] about its reference point, now and mean
   checkpoints/        checkpoint_NNNNNNNNN.npz (exact restart)
 """
 
@@ -33,13 +39,19 @@ from dembody.io.output import (
     BODY_COLUMNS,
     TimeSeries,
     body_rows,
+    diagnostics_row,
     latest_checkpoint,
+    machine_energy,
     read_checkpoint,
     read_collection,
+    timeseries_columns,
+    wall_legend,
     write_checkpoint,
     write_collection,
     write_meshes_vtk,
+    write_paraview_script,
     write_particles_vtk,
+    write_walls_vtk,
 )
 from dembody.io.plots import plot_timeseries
 
@@ -117,10 +129,11 @@ def prepare_output(out_dir: Path, overwrite: bool) -> Path:
     out_dir = ensure_writable_folder(out_dir)
     if overwrite:
         for pattern in ("checkpoints/checkpoint_*.npz", "particles/particles_*.vtu", "meshes/meshes_*.vtu",
-                        "timeseries.csv", "bodies.csv", "particles.pvd", "meshes.pvd", "run.json"):
+                        "walls/walls_*.vtu", "timeseries.csv", "bodies.csv", "particles.pvd", "meshes.pvd",
+                        "walls.pvd", "paraview_scene.py", "run.json"):
             for old in out_dir.glob(pattern):
                 old.unlink()
-    for sub in ("particles", "meshes", "checkpoints"):
+    for sub in ("particles", "checkpoints"):  # meshes/ and walls/ come with their first frame
         ensure_writable_folder(out_dir / sub)
     return out_dir
 
@@ -144,7 +157,6 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         raise ValueError(f"until = {end_time} is invalid; allowed: > 0 s")
     resumed_from = None
     coupled = None
-    timeseries = TimeSeries(out_dir / "timeseries.csv")
     body_series = TimeSeries(out_dir / "bodies.csv", BODY_COLUMNS)
     if restart and case.machine is not None:
         raise OutputError("--restart: runs coupled with a machine cannot be resumed yet (the machine's "
@@ -161,10 +173,10 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         sim.load_state_dict(read_checkpoint(checkpoint))
         prepare_output(out_dir, overwrite=False)
         resumed_from = checkpoint
-        timeseries.load(up_to_step=sim.step_count)
         body_series.load(up_to_step=sim.step_count)
         collection = [(t, f) for t, f in read_collection(out_dir / "particles.pvd") if t <= sim.time + 0.5 * sim.dt]
         mesh_collection = [(t, f) for t, f in read_collection(out_dir / "meshes.pvd") if t <= sim.time + 0.5 * sim.dt]
+        wall_collection = [(t, f) for t, f in read_collection(out_dir / "walls.pvd") if t <= sim.time + 0.5 * sim.dt]
     else:
         sim = build_simulation(case)  # a bad case fails here, before anything is written
         coupled = build_coupled(case, sim)
@@ -173,6 +185,12 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         prepare_output(out_dir, overwrite)
         collection = []
         mesh_collection = []
+        wall_collection = []
+    # The machine's energy column, when the machine reports its energy (signal `energy_J`).
+    with_machine_energy = coupled is not None and machine_energy(coupled.machine) is not None
+    timeseries = TimeSeries(out_dir / "timeseries.csv", timeseries_columns(with_machine_energy))
+    if restart:
+        timeseries.load(up_to_step=sim.step_count)
     atomic_write_text(out_dir / "case.yaml", yaml.safe_dump(case.model_dump(mode="json"), sort_keys=False))
     meta = {"dembody_version": __version__, "case": case.name, "case_digest": digest,
             "threads": numba.get_num_threads(), "threading_layer": None, "status": "running",
@@ -184,14 +202,28 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
     out_every = max(1, int(round(case.output.interval / dt)))
     ckpt_every = int(round(case.output.checkpoint_interval / dt)) if case.output.checkpoint_interval else None
 
+    has_meshes = len(sim.meshes.tri_world) > 0
+    if case.output.vtk:
+        for sub, needed in (("meshes", has_meshes), ("walls", bool(sim.model.walls))):
+            if needed:
+                ensure_writable_folder(out_dir / sub)
+        write_paraview_script(out_dir / "paraview_scene.py", sim.domain, case.gravity,
+                              [w.name for w in sim.model.walls])
+
     def write_outputs() -> None:
-        timeseries.append(sim.diagnostics())
+        energy = machine_energy(coupled.machine) if with_machine_energy else None
+        timeseries.append(diagnostics_row(sim.diagnostics(), energy))
         if case.output.vtk:
             name = f"particles/particles_{sim.step_count:09d}.vtu"
             write_particles_vtk(sim, out_dir / name)
             collection.append((sim.time, name))
             write_collection(out_dir / "particles.pvd", collection)
-            if sim.bodies:
+            if sim.model.walls:
+                wall_name = f"walls/walls_{sim.step_count:09d}.vtu"
+                names = write_walls_vtk(sim, out_dir / wall_name)
+                wall_collection.append((sim.time, wall_name))
+                write_collection(out_dir / "walls.pvd", wall_collection, comment=wall_legend(names))
+            if has_meshes:
                 mesh_name = f"meshes/meshes_{sim.step_count:09d}.vtu"
                 write_meshes_vtk(sim, out_dir / mesh_name)
                 mesh_collection.append((sim.time, mesh_name))

@@ -42,7 +42,7 @@ def run(tmp_path, case: dict, name: str):
 
 def final_kinetic_energy(out: Path) -> float:
     rows = list(csv.DictReader(open(out / "timeseries.csv")))
-    return float(rows[-1]["kinetic_energy"])
+    return float(rows[-1]["kinetic_energy_J"])
 
 
 def test_pendulum_impact_case_with_builtin_and_fmu_machine(tmp_path, pendulum_fmu):
@@ -56,6 +56,18 @@ def test_pendulum_impact_case_with_builtin_and_fmu_machine(tmp_path, pendulum_fm
     e1, e2 = final_kinetic_energy(tmp_path / "builtin"), final_kinetic_energy(tmp_path / "fmu")
     assert e1 == pytest.approx(630.1, rel=5e-3)
     assert e2 == pytest.approx(e1, rel=1e-3)
+    # The energy columns say what they hold: the machine's energy is m g L until the impact; the bob's
+    # spin is in rotational_energy_J (2/5 r^2 / L^2 of its translational energy), not in the translation.
+    rows = list(csv.DictReader(open(tmp_path / "builtin" / "timeseries.csv")))
+    assert float(rows[0]["machine_energy_J"]) == pytest.approx(64.2236 * 9.81 * 1.0, rel=1e-9)
+    fmu_rows = list(csv.DictReader(open(tmp_path / "fmu" / "timeseries.csv")))  # the FMU's output `energy`
+    assert float(fmu_rows[0]["machine_energy_J"]) == pytest.approx(64.2236 * 9.81 * 1.0, rel=1e-9)
+    before = next(r for r in rows if float(r["time_s"]) >= 0.5 - 1e-9)
+    assert float(before["rotational_energy_J"]) == pytest.approx(0.4 * 0.125**2 * float(before["translational_energy_J"]),
+                                                                 rel=1e-3)
+    assert max(float(r["translational_energy_J"]) for r in rows) < 64.2236 * 9.81 * 1.0
+    for r in rows:
+        assert float(r["kinetic_energy_J"]) == float(r["translational_energy_J"]) + float(r["rotational_energy_J"])
 
 
 def test_fmu_failing_in_do_step_stops_run_and_keeps_outputs(tmp_path, pendulum_fmu):
@@ -66,7 +78,7 @@ def test_fmu_failing_in_do_step_stops_run_and_keeps_outputs(tmp_path, pendulum_f
     assert "fmi2DoStep" in result.output and "stopped at t = 0.2" in result.output
     out = tmp_path / "failing"
     rows = list(csv.DictReader(open(out / "timeseries.csv")))
-    assert 0.15 <= float(rows[-1]["time"]) <= 0.2
+    assert 0.15 <= float(rows[-1]["time_s"]) <= 0.2
     assert json.loads((out / "run.json").read_text())["status"].startswith("failed at t = 0.2")
 
 

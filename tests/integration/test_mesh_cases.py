@@ -61,7 +61,7 @@ def test_drum_case_writes_mesh_series_and_body_loads(tmp_path):
     assert len(first.cells_dict["triangle"]) == len(last.cells_dict["triangle"]) > 100
     assert not np.allclose(first.points, last.points)  # the drum has turned
     rows = (tmp_path / "out" / "bodies.csv").read_text().splitlines()
-    assert rows[0].split(",")[:9] == ["time", "step", "body", "fx", "fy", "fz", "tx", "ty", "tz"]
+    assert rows[0].split(",")[:9] == ["time_s", "step", "body", "fx_N", "fy_N", "fz_N", "tx_N_m", "ty_N_m", "tz_N_m"]
     assert len(rows) == 1 + 4
 
 

@@ -57,7 +57,8 @@ def test_run_writes_vtk_series_timeseries_and_checkpoints(tmp_path):
     assert len(mesh.points) == 300
     assert np.all(mesh.point_data["radius"] >= 0.0015 - 1e-12)
     rows = (out / "timeseries.csv").read_text().strip().splitlines()
-    assert rows[0].startswith("time,step,particles,kinetic_energy,max_overlap_ratio,contacts,neighbour_rebuilds")
+    assert rows[0].startswith("time_s,step,particles,kinetic_energy_J,translational_energy_J,rotational_energy_J,"
+                              "max_overlap_ratio,contacts,neighbour_rebuilds,deleted_mass_kg,inserted_mass_kg")
     assert len(rows) == 1 + 5
     assert len(list((out / "checkpoints").glob("*.npz"))) == 2  # t = 0.02 and the end
 
