@@ -29,16 +29,18 @@ if "NUMBA_THREADING_LAYER" not in _os.environ:
 
 from dembody._version import __version__  # noqa: E402  (after the threading layer is set)
 
-# public name -> the module that defines it
-_HOMES = {
+#: public name -> the module that defines it (its one canonical home)
+PUBLIC_HOMES = {
     "Case": "dembody.io.case",
     "CaseError": "dembody.io.schema",
-    "ContactSettings": "dembody.engine.simulation",
+    "ContactSettings": "dembody.engine.model",
     "CoupledSimulation": "dembody.coupling",
     "Material": "dembody.materials",
     "MaterialTable": "dembody.materials",
     "RigidBody": "dembody.bodies",
     "Simulation": "dembody.engine.simulation",
+    "SimulationModel": "dembody.engine.model",
+    "SimulationState": "dembody.engine.state",
     "build_coupled": "dembody.io.build",
     "build_machine": "dembody.io.build",
     "build_simulation": "dembody.io.build",
@@ -48,13 +50,15 @@ _HOMES = {
 }
 
 __all__ = ["Case", "CaseError", "ContactSettings", "CoupledSimulation", "Material", "MaterialTable", "RigidBody",
-           "Simulation", "__version__", "build_coupled", "build_machine", "build_simulation", "load_case", "parse_case",
+           "Simulation", "SimulationModel", "SimulationState", "__version__", "build_coupled", "build_machine", "build_simulation", "load_case", "parse_case",
            "run_case"]
 
 if TYPE_CHECKING:  # for readers and type checkers; at run time the names load on first use
     from dembody.bodies import RigidBody
     from dembody.coupling import CoupledSimulation
-    from dembody.engine.simulation import ContactSettings, Simulation
+    from dembody.engine.model import ContactSettings, SimulationModel
+    from dembody.engine.simulation import Simulation
+    from dembody.engine.state import SimulationState
     from dembody.io.build import build_coupled, build_machine, build_simulation
     from dembody.io.case import Case, load_case, parse_case
     from dembody.io.runner import run_case
@@ -63,7 +67,7 @@ if TYPE_CHECKING:  # for readers and type checkers; at run time the names load o
 
 
 def __getattr__(name: str):
-    home = _HOMES.get(name)
+    home = PUBLIC_HOMES.get(name)
     if home is None:
         raise AttributeError(f"module 'dembody' has no attribute {name!r}; public names: {', '.join(__all__)}")
     import importlib

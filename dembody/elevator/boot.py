@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dembody.elevator.trajectory import Trajectory, elevator_trajectory
+from dembody.elevator.trajectory import Trajectory, elevator_trajectory, lowest_point_s
 from dembody.geometry.bucket import BucketGeometry
 from dembody.geometry.mesh import TriangleMesh, merge
 
@@ -234,23 +234,6 @@ def points_to_polyline_distance(points: np.ndarray, polyline: np.ndarray, chunk:
         q = a[None] + t[..., None] * ab[None]
         out[i:i + chunk] = np.sqrt(np.min(np.sum((p - q) ** 2, axis=-1), axis=1))
     return out
-
-
-def lowest_point_s(trajectory: Trajectory) -> float:
-    """Arc length [m] of the lowest point of the belt line (s0 of Fig. 5-24)."""
-    exact = getattr(trajectory, "s_tail_bottom", None)
-    if exact is not None:
-        return float(exact)
-    s = np.linspace(0.0, trajectory.length, 20001)
-    k = int(np.argmin(trajectory.point(s)[:, 1]))
-    lo, hi = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
-    for _ in range(80):                                  # golden section on z(s)
-        m1, m2 = lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo)
-        if trajectory.point(m1)[1] < trajectory.point(m2)[1]:
-            hi = m2
-        else:
-            lo = m1
-    return float(0.5 * (lo + hi))
 
 
 def _extrude(polyline: np.ndarray, y0: float, y1: float, element: float, name: str,

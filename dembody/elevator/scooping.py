@@ -90,7 +90,7 @@ def quadrant_boundaries(trajectory=None, s0: float | None = None, centre_z: floa
         from dembody.elevator.trajectory import elevator_trajectory
         trajectory = elevator_trajectory(0.205, 5.5)
     if s0 is None:
-        from dembody.elevator.boot import lowest_point_s
+        from dembody.elevator.trajectory import lowest_point_s
         s0 = lowest_point_s(trajectory)
     out = []
     for side in (-1.0, 1.0):

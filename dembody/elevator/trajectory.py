@@ -367,3 +367,20 @@ def elevator_trajectory(r_t: float, axis_distance: float) -> ElevatorTrajectory:
         raise ValueError(f"axis_distance = {axis_distance} m is not allowed (allowed: > 2 r_t = "
                          f"{2.0 * r_t:.6g} m, so the drums do not overlap)")
     return ElevatorTrajectory(r_t, axis_distance)
+
+
+def lowest_point_s(trajectory: Trajectory) -> float:
+    """Arc length [m] of the lowest point of the belt line (s0 of Fig. 5-24)."""
+    exact = getattr(trajectory, "s_tail_bottom", None)
+    if exact is not None:
+        return float(exact)
+    s = np.linspace(0.0, trajectory.length, 20001)
+    k = int(np.argmin(trajectory.point(s)[:, 1]))
+    lo, hi = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
+    for _ in range(80):                                  # golden section on z(s)
+        m1, m2 = lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo)
+        if trajectory.point(m1)[1] < trajectory.point(m2)[1]:
+            hi = m2
+        else:
+            lo = m1
+    return float(0.5 * (lo + hi))

@@ -226,9 +226,8 @@ class DriveRun(StudyResult):
 
     def plot(self, path: str | Path, title: str | None = None) -> Path:
         """Motor power and cross speed over time."""
-        from dembody.rig.series import _plot_curves
 
-        return _plot_curves([self], title or f"drive at {self.frequency:g} Hz", Path(path))
+        return plot_drive_curves([self], title or f"drive at {self.frequency:g} Hz", Path(path))
 
 
 def run_drive(drive: RigDrive, frequency: float, duration: float, kind: str = "builtin", dt: float = 1e-3,
@@ -283,3 +282,34 @@ def fit_no_load(drive: RigDrive, target_peak_power: float = 400.0, frequency: fl
         else:
             lo = mid
     return 0.5 * (lo + hi)
+
+
+def plot_drive_curves(runs: list, title: str, path: Path, with_speed: bool = True) -> Path:
+    """Motor power [W] (and, with `with_speed`, the cross speed [rpm]) over time [s] of the drive runs
+    `runs` (`DriveRun`s, one colour per frequency) in one figure at `path`; returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2 if with_speed else 1, 1, figsize=(8, 6.5 if with_speed else 4), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    cmap = plt.get_cmap("viridis")
+    for k, r in enumerate(runs):
+        c = cmap(k / max(1, len(runs) - 1))
+        axes[0].plot(r.t, r.power_W, color=c, lw=1.0, label=f"{r.frequency:g} Hz")
+        if with_speed:
+            axes[1].plot(r.t, r.cross_speed_rpm, color=c, lw=1.0)
+    axes[0].set_ylabel("motor power M w [W]")
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=7, ncol=5)
+    axes[0].grid(alpha=0.3)
+    if with_speed:
+        axes[1].set_ylabel("cross speed [rpm]")
+        axes[1].grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -211,8 +211,6 @@ class ScoopRun(StudyResult):
 
     def plot(self, path: str | Path) -> Path:
         """Speed, power, bucket torque and bucket fill over time (Fig. 4-31/4-32)."""
-        from dembody.rig.series import plot_scoop
-
         return plot_scoop(self, Path(path))
 
 
@@ -328,3 +326,33 @@ def _snapshot(sim: Simulation, geometry: RigGeometry, theta: float, target: floa
             "x": p.position[sl, 0].tolist(), "z": p.position[sl, 2].tolist(), "r": p.radius[sl].tolist(),
             "speed": np.linalg.norm(p.velocity[sl], axis=1).tolist(),
             "bucket_x": world[:, 0].tolist(), "bucket_z": world[:, 2].tolist()}
+
+
+def plot_scoop(run: ScoopRun, path: Path) -> Path:
+    """Speed, power, bucket torque and bucket fill over time of one series-III run (Fig. 4-31/4-32)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    ax[0].plot(run.t, run.cross_speed_rpm, lw=1.0)
+    ax[0].set_ylabel("cross speed [rpm]")
+    ax[1].plot(run.t, run.power_W, lw=1.0, color="C3")
+    ax[1].set_ylabel("motor power [W]")
+    ax[2].plot(run.t, run.bucket_torque_N_m, lw=0.8, color="C2")
+    ax[2].set_ylabel("torque of the bulk\non the cross [N m]")
+    ax[3].plot(run.t, run.bucket_fill_kg, lw=1.0, color="C1")
+    ax[3].set_ylabel("bulk in the bucket [kg]")
+    ax[3].set_xlabel("time since drive start [s]")
+    for e in run.scoops:
+        for a in ax:
+            a.axvline(e["time_leaving_s"], color="0.6", lw=0.6, ls="--")
+    for a in ax:
+        a.grid(alpha=0.3)
+    ax[0].set_title(f"series III, {run.frequency:g} Hz ({run.machine} machine), {run.particles} particles "
+                    f"(PVC x {run.particle_scale:g}), {run.bed_mass:.1f} kg bed")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from dembody.io.files import atomic_write_text
-from dembody.rig.drive import DriveRun, RigDrive, check_frequency, run_drive
+from dembody.rig.drive import DriveRun, RigDrive, check_frequency, plot_drive_curves, run_drive
 from dembody.rig.geometry import RigGeometry
-from dembody.rig.scoop import QUICK_SETTINGS, ScoopRun, ScoopSettings, make_bed, run_scoop
+from dembody.rig.scoop import QUICK_SETTINGS, ScoopRun, ScoopSettings, make_bed, plot_scoop, run_scoop
 
 SERIES = ("I", "II", "III")
 SERIES_FREQUENCIES = {"I": [5.0 * k for k in range(1, 11)], "II": [5.0 * k for k in range(1, 8)],
@@ -67,65 +67,6 @@ def drive_summary(run: DriveRun, series: str) -> dict:
             "steady_power_W": float(np.mean(run.power_W[last])),
             "power_swing_W": float(np.ptp(run.power_W[last])) if w > 0 else 0.0,
             "revolutions": float(run.angle_rad[-1] / (2.0 * math.pi))}
-
-
-def _plot_curves(runs: list, title: str, path: Path, with_speed: bool = True) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2 if with_speed else 1, 1, figsize=(8, 6.5 if with_speed else 4), sharex=True, squeeze=False)
-    axes = axes[:, 0]
-    cmap = plt.get_cmap("viridis")
-    for k, r in enumerate(runs):
-        c = cmap(k / max(1, len(runs) - 1))
-        axes[0].plot(r.t, r.power_W, color=c, lw=1.0, label=f"{r.frequency:g} Hz")
-        if with_speed:
-            axes[1].plot(r.t, r.cross_speed_rpm, color=c, lw=1.0)
-    axes[0].set_ylabel("motor power M w [W]")
-    axes[0].set_title(title)
-    axes[0].legend(fontsize=7, ncol=5)
-    axes[0].grid(alpha=0.3)
-    if with_speed:
-        axes[1].set_ylabel("cross speed [rpm]")
-        axes[1].grid(alpha=0.3)
-    axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-def plot_scoop(run: ScoopRun, path: Path) -> Path:
-    """Speed, power, bucket torque and bucket fill over time of one series-III run (Fig. 4-31/4-32)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
-    ax[0].plot(run.t, run.cross_speed_rpm, lw=1.0)
-    ax[0].set_ylabel("cross speed [rpm]")
-    ax[1].plot(run.t, run.power_W, lw=1.0, color="C3")
-    ax[1].set_ylabel("motor power [W]")
-    ax[2].plot(run.t, run.bucket_torque_N_m, lw=0.8, color="C2")
-    ax[2].set_ylabel("torque of the bulk\non the cross [N m]")
-    ax[3].plot(run.t, run.bucket_fill_kg, lw=1.0, color="C1")
-    ax[3].set_ylabel("bulk in the bucket [kg]")
-    ax[3].set_xlabel("time since drive start [s]")
-    for e in run.scoops:
-        for a in ax:
-            a.axvline(e["time_leaving_s"], color="0.6", lw=0.6, ls="--")
-    for a in ax:
-        a.grid(alpha=0.3)
-    ax[0].set_title(f"series III, {run.frequency:g} Hz ({run.machine} machine), {run.particles} particles "
-                    f"(PVC x {run.particle_scale:g}), {run.bed_mass:.1f} kg bed")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
 
 
 def plot_sections(run: ScoopRun, path: Path, geometry: RigGeometry | None = None) -> Path:
@@ -223,7 +164,7 @@ def run_all(out: Path, machine: str = "builtin", quick: bool = False, drive: Rig
             summaries.append(drive_summary(r, s))
             progress(f"series {s} {f:g} Hz: peak {r.peak_power:.1f} W, started {r.started}")
         atomic_write_text(out / f"series_{s}.json", json.dumps([r.to_dict(stride=10) for r in runs]))
-        _plot_curves(runs, f"series {s}: {'no load' if s == 'I' else '4 kg at 0.129 m'} ({machine} machine)",
+        plot_drive_curves(runs, f"series {s}: {'no load' if s == 'I' else '4 kg at 0.129 m'} ({machine} machine)",
                      out / f"series_{s}.png")
     if summaries:
         result["drive_series"] = summaries

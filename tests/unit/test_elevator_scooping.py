@@ -81,7 +81,7 @@ def test_quadrants_on_a_clothoid_belt_line():
     s_a, s_b = sc.quadrant_boundaries(tr)
     assert s_a == pytest.approx(-s_b, abs=1e-6)
     assert s_b > Q
-    from dembody.elevator.boot import lowest_point_s
+    from dembody.elevator.trajectory import lowest_point_s
     s0 = lowest_point_s(tr)
     assert tr.point(tr.wrap(s0 + s_b))[1] == pytest.approx(0.0, abs=1e-9)
     assert tr.point(tr.wrap(s0 + s_a))[1] == pytest.approx(0.0, abs=1e-9)

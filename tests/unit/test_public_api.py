@@ -19,12 +19,12 @@ def test_every_public_name_imports(name):
     value = getattr(dembody, name)
     assert value is not None
     if name != "__version__":
-        home = dembody._HOMES[name]
+        home = dembody.PUBLIC_HOMES[name]
         assert getattr(sys.modules[home], name) is value, f"dembody.{name} is not {home}.{name}"
 
 
 def test_all_lists_version_and_every_home():
-    assert sorted(dembody.__all__) == sorted(["__version__", *dembody._HOMES])
+    assert sorted(dembody.__all__) == sorted(["__version__", *dembody.PUBLIC_HOMES])
 
 
 def test_star_import_gives_all_names():
@@ -39,7 +39,7 @@ def test_type_checking_imports_match_the_lazy_homes():
     tree = ast.parse(INIT.read_text(encoding="utf-8"))
     block = next(n for n in tree.body if isinstance(n, ast.If) and getattr(n.test, "id", "") == "TYPE_CHECKING")
     seen = {a.name: n.module for n in block.body if isinstance(n, ast.ImportFrom) for a in n.names}
-    assert seen == dembody._HOMES
+    assert seen == dembody.PUBLIC_HOMES
 
 
 def test_unknown_name_lists_the_public_ones():
