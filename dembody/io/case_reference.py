@@ -89,14 +89,14 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "InteractionSpec.rolling_friction": (NO_UNIT, "Rolling friction of the pair."),
     "InteractionSpec.cohesion_energy_density": ("J/m^3", "SJKR cohesion energy density of the pair."),
     # contact
-    "ContactSpec.normal": ("", "Normal law: Hertz-Mindlin (`hertz`) or linear spring-dashpot (`hooke`)."),
-    "ContactSpec.rolling": ("", "Rolling resistance model (docs/theory.md, section Rolling resistance)."),
-    "ContactSpec.limit_normal_force": ("", "Clip an attractive (pulling) damped normal force to zero."),
-    "ContactSpec.friction_convention": ("", "Coulomb limit on the spring force (`dembody`) or on spring plus "
+    "ContactSettings.normal": ("", "Normal law: Hertz-Mindlin (`hertz`) or linear spring-dashpot (`hooke`)."),
+    "ContactSettings.rolling": ("", "Rolling resistance model (docs/theory.md, section Rolling resistance)."),
+    "ContactSettings.limit_normal_force": ("", "Clip an attractive (pulling) damped normal force to zero."),
+    "ContactSettings.friction_convention": ("", "Coulomb limit on the spring force (`dembody`) or on spring plus "
                                             "damper (`liggghts`)."),
-    "ContactSpec.epsd_damping_ratio": (NO_UNIT, "Viscous damping ratio of the EPSD rolling model."),
-    "ContactSpec.hooke_normal_stiffness": ("N/m", "Normal stiffness of the `hooke` law."),
-    "ContactSpec.hooke_tangential_stiffness": ("N/m", "Tangential stiffness of the `hooke` law (default: 2/7 of "
+    "ContactSettings.epsd_damping_ratio": (NO_UNIT, "Viscous damping ratio of the EPSD rolling model."),
+    "ContactSettings.hooke_normal_stiffness": ("N/m", "Normal stiffness of the `hooke` law."),
+    "ContactSettings.hooke_tangential_stiffness": ("N/m", "Tangential stiffness of the `hooke` law (default: 2/7 of "
                                                       "the normal one)."),
     # spheres and packings
     "SphereSpec.material": ("", "Material name."),
@@ -190,6 +190,13 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "BodySpec.angle": ("deg", "Angle of the initial rotation about `axis`."),
     "BodySpec.reference_point": ("m", "Point (body frame) about which torques are reported."),
     "BodySpec.motion": ("", "Prescribed motion (ignored for bodies the machine moves)."),
+    "BodySpec.quaternion": (NO_UNIT, "Initial orientation as a unit quaternion (w, x, y, z); instead of `axis`/`angle`."),
+    "BodySpec.velocity": ("m/s", "Initial velocity of the body frame's origin."),
+    "BodySpec.angular_velocity": ("rad/s", "Initial angular velocity (world frame)."),
+    "TrianglesMeshSpec.type": ("", "Selects this variant."),
+    "TrianglesMeshSpec.name": ("", "Mesh name (in the VTK output)."),
+    "TrianglesMeshSpec.vertices": ("m", "Vertex coordinates in the body frame."),
+    "TrianglesMeshSpec.triangles": (NO_UNIT, "Three vertex indices per triangle, counter-clockwise seen from the normal's side."),
     "Placement.offset": ("m", "Offset of the mesh in the body frame (applied after the rotation)."),
     "Placement.axis": (NO_UNIT, "Axis of the mesh's rotation in the body frame."),
     "Placement.angle": ("deg", "Angle of the mesh's rotation about `axis`."),
