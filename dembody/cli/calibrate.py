@@ -9,9 +9,10 @@ from typing import Optional
 
 import typer
 
-from dembody.cli.common import command_line, fail
+from dembody.cli.common import HELP_MARKUP, command_line, fail
 
-app = typer.Typer(help="Bulk calibration: virtual angle-of-repose, draw-down and trough tests; sweeps; report.",
+app = typer.Typer(
+    rich_markup_mode=HELP_MARKUP, help="Bulk calibration: virtual angle-of-repose, draw-down and trough tests; sweeps; report.",
                   no_args_is_help=True, add_completion=False)
 
 
@@ -24,11 +25,15 @@ def _params(friction, rolling_friction, youngs_modulus, restitution, wall_fricti
 
 
 class _Progress:
-    """Rich progress line of a single study (simulated time)."""
+    """Progress lines of a single study (simulated time), after the compile notice on a cold cache."""
 
     def __init__(self, quiet: bool) -> None:
         self.quiet = quiet
         self.last = -1.0
+        if not quiet:
+            from dembody.io.progress import print_compile_notice_if_cold
+
+            print_compile_notice_if_cold(meshes=True)
 
     def __call__(self, phase: str, t: float) -> None:
         if self.quiet or t - self.last < 0.25:

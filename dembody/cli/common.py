@@ -13,7 +13,12 @@ import typer
 
 from dembody.io.provenance import git_commit
 
-__all__ = ["fail", "warn_to_stderr", "command_line", "git_commit", "provenance", "output_folder", "echo_json"]
+__all__ = ["HELP_MARKUP", "fail", "warn_to_stderr", "command_line", "git_commit", "provenance", "output_folder", "echo_json"]
+
+#: Help formatting of every Typer app: click's plain formatter. Rich markup would swallow the units in
+#: brackets ("[m]", "[kg/m^3]") and show a "<bool>" type on every flag; the plain formatter prints both
+#: as written (units in brackets, flags without a metavar).
+HELP_MARKUP = None
 
 ERROR_EXIT_CODE = 2  # bad input or an unusable output folder; 1 is kept for "a check failed"
 

@@ -8,9 +8,10 @@ from typing import Optional
 
 import typer
 
-from dembody.cli.common import echo_json, fail, output_folder
+from dembody.cli.common import HELP_MARKUP, echo_json, fail, output_folder
 
-app = typer.Typer(help="Bucket-elevator tools.", no_args_is_help=True)
+app = typer.Typer(
+    rich_markup_mode=HELP_MARKUP, help="Bucket-elevator tools.", no_args_is_help=True)
 
 
 @app.command()
@@ -151,8 +152,11 @@ def kinematics(
         kw["bucket_mass_kg"] = bucket_mass
     if bucket_inertia is not None:
         kw["bucket_inertia_kg_m2"] = bucket_inertia
+    from dembody.io.progress import ProgressLine
+
     try:
         params = BucketBeltParams(**kw)
+        typer.echo(f"one lap of one bucket at {speed:g} m/s ...", err=True)
         logger_pos = (logger_x, params.com_offset_m if logger_z is None else logger_z)
         summary, kin = kinematics_summary(params, logger_position_body_m=logger_pos)
     except ValueError as exc:
@@ -182,7 +186,66 @@ def kinematics(
         plot_logger([kin], logger_plot, logger_pos)
         typer.echo(f"logger figure written to {logger_plot}", err=True)
     if vtk is not None:
-        info = export_vtk(params, vtk, frames=vtk_frames, dt=vtk_dt)
+        typer.echo(f"VTK series of the whole belt: {vtk_frames} frames at dt = {vtk_dt:g} s ...", err=True)
+        info = export_vtk(params, vtk, frames=vtk_frames, dt=vtk_dt,
+                          progress=ProgressLine("VTK frames", vtk_frames, "frames"))
         result["vtk"] = info
         typer.echo(f"VTK series written to {vtk} ({info['frames']} frames, {info['steps']} steps)", err=True)
     typer.echo(json.dumps(result, indent=2) if as_json else summary.to_text())
+
+
+@app.command()
+def belt(
+    out: Path = typer.Option(Path("runs/elevator_belt"), "--out", "-o", help="output folder (VTK, CSV, summary.json)"),
+    quick: bool = typer.Option(False, "--quick", help="buckets 41 and 42, 4 grains each, 0.35 s (a first look)"),
+    until: Optional[float] = typer.Option(None, "--until", help="stop at this time [s] (default 0.4, --quick 0.35)"),
+    speed: float = typer.Option(4.22, "--speed", help="belt speed v [m/s], 0 < v <= 50"),
+    grains_per_bucket: Optional[int] = typer.Option(None, "--grains-per-bucket",
+                                                    help="PVC grains (6 mm) per loaded bucket, 1 ... 15 "
+                                                         "(default 8, --quick 4)"),
+    threads: Optional[int] = typer.Option(None, "--threads", "-t", min=1, help="worker threads"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress lines"),
+    as_json: bool = typer.Option(False, "--json", help="print the summary as JSON"),
+) -> None:
+    """The coupled bucket belt (89 steel buckets, DEM) carrying PVC grains over the head drum: loaded
+    buckets start on the up-leg below the head; at 4.22 m/s the grains are thrown off round the head.
+    Writes particles.pvd and meshes.pvd (ParaView), timeseries.csv, case.yaml and summary.json
+    (expected results: cases/elevator/README.md)."""
+    import math
+    import warnings
+    from dataclasses import replace
+
+    from dembody.cli.common import warn_to_stderr
+    from dembody.elevator.belt_example import QUICK_SETTINGS, BeltExampleSettings, run_belt_example
+    from dembody.io.progress import ProgressLine, print_compile_notice_if_cold
+
+    warnings.showwarning = warn_to_stderr
+    if not (math.isfinite(speed) and 0.0 < speed <= 50.0):
+        fail(f"--speed = {speed!r} is not allowed (allowed: 0 < v <= 50 m/s)")
+    if until is not None and not (math.isfinite(until) and until > 0.0):
+        fail(f"--until = {until!r} is not allowed (allowed: > 0 s)")
+    try:
+        settings = replace(QUICK_SETTINGS if quick else BeltExampleSettings(), belt_speed_m_per_s=speed)
+        if grains_per_bucket is not None:
+            settings = replace(settings, grains_per_bucket=grains_per_bucket)
+    except ValueError as err:
+        fail(str(err).replace("grains_per_bucket", "--grains-per-bucket"))
+    output_folder(out)
+    end = settings.end_time_s if until is None else until
+    if not quiet:
+        print_compile_notice_if_cold(meshes=True)
+    line = ProgressLine("belt", end, "s", enabled=not quiet)
+    try:
+        summary = run_belt_example(out, settings, until=until, progress=line, threads=threads)
+    except ValueError as err:
+        fail(str(err))
+    if as_json:
+        echo_json(summary)
+    else:
+        typer.echo(f"belt at {summary['belt_speed_m_per_s']:g} m/s (Fr^2 = {summary['froude_squared']:.2f}): "
+                   f"{summary['grains']} grains in buckets {summary['loaded_buckets']}; at t = "
+                   f"{summary['simulated_time_s']:.3f} s {summary['grains_in_their_buckets_at_end']} still in their buckets, "
+                   f"{summary['grains_thrown_off_at_end']} thrown off ({summary['grains_left_domain']} left the "
+                   f"head region); highest grain {summary['highest_grain_m']:.3f} m (head axis "
+                   f"{summary['head_drum_axis_m']:g} m); {summary['steps']} steps in {summary['wall_seconds']:.1f} s")
+    typer.echo(f"results in {out} (open particles.pvd and meshes.pvd in ParaView)", err=True)

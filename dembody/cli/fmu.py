@@ -7,9 +7,10 @@ from typing import Optional
 
 import typer
 
-from dembody.cli.common import fail
+from dembody.cli.common import HELP_MARKUP, fail
 
-app = typer.Typer(help="FMUs: build the example FMUs from their C sources, inspect an FMU.", no_args_is_help=True)
+app = typer.Typer(
+    rich_markup_mode=HELP_MARKUP, help="FMUs: build the example FMUs from their C sources, inspect an FMU.", no_args_is_help=True)
 
 
 @app.command()

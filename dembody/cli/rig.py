@@ -46,6 +46,10 @@ def rig_command(
             settings = replace(settings, particle_scale=particle_scale)
         if revolutions is not None:
             settings = replace(settings, revolutions=revolutions)
+        if all_series or (series is not None and series.strip().upper() == "III"):
+            from dembody.io.progress import print_compile_notice_if_cold
+
+            print_compile_notice_if_cold(meshes=True)  # series III runs the DEM scoop
         if all_series:
             from dembody.rig.series import SERIES
 

@@ -8,10 +8,11 @@ from typing import Optional
 
 import typer
 
-from dembody.cli.common import echo_json, fail, output_folder, provenance
+from dembody.cli.common import HELP_MARKUP, echo_json, fail, output_folder, provenance
 from dembody.io.files import atomic_write_text
 
-app = typer.Typer(help="Verification studies (closed-form checks of the machine models).", no_args_is_help=True)
+app = typer.Typer(
+    rich_markup_mode=HELP_MARKUP, help="Verification studies (closed-form checks of the machine models).", no_args_is_help=True)
 
 
 @app.callback()
@@ -84,6 +85,9 @@ def pendulum_impact(
         + (["--sweep"] if sweep else []) + (["--quick"] if quick else []))
     stamp = provenance(command)
     if sweep:
+        from dembody.io.progress import print_compile_notice_if_cold
+
+        print_compile_notice_if_cold()
         moduli = (1e5, 1e6, 5e6, 1e7, 1e9) if quick else (1e4, 1e5, 1e6, 5e6, 1e7, 1e8, 1e9, 1e10)
         steps = (1e-4, 5e-5) if quick else (1e-4, 5e-5, 1e-5)
         rows = study.sweep(moduli, steps, machine=machines[0],
@@ -101,7 +105,11 @@ def pendulum_impact(
             f"{'ok' if r['within_1_percent'] else 'off by more than 1 %'}" for r in rows))
         return
     results = []
+    from dembody.io.progress import print_compile_notice_if_cold
+
+    print_compile_notice_if_cold()
     for m in machines:
+        typer.echo(f"  pendulum impact, {m} machine: {t_end:g} s at dt = {dt:g} s ...", err=True)
         try:
             results.append(study.run_impact(m, youngs_modulus=youngs_modulus, dt=dt, end=t_end))
         except (ValueError, RuntimeError) as err:

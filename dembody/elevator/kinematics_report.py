@@ -323,7 +323,8 @@ VTK_BUCKET_GEOMETRY = BucketGeometry(element_size_m=0.03, arc_segments=4)
 
 
 def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, dt: float = 5e-5,
-               belt_points: int = 600, bucket_geometry: BucketGeometry | None = VTK_BUCKET_GEOMETRY) -> dict:
+               belt_points: int = 600, bucket_geometry: BucketGeometry | None = VTK_BUCKET_GEOMETRY,
+               progress=None) -> dict:
     """Write the belt line, buckets and glyphs over one revolution to out_dir (ParaView series).
 
     Files: belt.vtu (closed polyline, static), buckets_NNNN.vtu (one vertex per bucket: joint
@@ -332,7 +333,8 @@ def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, 
     from the joint to its centre of mass), meshes_NNNN.vtu (the parametric bucket mesh of every
     bucket as mounted, `bucket_body_mesh(bucket_geometry)`; cell data bucket_id; None: no meshes)
     and buckets.pvd / glyphs.pvd / meshes.pvd. The machine model is stepped at dt [s]; frames are
-    equally spaced in time over one revolution (frame 0 = t = 0).
+    equally spaced in time over one revolution (frame 0 = t = 0). `progress`, if given, is called
+    with the number of frames written after each frame.
     """
     import meshio
 
@@ -401,6 +403,8 @@ def export_vtk(params: BucketBeltParams, out_dir: str | Path, frames: int = 60, 
             model.advance(dt)
             step += 1
         write_frame(i)
+        if progress is not None:
+            progress(i + 1)
     write_collection(out / "buckets.pvd", entries_b)
     write_collection(out / "glyphs.pvd", entries_g)
     files = ["belt.vtu", "buckets.pvd", "glyphs.pvd"]

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,7 +23,6 @@ import numba
 import yaml
 
 from dembody._version import __version__
-from dembody.engine.simulation import Simulation
 from dembody.io.build import build_coupled, build_simulation
 from dembody.io.case import Case
 from dembody.io.files import OutputError, atomic_write_text, check_writable_folder, ensure_writable_folder
@@ -42,6 +39,7 @@ from dembody.io.output import (
     write_particles_vtk,
 )
 from dembody.io.plots import plot_timeseries
+from dembody.io.progress import Progress, print_compile_notice_if_cold
 
 
 def case_digest(case: Case) -> str:
@@ -65,51 +63,6 @@ class RunSummary:
     wall_seconds: float
     steps_per_second: float
     resumed_from: Path | None
-
-
-class Progress:
-    """Progress on a terminal (rich bar) or as periodic log lines elsewhere (CI, files)."""
-
-    def __init__(self, end_time: float, enabled: bool = True) -> None:
-        self.end_time = end_time
-        self.enabled = enabled
-        self.start_wall = time.perf_counter()
-        self.start_sim_time: float | None = None
-        self.last_line = -1.0
-        self._bar = None
-        if enabled and sys.stderr.isatty():
-            from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
-            from rich.progress import Progress as RichProgress
-
-            self._bar = RichProgress(TextColumn("t = {task.fields[t]:.4f} / {task.total:.4f} s"), BarColumn(),
-                                     TextColumn("{task.fields[rate]:.0f} steps/s"), TextColumn("ETA"),
-                                     TimeRemainingColumn(), transient=False)
-            self._task = self._bar.add_task("run", total=end_time, t=0.0, rate=0.0)
-            self._bar.start()
-
-    def update(self, sim: Simulation, steps_done: int) -> None:
-        """Report the state after `steps_done` steps of this session."""
-        if not self.enabled:
-            return
-        if self.start_sim_time is None:
-            self.start_sim_time = sim.time
-        elapsed = time.perf_counter() - self.start_wall
-        rate = steps_done / elapsed if elapsed > 0 else 0.0
-        if self._bar is not None:
-            self._bar.update(self._task, completed=sim.time, t=sim.time, rate=rate)
-            return
-        fraction = sim.time / self.end_time if self.end_time > 0 else 1.0
-        if fraction - self.last_line >= 0.1 or fraction >= 1.0:
-            self.last_line = fraction
-            done_sim = sim.time - self.start_sim_time
-            eta = max(self.end_time - sim.time, 0.0) / done_sim * elapsed if done_sim > 0 else math.nan
-            print(f"t = {sim.time:.4f} / {self.end_time:.4f} s ({fraction:4.0%}), {sim.particles.count} particles, "
-                  f"{rate:.0f} steps/s, ETA {eta:.0f} s", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        """Finish the display."""
-        if self._bar is not None:
-            self._bar.stop()
 
 
 def prepare_output(out_dir: Path, overwrite: bool) -> Path:
@@ -142,6 +95,8 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
     end_time = case.time.end if until is None else until
     if not end_time > 0:
         raise ValueError(f"until = {end_time} is invalid; allowed: > 0 s")
+    if progress:
+        print_compile_notice_if_cold(meshes=bool(case.bodies))  # before the build: insertion compiles too
     resumed_from = None
     coupled = None
     timeseries = TimeSeries(out_dir / "timeseries.csv")
