@@ -137,12 +137,13 @@ class Progress:
         if force_lines is None:
             force_lines = os.environ.get("DEMBODY_PROGRESS", "") == "lines"
         if enabled and sys.stderr.isatty() and not force_lines:
+            from rich.console import Console
             from rich.progress import BarColumn, TextColumn
             from rich.progress import Progress as RichProgress
 
             self._bar = RichProgress(TextColumn("t = {task.fields[t]:.4f} / {task.total:.4f} s"), BarColumn(),
                                      TextColumn("{task.fields[rate]} steps/s"), TextColumn("{task.fields[eta]}"),
-                                     transient=False)
+                                     transient=False, console=Console(stderr=True))
             self._task = self._bar.add_task("run", total=end_time, t=0.0, rate="--", eta=format_eta(None))
             self._bar.start()
 

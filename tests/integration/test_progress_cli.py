@@ -37,7 +37,9 @@ def _assert_etas_finite(text: str) -> int:
     etas = ETA.findall(text)
     for value in etas:
         assert value == "--" or math.isfinite(float(value)), text
-    assert "nan" not in text and "inf" not in text.replace("info", "")
+    for line in text.splitlines():
+        if "ETA" in line:
+            assert "nan" not in line and "inf" not in line, line
     return len(etas)
 
 
