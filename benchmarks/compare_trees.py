@@ -3,7 +3,8 @@
 Each round runs `run_all.py --no-liggghts --repeat 1` once per tree, alternating the trees (A, B, A, B,
 ...), each in a fresh process with PYTHONPATH set to that tree; the best round per tree, case and
 thread count is kept and the speed-up B / A printed. The benchmark code and the cached case states
-are this tree's for both, so only the engine differs.
+are this tree's for both, so only the engine differs (`--own-scripts`: each tree runs its own
+benchmark scripts on the shared cached states, for a refactoring that changed the engine's API).
 
     .venv/bin/python benchmarks/compare_trees.py /work/main /work/perf --case settled_bed,hopper \\
         --rounds 2 --json docs/results/benchmarks_issue7/before_after.json
@@ -32,6 +33,9 @@ def main(argv=None) -> int:
     ap.add_argument("--cpu", action="store_true",
                     help="compare one-thread CPU time (`cpu_time_compare.py --no-liggghts`) instead of wall-clock "
                          "particle-steps per second: robust while other jobs share the cores")
+    ap.add_argument("--own-scripts", action="store_true",
+                    help="run each tree's own benchmarks/ scripts (for trees whose engine API differs, e.g. before "
+                         "and after a refactoring); the cached case states are still shared (--cache-dir)")
     ap.add_argument("--json", default=None, metavar="PATH")
     args, rest = ap.parse_known_args(argv)
     best: dict[tuple, dict] = {}
@@ -41,11 +45,12 @@ def main(argv=None) -> int:
             with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as tmp:
                 out = tmp.name
             env = dict(os.environ, PYTHONPATH=str(tree.resolve()))
+            scripts = tree.resolve() / "benchmarks" if args.own_scripts else HERE
             if args.cpu:
-                cmd = [sys.executable, str(HERE / "cpu_time_compare.py"), "--no-liggghts", "--repeat", "1",
+                cmd = [sys.executable, str(scripts / "cpu_time_compare.py"), "--no-liggghts", "--repeat", "1",
                        "--json", out, *rest]
             else:
-                cmd = [sys.executable, str(HERE / "run_all.py"), "--no-liggghts", "--repeat", "1", "--json", out, *rest]
+                cmd = [sys.executable, str(scripts / "run_all.py"), "--no-liggghts", "--repeat", "1", "--json", out, *rest]
             proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
             if proc.returncode != 0:
                 print(proc.stdout[-3000:], proc.stderr[-3000:])
