@@ -51,17 +51,20 @@ def time_machine(machine, steps: int, dt: float, repeats: int) -> list[float]:
     return out
 
 
-def time_fmpy_high_level(path: Path, steps: int, dt: float, repeats: int) -> list[float]:
-    """FMPy's FMU2Slave.setReal / doStep / getReal each step (lists in, lists out)."""
+INPUTS = ("force_x", "force_y", "torque_z")  # the FMU's load inputs, set each step
+OUTPUTS = ("x", "y", "phi", "vx", "vy", "omega")  # its body-state outputs, read each step
+
+
+def initialized_slaves(path: Path, dt: float, repeats: int):
+    """`repeats` times (a fresh FMPy FMU2Slave of the FMU at `path`, initialized with the communication
+    step `dt` [s]; variable name -> value reference); each instance is terminated and freed once the
+    caller asks for the next."""
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
     md = fmpy.read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzip = fmpy.extract(str(path))
-    vin = [vr["force_x"], vr["force_y"], vr["torque_z"]]
-    vout = [vr[n] for n in ("x", "y", "phi", "vx", "vy", "omega")]
-    out = []
     for _ in range(repeats):
         fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier)
         fmu.instantiate()
@@ -69,33 +72,30 @@ def time_fmpy_high_level(path: Path, steps: int, dt: float, repeats: int) -> lis
         fmu.setReal([vr["cs_step"]], [dt])
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
+        yield fmu, vr
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def time_fmpy_high_level(path: Path, steps: int, dt: float, repeats: int) -> list[float]:
+    """FMPy's FMU2Slave.setReal / doStep / getReal each step (lists in, lists out) [us per step]."""
+    out = []
+    for fmu, vr in initialized_slaves(path, dt, repeats):
+        vin, vout = [vr[n] for n in INPUTS], [vr[n] for n in OUTPUTS]
         t0 = time.perf_counter()
         for n in range(steps):
             fmu.setReal(vin, [1.0, -2.0, 0.1])
             fmu.doStep(n * dt, dt)
             fmu.getReal(vout)
         out.append((time.perf_counter() - t0) / steps * 1e6)
-        fmu.terminate()
-        fmu.freeInstance()
     return out
 
 
 def time_bare_ctypes(path: Path, steps: int, dt: float, repeats: int) -> list[float]:
-    """The same three calls through ctypes functions with argtypes and preallocated arrays, no wrapper."""
-    import fmpy
-    from fmpy.fmi2 import FMU2Slave
-
-    md = fmpy.read_model_description(str(path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    unzip = fmpy.extract(str(path))
+    """The same three calls through ctypes functions with argtypes and preallocated arrays, no wrapper
+    [us per step]."""
     out = []
-    for _ in range(repeats):
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier)
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        fmu.setReal([vr["cs_step"]], [dt])
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
+    for fmu, vr in initialized_slaves(path, dt, repeats):
         dll = fmu.dll
         set_real, get_real, do_step = dll["fmi2SetReal"], dll["fmi2GetReal"], dll["fmi2DoStep"]
         for f in (set_real, get_real):
@@ -104,8 +104,8 @@ def time_bare_ctypes(path: Path, steps: int, dt: float, repeats: int) -> list[fl
         do_step.argtypes = [c_void_p, c_double, c_double, c_int]
         do_step.restype = c_int
         comp = c_void_p(fmu.component)
-        vin = (c_uint * 3)(vr["force_x"], vr["force_y"], vr["torque_z"])
-        vout = (c_uint * 6)(*[vr[n] for n in ("x", "y", "phi", "vx", "vy", "omega")])
+        vin = (c_uint * 3)(*[vr[n] for n in INPUTS])
+        vout = (c_uint * 6)(*[vr[n] for n in OUTPUTS])
         xin, xout = (c_double * 3)(1.0, -2.0, 0.1), (c_double * 6)()
         t0 = time.perf_counter()
         for n in range(steps):
@@ -113,8 +113,6 @@ def time_bare_ctypes(path: Path, steps: int, dt: float, repeats: int) -> list[fl
             do_step(comp, n * dt, dt, 1)
             get_real(comp, vout, 6, xout)
         out.append((time.perf_counter() - t0) / steps * 1e6)
-        fmu.terminate()
-        fmu.freeInstance()
     return out
 
 

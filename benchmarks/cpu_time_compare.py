@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import resource
 import sys
 import time
@@ -110,10 +109,7 @@ def main(argv=None) -> int:
                   f"({row['dembody_particle_steps_per_cpu_s'] / 1e6:.2f} M particle-steps per CPU second), LIGGGHTS "
                   f"{b:.2f} CPU s ({row['liggghts_particle_steps_per_cpu_s'] / 1e6:.2f} M); ratio {row['ratio']:.2f}")
             del sim, state
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
-        print(f"results written to {args.json}")
+    harness.write_report(out, args.json, print)
     return 0
 
 

@@ -29,6 +29,8 @@ import dembody  # noqa: F401  (selects the OpenMP threading layer before numba s
 import numba
 import numpy as np
 
+from dembody.io.output import read_checkpoint, write_checkpoint
+
 # ---------------------------------------------------------------------------------------------- machine
 
 
@@ -121,6 +123,44 @@ def format_machine(m: dict) -> list[str]:
         warn = "  (timings unreliable while others compete for the cores)" if (busy or 0.0) > 0.2 else ""
         lines.append(f"load    : {la[0]:.2f} {la[1]:.2f} {la[2]:.2f} (1, 5, 15 min){now}{warn}")
     return lines
+
+
+# ---------------------------------------------------------------------------------------------- cached case states
+
+
+def cached_state(npz: Path, meta_path: Path, params: dict, build, log, label: str, again: str):
+    """(simulation, state dict, record) from the checkpoint `npz` and its JSON record `meta_path` when
+    the record's "parameters" equal `params`; None when they are missing, unreadable or made with other
+    parameters (the reason logged, ending in `again`). `build(record)` makes the simulation without
+    particles that the state loads into; `label` names the state in the log line."""
+    if not (npz.exists() and meta_path.exists()):
+        return None
+    try:
+        meta = json.loads(meta_path.read_text())
+        if meta.get("parameters") == params:
+            state = read_checkpoint(npz)
+            sim = build(meta)
+            sim.load_state_dict(state)
+            root = Path(__file__).resolve().parent.parent
+            log(f"  {label} from {npz.relative_to(root) if npz.is_relative_to(root) else npz}")
+            return sim, state, meta
+        log(f"  cached {npz.name} has other parameters: {again}")
+    except (OSError, ValueError, KeyError) as err:
+        log(f"  cached {npz.name} unreadable ({err}): {again}")
+    return None
+
+
+def store_state(sim, npz: Path, meta_path: Path, meta: dict, build):
+    """Cache `sim`'s state in the checkpoint `npz` (folder made as needed) and `meta` in `meta_path`;
+    return (a fresh `build()` holding the state read back, that state dict): exactly what a later run
+    loads from the cache."""
+    npz.parent.mkdir(parents=True, exist_ok=True)
+    write_checkpoint(sim, npz)
+    meta_path.write_text(json.dumps(meta, indent=2) + "\n")
+    state = read_checkpoint(npz)
+    sim = build()
+    sim.load_state_dict(state)
+    return sim, state
 
 
 # ---------------------------------------------------------------------------------------------- memory
@@ -217,6 +257,75 @@ def begin(args):
         machine.update(liggghts_versions(binary))
     threads, refused = usable_threads(args.threads)
     return log, machine, binary, threads, refused
+
+
+def parse_list(text: str) -> list[int]:
+    """A comma-separated list of positive integers ("20000,1e5", underscores allowed), for argparse."""
+    import argparse
+
+    try:
+        values = [int(float(v)) for v in text.replace("_", "").split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of integers")
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: give positive integers")
+    return values
+
+
+def add_engine_arguments(ap) -> None:
+    """The options `begin` reads, the same in every dembody-against-LIGGGHTS benchmark: --threads,
+    --ranks, --json, --no-liggghts, --liggghts."""
+    ap.add_argument("--threads", type=parse_list, default=[1, 2], help="dembody thread counts (default 1,2)")
+    ap.add_argument("--ranks", type=parse_list, default=[1, 2], help="LIGGGHTS MPI ranks (default 1,2)")
+    ap.add_argument("--json", nargs="?", const="-", default=None, metavar="PATH",
+                    help="write the results as JSON to PATH, or to stdout without PATH (the text then goes to stderr)")
+    ap.add_argument("--no-liggghts", action="store_true", help="skip LIGGGHTS even if installed")
+    ap.add_argument("--liggghts", default=None, metavar="BIN", help="LIGGGHTS executable (default: liggghts on PATH)")
+
+
+def add_quick_timing_arguments(ap, liggghts_files: str) -> None:
+    """--steps, --warmup, --repeat, --quick, --liggghts-warmup, --liggghts-dir with the defaults that
+    `finish_timing_arguments` fills in (smaller ones under --quick); `liggghts_files` says what
+    --liggghts-dir keeps."""
+    ap.add_argument("--steps", type=int, default=None, help="timed steps per setting (default 1000; --quick: 200)")
+    ap.add_argument("--warmup", type=int, default=None,
+                    help="untimed dembody steps before each timing (default 100; --quick: 20)")
+    ap.add_argument("--repeat", type=int, default=1, help="tries per dembody setting, best kept (default 1)")
+    ap.add_argument("--quick", action="store_true", help="smoke test: 3000 spheres, few steps")
+    ap.add_argument("--liggghts-warmup", type=int, default=None,
+                    help="untimed LIGGGHTS steps before the timed run (its contact history starts at zero; "
+                         "default 200; --quick: 100)")
+    ap.add_argument("--liggghts-dir", type=Path, default=None,
+                    help=f"keep the LIGGGHTS {liggghts_files} here (one folder per run)")
+
+
+def finish_timing_arguments(args, ap, full_particles: list[int] | None = None) -> None:
+    """Fill the --quick-dependent defaults left None (particles: 3000 under --quick, else
+    `full_particles`; steps 200/1000; warm-ups 20/100 and LIGGGHTS 100/200) and check the counts."""
+    quick = getattr(args, "quick", False)
+    if full_particles is not None and args.particles is None:
+        args.particles = [3000] if quick else list(full_particles)
+    for name, small, full in (("steps", 200, 1000), ("warmup", 20, 100), ("liggghts_warmup", 100, 200)):
+        if getattr(args, name) is None:
+            setattr(args, name, small if quick else full)
+    if args.steps < 1 or args.warmup < 0 or args.liggghts_warmup < 0 or args.repeat < 1:
+        ap.error("--steps and --repeat must be >= 1, the warm-ups >= 0")
+
+
+def log_preamble(log, machine: dict, binary: str | None, refused: list[int], no_liggghts: bool,
+                 extra: tuple[str, ...] = ()) -> None:
+    """The report's head after the case title: the machine, `extra` lines, the thread counts numba
+    refused, whether LIGGGHTS runs, then a blank line."""
+    for line in (*format_machine(machine), *extra):
+        log(line)
+    if refused:
+        log(f"note: thread counts {refused} skipped: numba allows at most {numba.config.NUMBA_NUM_THREADS} "
+            "(NUMBA_NUM_THREADS)")
+    if no_liggghts:
+        log("LIGGGHTS: skipped (--no-liggghts)")
+    elif not binary:
+        log("LIGGGHTS: not installed (Debian package liggghts); no comparison")
+    log()
 
 
 def usable_threads(requested: list[int]) -> tuple[list[int], list[int]]:
@@ -753,12 +862,12 @@ def report_ratios(rows: list[dict], case: str, particles: int, report: dict, log
 
 
 def write_report(report: dict, destination: str | None, log) -> None:
-    """The JSON report to stdout ('-') or a file."""
-    import sys as _sys
-
+    """The JSON report to stdout ('-') or a file (its folder made as needed); nothing when
+    `destination` is None or empty."""
     if destination == "-":
-        json.dump(report, _sys.stdout, indent=2)
-        _sys.stdout.write("\n")
+        json.dump(report, sys.stdout, indent=2)
+        sys.stdout.write("\n")
     elif destination:
+        Path(destination).parent.mkdir(parents=True, exist_ok=True)
         Path(destination).write_text(json.dumps(report, indent=2) + "\n")
         log(f"results written to {destination}")

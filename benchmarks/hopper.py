@@ -16,7 +16,6 @@ W follows from N: the settled column (solid fraction 0.6) is 1.5 W high (W = 100
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -25,6 +24,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
+import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -34,7 +34,6 @@ from dembody.engine.simulation import Simulation  # noqa: E402
 from dembody.geometry.mesh import TriangleMesh  # noqa: E402
 from dembody.io.case import Case, parse_case  # noqa: E402
 from dembody.io.build import build_simulation  # noqa: E402
-from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
 from dembody.particles.distributions import SizeUniform  # noqa: E402
 from dembody.studies.common import mesh_entry  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402
@@ -117,18 +116,11 @@ def case_state(count: int, cache_dir: Path, rebuild: bool, threads: int, log):
     """(simulation, state dict, record) of the discharging hopper; cached in `cache_dir`."""
     npz, meta_path = cache_dir / f"{CASE}_{count}.npz", cache_dir / f"{CASE}_{count}.json"
     params = parameters(count)
-    if not rebuild and npz.exists() and meta_path.exists():
-        try:
-            meta = json.loads(meta_path.read_text())
-            if meta.get("parameters") == params:
-                state = read_checkpoint(npz)
-                sim = build(meta["geometry"])
-                sim.load_state_dict(state)
-                log(f"  case state from {npz}")
-                return sim, state, {**meta, "from_cache": True}
-            log(f"  cached {npz.name} has other parameters: building it again")
-        except (OSError, ValueError, KeyError) as err:
-            log(f"  cached {npz.name} unreadable ({err}): building it again")
+    cached = None if rebuild else harness.cached_state(npz, meta_path, params, lambda meta: build(meta["geometry"]),
+                                                       log, "case state", "building it again")
+    if cached:
+        sim, state, meta = cached
+        return sim, state, {**meta, "from_cache": True}
     g = geometry_for(count)
     sim = build_simulation(hopper_case(g, fill=True))
     numba.set_num_threads(threads)
@@ -144,11 +136,6 @@ def case_state(count: int, cache_dir: Path, rebuild: bool, threads: int, log):
     log(f"  done in {flow['wall_s']:.0f} s wall; {flow['discharged']:,} spheres out, "
         f"{flow['rate_per_s']:,.0f} per second at the end")
     sim.force_rebuild()  # spheres that left the domain since the last list build are deleted now
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    write_checkpoint(sim, npz)
     meta = {"parameters": params, "geometry": g, "flow": flow}
-    meta_path.write_text(json.dumps(meta, indent=2) + "\n")
-    state = read_checkpoint(npz)
-    sim = build(g)
-    sim.load_state_dict(state)
+    sim, state = harness.store_state(sim, npz, meta_path, meta, lambda: build(g))
     return sim, state, {**meta, "from_cache": False}

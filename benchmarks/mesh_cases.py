@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import math
 import sys
 import time
@@ -47,7 +46,6 @@ from dembody.engine.simulation import Simulation  # noqa: E402
 from dembody.geometry.mesh import cylinder  # noqa: E402
 from dembody.io.case import Case, parse_case  # noqa: E402
 from dembody.io.build import build_simulation  # noqa: E402
-from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
 from dembody.studies.common import mesh_entry, pvc_steel_case_part  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402
 
@@ -295,18 +293,11 @@ def case_state(case: str, count: int, size: int, args, threads: int, log):
     tag = f"{case}_{count}" if case == "drum" else f"{case}_{count}_{2 * size ** 2 if case == 'mesh_floor' else size}"
     npz, meta_path = args.cache_dir / f"{tag}.npz", args.cache_dir / f"{tag}.json"
     params = case_parameters(case, count, size)
-    if not args.resettle and npz.exists() and meta_path.exists():
-        try:
-            meta = json.loads(meta_path.read_text())
-            if meta.get("parameters") == params:
-                state = read_checkpoint(npz)
-                sim = build_case(case, meta["geometry"])
-                sim.load_state_dict(state)
-                log(f"  case state from {npz.relative_to(HERE.parent) if npz.is_relative_to(HERE.parent) else npz}")
-                return sim, state, {**meta, "from_cache": True}
-            log(f"  cached {npz.name} has other parameters: building it again")
-        except (OSError, ValueError, KeyError) as err:
-            log(f"  cached {npz.name} unreadable ({err}): building it again")
+    cached = None if args.resettle else harness.cached_state(
+        npz, meta_path, params, lambda meta: build_case(case, meta["geometry"]), log, "case state", "building it again")
+    if cached:
+        sim, state, meta = cached
+        return sim, state, {**meta, "from_cache": True}
     settled, _, settling = bed.settled_bed(count, args.cache_dir, args.resettle, threads, log)
     p = settled.particles
     if np.any(p.material != p.material[0]):
@@ -328,14 +319,9 @@ def case_state(case: str, count: int, size: int, args, threads: int, log):
     log(f"  {int(keep.sum()):,} spheres of the settled bed moved {what}; relaxing ...")
     info = relax(sim, log)
     sim.time, sim.step_count = 0.0, 0  # the clock of the timed runs: motions start at t = 0
-    args.cache_dir.mkdir(parents=True, exist_ok=True)
-    write_checkpoint(sim, npz)
     meta = {"parameters": params, "geometry": geometry, "settling": settling, "relax": info,
             "removed": int((~keep).sum())}
-    meta_path.write_text(json.dumps(meta, indent=2) + "\n")
-    state = read_checkpoint(npz)  # exactly what a later run loads
-    sim = build_case(case, geometry)
-    sim.load_state_dict(state)
+    sim, state = harness.store_state(sim, npz, meta_path, meta, lambda: build_case(case, geometry))
     return sim, state, {**meta, "from_cache": False}
 
 
@@ -447,22 +433,8 @@ def parse_args(argv):
                          "spheres, i.e. 49,928 there; rounded to 2 n^2)")
     ap.add_argument("--bodies", type=int, default=None,
                     help="paddles of moving_bodies (default: the pitch of 100 over 100,000 spheres, a square number)")
-    ap.add_argument("--steps", type=int, default=None, help="timed steps per setting (default 1000; --quick: 200)")
-    ap.add_argument("--warmup", type=int, default=None,
-                    help="untimed dembody steps before each timing (default 100; --quick: 20)")
-    ap.add_argument("--threads", type=bed.parse_list, default=[1, 2], help="dembody thread counts (default 1,2)")
-    ap.add_argument("--ranks", type=bed.parse_list, default=[1, 2], help="LIGGGHTS MPI ranks (default 1,2)")
-    ap.add_argument("--repeat", type=int, default=1, help="tries per dembody setting, best kept (default 1)")
-    ap.add_argument("--quick", action="store_true", help="smoke test: 3000 spheres, few steps")
-    ap.add_argument("--json", nargs="?", const="-", default=None, metavar="PATH",
-                    help="write the results as JSON to PATH, or to stdout without PATH (the text then goes to stderr)")
-    ap.add_argument("--no-liggghts", action="store_true", help="skip LIGGGHTS even if installed")
-    ap.add_argument("--liggghts", default=None, metavar="BIN", help="LIGGGHTS executable (default: liggghts on PATH)")
-    ap.add_argument("--liggghts-warmup", type=int, default=None,
-                    help="untimed LIGGGHTS steps before the timed run (its contact history starts at zero; "
-                         "default 200; --quick: 100)")
-    ap.add_argument("--liggghts-dir", type=Path, default=None,
-                    help="keep the LIGGGHTS decks, STL and data files and logs here (one folder per run)")
+    harness.add_engine_arguments(ap)
+    harness.add_quick_timing_arguments(ap, "decks, STL and data files and logs")
     ap.add_argument("--cache-dir", type=Path, default=CACHE_DIR, help=f"settled beds and case states (default {CACHE_DIR})")
     ap.add_argument("--resettle", action="store_true", help="settle the beds and build the case states again")
     args = ap.parse_args(argv)
@@ -470,16 +442,7 @@ def parse_args(argv):
     unknown = [c for c in args.cases if c not in CASES]
     if unknown or not args.cases:
         ap.error(f"--cases {','.join(unknown) or '(none)'}: allowed {', '.join(CASES)}")
-    if args.particles is None:
-        args.particles = [3000] if args.quick else [REFERENCE_PARTICLES]
-    if args.steps is None:
-        args.steps = 200 if args.quick else 1000
-    if args.warmup is None:
-        args.warmup = 20 if args.quick else 100
-    if args.liggghts_warmup is None:
-        args.liggghts_warmup = 100 if args.quick else 200
-    if args.steps < 1 or args.warmup < 0 or args.liggghts_warmup < 0 or args.repeat < 1:
-        ap.error("--steps and --repeat must be >= 1, the warm-ups >= 0")
+    harness.finish_timing_arguments(args, ap, full_particles=[REFERENCE_PARTICLES])
     if (args.triangles is not None and args.triangles < 2) or (args.bodies is not None and args.bodies < 1):
         ap.error("--triangles must be >= 2, --bodies >= 1")
     return args
@@ -497,16 +460,7 @@ def main(argv=None) -> int:
 
     log("dembody benchmark: settled PVC beds (2.5-6 mm) on triangle meshes: a fine static floor, moving paddles")
     log(f"  Hertz-Mindlin + tangential history + EPSD2 rolling resistance, dt {bed.BED['dt']:g} s")
-    for line in harness.format_machine(machine):
-        log(line)
-    if refused:
-        log(f"note: thread counts {refused} skipped: numba allows at most {numba.config.NUMBA_NUM_THREADS} "
-            "(NUMBA_NUM_THREADS)")
-    if args.no_liggghts:
-        log("LIGGGHTS: skipped (--no-liggghts)")
-    elif not binary:
-        log("LIGGGHTS: not installed (Debian package liggghts); no comparison")
-    log()
+    harness.log_preamble(log, machine, binary, refused, args.no_liggghts)
 
     # Load (or compile) the kernels in this process before any timing, mesh kernels included.
     warm = build_mesh_floor({"side": 0.05, "top": 0.05, "divisions": 4})

@@ -25,7 +25,6 @@ limits (`ContactSettings.friction_convention`).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import shutil
@@ -139,10 +138,7 @@ def main(argv=None) -> int:
               f"torque about the axis dembody {ours_loads[3]:.5f} N m, LIGGGHTS {theirs_loads[3]:.5f} N m "
               f"({100 * out['drum']['torque_axis_relative']:+.1f} %); vertical force dembody {ours_loads[2]:.4f} N, "
               f"LIGGGHTS {theirs_loads[2]:.4f} N")
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
-        print(f"results written to {args.json}")
+    harness.write_report(out, args.json, print)
     return 0
 
 

@@ -37,7 +37,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
-import numba  # noqa: E402
 
 import hopper  # noqa: E402
 import mesh_cases  # noqa: E402
@@ -96,16 +95,21 @@ def run_case(case: str, count: int, args, binary, threads, report, log) -> None:
     mesh_loads_every = 10 if case == "drum" else 0
     best: dict[tuple[str, int], dict] = {}
     loads = []
+
+    def keep(row: dict, engine: str, k: int) -> None:
+        """Record a timing with the load average now; keep it if it is the fastest of (engine, k)."""
+        row["load_average"] = list(harness.os.getloadavg())
+        loads.append(row)
+        key = (engine, k)
+        if key not in best or row["seconds"] < best[key]["seconds"]:
+            best[key] = row
+
     for round_ in range(args.repeat):
         for k in threads:
             gc.collect()
             r = {"case": case, "case_particles": n0, "round": round_,
                  **harness.time_dembody(sim, state, k, args.steps, args.warmup, 1)}
-            r["load_average"] = list(harness.os.getloadavg())
-            loads.append(r)
-            key = ("dembody", k)
-            if key not in best or r["seconds"] < best[key]["seconds"]:
-                best[key] = r
+            keep(r, "dembody", k)
             log(f"  round {round_ + 1}: dembody  {k} thread{'s' if k > 1 else ' '} "
                 f"{r['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s  ({r['rebuilds']} rebuilds, "
                 f"others busy on {r['others_busy_cores'] or 0:.1f} cores)")
@@ -120,11 +124,7 @@ def run_case(case: str, count: int, args, binary, threads, report, log) -> None:
                     report["results"].append({"case": case, "engine": "liggghts", "particles": n0, "ranks": k,
                                               "error": str(err)})
                     continue
-                q["load_average"] = list(harness.os.getloadavg())
-                loads.append(q)
-                key = ("liggghts", k)
-                if key not in best or q["seconds"] < best[key]["seconds"]:
-                    best[key] = q
+                keep(q, "liggghts", k)
                 log(f"  round {round_ + 1}: liggghts {k} rank{'s' if k > 1 else ' '}   "
                     f"{q['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s  "
                     f"(others busy on {q['others_busy_cores'] or 0:.1f} cores)")
@@ -216,12 +216,7 @@ def parse_args(argv):
     ap.add_argument("--liggghts-warmup", type=int, default=200,
                     help="untimed LIGGGHTS steps before its timed run (default 200)")
     ap.add_argument("--repeat", type=int, default=2, help="interleaved rounds, best kept (default 2)")
-    ap.add_argument("--threads", type=bed.parse_list, default=[1, 2], help="dembody thread counts (default 1,2)")
-    ap.add_argument("--ranks", type=bed.parse_list, default=[1, 2], help="LIGGGHTS MPI ranks (default 1,2)")
-    ap.add_argument("--json", nargs="?", const="-", default=None, metavar="PATH",
-                    help="write the results as JSON to PATH, or to stdout without PATH (the text then goes to stderr)")
-    ap.add_argument("--no-liggghts", action="store_true", help="skip LIGGGHTS even if installed")
-    ap.add_argument("--liggghts", default=None, metavar="BIN", help="LIGGGHTS executable (default: liggghts on PATH)")
+    harness.add_engine_arguments(ap)
     ap.add_argument("--cache-dir", type=Path, default=bed.CACHE_DIR, help=f"case states (default {bed.CACHE_DIR})")
     ap.add_argument("--rebuild", action="store_true", help="build the case states again even if cached")
     args = ap.parse_args(argv)
@@ -229,8 +224,7 @@ def parse_args(argv):
     unknown = [c for c in args.case if c not in CASES]
     if unknown or not args.case:
         ap.error(f"--case {','.join(unknown) or '(none)'}: allowed {', '.join(CASES)}")
-    if args.steps < 1 or args.warmup < 0 or args.liggghts_warmup < 0 or args.repeat < 1:
-        ap.error("--steps and --repeat must be >= 1, the warm-ups >= 0")
+    harness.finish_timing_arguments(args, ap)
     return args
 
 
@@ -246,14 +240,8 @@ def main(argv=None) -> int:
               "cases": [], "results": [], "ratios": [], "all_timings": []}
     log("dembody against LIGGGHTS 3.8: PVC spheres 2.5-6 mm, Hertz-Mindlin + tangential history + EPSD2, "
         f"dt {bed.BED['dt']:g} s")
-    for line in harness.format_machine(machine):
-        log(line)
-    log(machine["load_at_start"].get("top", ""))
-    if refused:
-        log(f"note: thread counts {refused} skipped (NUMBA_NUM_THREADS = {numba.config.NUMBA_NUM_THREADS})")
-    if not binary:
-        log("LIGGGHTS: " + ("skipped (--no-liggghts)" if args.no_liggghts else "not installed; no comparison"))
-    log()
+    harness.log_preamble(log, machine, binary, refused, args.no_liggghts,
+                         extra=(machine["load_at_start"].get("top", ""),))
     warm = bed.build_bed(300)  # load (or compile) the kernels before any timing
     warm.step(2)
     del warm

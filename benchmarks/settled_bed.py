@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import math
 import sys
 import time
@@ -35,7 +34,6 @@ import harness  # noqa: E402  (imports dembody first: it selects the threading l
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dembody.io.output import read_checkpoint, write_checkpoint  # noqa: E402
 from dembody.studies.settled_bed import build_settling_bed, measure_bed, settle  # noqa: E402
 
 CASE = "settled_bed"
@@ -101,40 +99,22 @@ def settled_bed(count: int, cache_dir: Path, resettle: bool, threads: int, log):
     npz = cache_dir / f"bed_{count}.npz"
     meta_path = cache_dir / f"bed_{count}.json"
     params = bed_parameters(count)
-    if not resettle and npz.exists() and meta_path.exists():
-        try:
-            meta = json.loads(meta_path.read_text())
-            if meta.get("parameters") == params:
-                state = read_checkpoint(npz)
-                sim = build_bed(count)
-                sim.load_state_dict(state)
-                log(f"  settled state from {npz.relative_to(HERE.parent) if npz.is_relative_to(HERE.parent) else npz}")
-                return sim, state, {**meta["settling"], "from_cache": True}
-            log(f"  cached bed {npz.name} has other parameters: settling again")
-        except (OSError, ValueError, KeyError) as err:
-            log(f"  cached bed {npz.name} unreadable ({err}): settling again")
+    cached = None if resettle else harness.cached_state(npz, meta_path, params, lambda meta: build_bed(count), log,
+                                                        "settled state", "settling again")
+    if cached:
+        sim, state, meta = cached
+        return sim, state, {**meta["settling"], "from_cache": True}
     numba.set_num_threads(threads)
     sim = build_bed(count)
     log(f"  settling {sim.particles.count:,} spheres in a {sim.domain[1][0] * 1e3:.0f} mm square box "
         f"({threads} thread{'s' if threads != 1 else ''}) ...")
     info = settle_bed(sim, log)
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    write_checkpoint(sim, npz)
-    meta_path.write_text(json.dumps({"parameters": params, "settling": info}, indent=2) + "\n")
-    state = read_checkpoint(npz)  # exactly what a later run loads
-    sim = build_bed(count)
-    sim.load_state_dict(state)
+    sim, state = harness.store_state(sim, npz, meta_path, {"parameters": params, "settling": info},
+                                     lambda: build_bed(count))
     return sim, state, {**info, "from_cache": False}
 
 
-def parse_list(text: str) -> list[int]:
-    try:
-        values = [int(float(v)) for v in text.replace("_", "").split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of integers")
-    if not values or min(values) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: give positive integers")
-    return values
+parse_list = harness.parse_list  # the other benchmarks read it from here
 
 
 def parse_args(argv):
@@ -142,36 +122,13 @@ def parse_args(argv):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles", type=parse_list, default=None,
                     help="bed sizes, comma-separated (default 20000,100000; --quick: 3000)")
-    ap.add_argument("--steps", type=int, default=None, help="timed steps per setting (default 1000; --quick: 200)")
-    ap.add_argument("--warmup", type=int, default=None,
-                    help="untimed dembody steps before each timing (default 100; --quick: 20)")
-    ap.add_argument("--threads", type=parse_list, default=[1, 2], help="dembody thread counts (default 1,2)")
-    ap.add_argument("--ranks", type=parse_list, default=[1, 2], help="LIGGGHTS MPI ranks (default 1,2)")
-    ap.add_argument("--repeat", type=int, default=1, help="tries per dembody setting, best kept (default 1)")
-    ap.add_argument("--quick", action="store_true", help="smoke test: 3000 spheres, few steps")
-    ap.add_argument("--json", nargs="?", const="-", default=None, metavar="PATH",
-                    help="write the results as JSON to PATH, or to stdout without PATH (the text then goes to stderr)")
+    harness.add_engine_arguments(ap)
+    harness.add_quick_timing_arguments(ap, "decks, data files and logs")
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time measurement")
-    ap.add_argument("--no-liggghts", action="store_true", help="skip LIGGGHTS even if installed")
-    ap.add_argument("--liggghts", default=None, metavar="BIN", help="LIGGGHTS executable (default: liggghts on PATH)")
-    ap.add_argument("--liggghts-warmup", type=int, default=None,
-                    help="untimed LIGGGHTS steps before the timed run (its contact history starts at zero; "
-                         "default 200; --quick: 100)")
-    ap.add_argument("--liggghts-dir", type=Path, default=None,
-                    help="keep the LIGGGHTS decks, data files and logs here (one folder per run)")
     ap.add_argument("--cache-dir", type=Path, default=CACHE_DIR, help=f"settled beds (default {CACHE_DIR})")
     ap.add_argument("--resettle", action="store_true", help="settle the beds again even if cached")
     args = ap.parse_args(argv)
-    if args.particles is None:
-        args.particles = [3000] if args.quick else [20000, 100000]
-    if args.steps is None:
-        args.steps = 200 if args.quick else 1000
-    if args.warmup is None:
-        args.warmup = 20 if args.quick else 100
-    if args.liggghts_warmup is None:
-        args.liggghts_warmup = 100 if args.quick else 200
-    if args.steps < 1 or args.warmup < 0 or args.liggghts_warmup < 0 or args.repeat < 1:
-        ap.error("--steps and --repeat must be >= 1, the warm-ups >= 0")
+    harness.finish_timing_arguments(args, ap, full_particles=[20000, 100000])
     return args
 
 
@@ -186,16 +143,7 @@ def main(argv=None) -> int:
 
     log("dembody benchmark: settled bed of PVC spheres 2.5-6 mm in an open steel box")
     log(f"  Hertz-Mindlin + tangential history + EPSD2 rolling resistance, dt {BED['dt']:g} s")
-    for line in harness.format_machine(machine):
-        log(line)
-    if refused:
-        log(f"note: thread counts {refused} skipped: numba allows at most {numba.config.NUMBA_NUM_THREADS} "
-            "(NUMBA_NUM_THREADS)")
-    if args.no_liggghts:
-        log("LIGGGHTS: skipped (--no-liggghts)")
-    elif not binary:
-        log("LIGGGHTS: not installed (Debian package liggghts); no comparison")
-    log()
+    harness.log_preamble(log, machine, binary, refused, args.no_liggghts)
 
     if not args.no_compile:
         log("compile time (fresh process, empty NUMBA_CACHE_DIR) ...")

@@ -13,7 +13,6 @@ bandwidth the kernels see when their data stay in cache.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -69,10 +68,7 @@ def main(argv=None) -> int:
         out["cache"][str(k)] = cache
         print(f"triad, {k} thread{'s' if k > 1 else ''}: memory {mem / 1e9:.1f} GB/s ({args.mib} MiB arrays), "
               f"cache {cache / 1e9:.1f} GB/s ({args.cache_kib} KiB arrays)")
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
-        print(f"results written to {args.json}")
+    harness.write_report(out, args.json, print)
     return 0
 
 

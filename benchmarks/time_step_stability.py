@@ -14,7 +14,6 @@ below the dembody cylinder's top, so the two are the same walls here).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import subprocess
@@ -115,10 +114,7 @@ def main(argv=None) -> int:
             lig = f"{theirs['grains_end']:>6} / {theirs['grains_start']}" if theirs else "-"
             print(f"{mu:>4g} {mur:>5g} {dt:>8.2g}  {ours['grains_end']:>6} / {ours['grains_start']}"
                   f" {ours['max_spin']:>10.0f}  {lig:>14}", flush=True)
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
-        print(f"results written to {args.json}")
+    harness.write_report(report, args.json, print)
     return 0
 
 
