@@ -13,6 +13,23 @@ import numpy as np  # noqa: E402
 from dembody.io.plots import _save  # noqa: E402
 
 
+def _label(ax, xlabel: str, ylabel: str, title: str | None = None, equal: bool = False, **title_kw) -> None:
+    """Axis labels, the title (if any) and equal scaling (lengths drawn true to scale)."""
+    if equal:
+        ax.set_aspect("equal")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title, **title_kw)
+
+
+def _finish(fig, path: Path) -> Path:
+    """Lay the figure out, write it to `path` and return the path."""
+    fig.tight_layout()
+    _save(fig, path)
+    return path
+
+
 def plot_heap(result, path: str | Path) -> Path:
     """Cylinder-lift heap: the 32 surface profiles with their fitted lines, and a top view."""
     fit = result.fit
@@ -23,22 +40,15 @@ def plot_heap(result, path: str | Path) -> Path:
     for (a, b), (r0, r1) in zip(fit.fits, fit.windows):
         rr = np.array([r0, r1])
         a1.plot(rr * 1e3, (a - b * rr) * 1e3, color="tab:red", lw=0.8)
-    a1.set_xlabel("radius [mm]")
-    a1.set_ylabel("surface height [mm]")
-    a1.set_title(f"{len(fit.angles)} directions: {fit.angle:.2f} +- {fit.angle_std:.2f} deg "
-                 f"(fit windows red)")
-    a1.set_aspect("equal")
+    _label(a1, "radius [mm]", "surface height [mm]",
+           f"{len(fit.angles)} directions: {fit.angle:.2f} +- {fit.angle_std:.2f} deg (fit windows red)", equal=True)
     x, r = result.positions, result.radii
     sc = a2.scatter(x[:, 0] * 1e3, x[:, 1] * 1e3, c=(x[:, 2] + r) * 1e3, s=2, cmap="viridis")
     fig.colorbar(sc, ax=a2, label="top of particle [mm]")
-    a2.set_aspect("equal")
-    a2.set_xlabel("x [mm]")
-    a2.set_ylabel("y [mm]")
     p = result.parameters
-    a2.set_title(f"mu = {p['friction']}, mu_r = {p['rolling_friction']}, {result.particles} particles")
-    fig.tight_layout()
-    _save(fig, path)
-    return path
+    _label(a2, "x [mm]", "y [mm]", f"mu = {p['friction']}, mu_r = {p['rolling_friction']}, "
+           f"{result.particles} particles", equal=True)
+    return _finish(fig, path)
 
 
 def plot_drawdown(result, path: str | Path) -> Path:
@@ -47,19 +57,13 @@ def plot_drawdown(result, path: str | Path) -> Path:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [1.6, 1]})
     x, r = result.positions, result.radii
     a1.scatter(x[:, 0] * 1e3, x[:, 2] * 1e3, s=(r * 1e3) ** 2 * 0.6, c=x[:, 1] * 1e3, cmap="coolwarm")
-    a1.set_aspect("equal")
-    a1.set_xlabel("x [mm]")
-    a1.set_ylabel("z [mm]")
-    a1.set_title(f"shear angle {result.shear_angle:.1f} deg, lower box {result.lower_angle:.1f} deg")
+    _label(a1, "x [mm]", "z [mm]", f"shear angle {result.shear_angle:.1f} deg, lower box "
+           f"{result.lower_angle:.1f} deg", equal=True)
     t = np.array([h[0] for h in result.history])
     m = np.array([h[1] for h in result.history])
     a2.plot(t, m * 1e3)
-    a2.set_xlabel("time after opening [s]")
-    a2.set_ylabel("mass in upper box [g]")
-    a2.set_title(f"mass flow {result.mass_flow * 1e3:.0f} g/s")
-    fig.tight_layout()
-    _save(fig, path)
-    return path
+    _label(a2, "time after opening [s]", "mass in upper box [g]", f"mass flow {result.mass_flow * 1e3:.0f} g/s")
+    return _finish(fig, path)
 
 
 def plot_trough(result, path: str | Path) -> Path:
@@ -69,25 +73,18 @@ def plot_trough(result, path: str | Path) -> Path:
     rpm = np.array([s.rpm for s in result.speeds])
     a1.plot(rpm, [s.blade_force for s in result.speeds], "o-", label="normal to blade")
     a1.plot(rpm, [s.blade_force_magnitude for s in result.speeds], "s--", label="magnitude")
-    a1.set_xlabel("trough speed [rpm]")
-    a1.set_ylabel("blade force [N]")
+    _label(a1, "trough speed [rpm]", "blade force [N]")
     a1.legend()
     a2.errorbar(rpm, [s.angle for s in result.speeds], yerr=[s.angle_std for s in result.speeds], fmt="o-")
-    a2.set_xlabel("trough speed [rpm]")
-    a2.set_ylabel("dynamic angle of repose [deg]")
+    _label(a2, "trough speed [rpm]", "dynamic angle of repose [deg]")
     if result.positions is not None:
         x = result.positions
         theta = np.arctan2(x[:, 1], x[:, 0])
         rho = np.hypot(x[:, 0], x[:, 1])
         a3.scatter(rho * theta * 1e3, x[:, 2] * 1e3, s=2, c=rho * 1e3, cmap="viridis")
         a3.set_xlim(-10, max(50.0, float(np.percentile(rho * theta, 99.5)) * 1e3 + 10))
-        a3.set_aspect("equal")
-        a3.set_xlabel("arc length from blade [mm]")
-        a3.set_ylabel("z [mm]")
-        a3.set_title(f"pile at {result.speeds[-1].rpm:g} rpm (end)")
-    fig.tight_layout()
-    _save(fig, path)
-    return path
+        _label(a3, "arc length from blade [mm]", "z [mm]", f"pile at {result.speeds[-1].rpm:g} rpm (end)", equal=True)
+    return _finish(fig, path)
 
 
 def plot_report(grids, mus, murs, inside, chosen, path: str | Path) -> Path:
@@ -122,11 +119,10 @@ def plot_report(grids, mus, murs, inside, chosen, path: str | Path) -> Path:
                 ax.legend(fontsize=7, loc="lower right")
         if not (len(g.frictions) >= 2 and len(g.rolling_frictions) >= 2 and v.count() >= 4):
             fig.colorbar(sc, ax=ax, label=f"{t.key} [deg]")
-        ax.set_title(f"{t.label}\nband {t.experiment} +- {t.scatter} deg ({v.count()} points)", fontsize=9)
         ax.set_xlim(min(mus) - 0.05, max(mus) + 0.05)
         ax.set_ylim(min(murs) - 0.05, max(murs) + 0.05)
-        ax.set_xlabel("particle friction")
-        ax.set_ylabel("rolling friction")
+        _label(ax, "particle friction", "rolling friction",
+               f"{t.label}\nband {t.experiment} +- {t.scatter} deg ({v.count()} points)", fontsize=9)
     ax = axes[-1]
     M, R = np.meshgrid(mus, murs, indexing="ij")
     ax.scatter(M, R, c="0.85", s=20)
@@ -135,10 +131,6 @@ def plot_report(grids, mus, murs, inside, chosen, path: str | Path) -> Path:
     if chosen:
         ax.scatter([chosen["friction"]], [chosen["rolling_friction"]], marker="*", c="tab:red", s=200,
                    label="chosen" + ("" if chosen["in_intersection"] else " (nearest, no intersection)"))
-    ax.set_xlabel("particle friction")
-    ax.set_ylabel("rolling friction")
-    ax.set_title("intersection of the target bands", fontsize=9)
+    _label(ax, "particle friction", "rolling friction", "intersection of the target bands", fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
-    _save(fig, path)
-    return path
+    return _finish(fig, path)

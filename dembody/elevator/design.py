@@ -2,18 +2,9 @@
 
 The equations are in `dembody.elevator.equations`, the result types in `dembody.elevator.result`.
 
-Equation numbers are those of the dissertation (section 2.2.3; summary in docs/reference_dissertation.md section 9):
-Eq. 8-9 pole height and Froude number with the discharge classes of Table 2-2, Eq. 10 mass flow,
-Eq. 11-22 strand resistances and the maximum belt force, Eq. 25-27 impact loss and scooping work,
-Eq. 28 scooping resistance with W_SS(v) and K(t_F), Eq. 29 relative bucket sequence time,
-Eq. 30-31 circumferential force and drive power, Eq. 32-33 Dilefeld's ratios, Eq. 34 Dilefeld's
-scooping resistance. All functions take and return SI units (m, kg, s, N, W, J, rad).
-
-Choices where the text is ambiguous are documented in docs/elevator_design.md; the main ones:
-q_F in Eq. 28/34 is the mass per length m0/l_T [kg/m] (W_SS in J/kg), while Eq. 16-19 and 22 use
-weights per length [N/m]; Eq. 20 "3 * 4 * F_Bi" is read as 4 F_Bi (textile) or 3 F_Bi (steel
-cord); Eq. 21's tension term is the mean strand tension by default; Eq. 22's length is the
-strand length h/sin(delta).
+The equation numbers (dissertation section 2.2.3; summary in docs/reference_dissertation.md section
+9) and the readings chosen where the text is ambiguous are listed in the docstring of
+`dembody.elevator.equations` (details in docs/elevator_design.md). SI units throughout.
 """
 
 from __future__ import annotations

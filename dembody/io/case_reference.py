@@ -611,24 +611,32 @@ def _doc(model: type[BaseModel]) -> str:
     return " ".join(doc.split())
 
 
+def reachable_models(root: type[BaseModel], models_of) -> list[type[BaseModel]]:
+    """Every model reachable from `root` through its fields' type annotations, each once, `root`
+    first; `models_of(annotation)` yields the models one annotation names directly."""
+    found: dict[type, None] = {}
+    todo = [root]
+    while todo:
+        model = todo.pop()
+        if model in found:
+            continue
+        found[model] = None
+        for info in model.model_fields.values():
+            todo.extend(models_of(info.annotation))
+    return list(found)
+
+
 def unused_notes(root: type[BaseModel] | None = None) -> list[str]:
     """Keys of `FIELD_NOTES` that no field reachable from `root` uses (a renamed or removed field)."""
     if root is None:
         from dembody.io.case import Case as root
     used: set[str] = set()
-    seen: set[type] = set()
-    todo = [root]
-    while todo:
-        model = todo.pop()
-        if model in seen:
-            continue
-        seen.add(model)
-        for name, info in model.model_fields.items():
+    for model in reachable_models(root, lambda tp: (kid for _, kid in _children(tp, ""))):
+        for name in model.model_fields:
             for cls in model.__mro__:
                 if f"{cls.__name__}.{name}" in FIELD_NOTES:
                     used.add(f"{cls.__name__}.{name}")
                     break
-            todo.extend(kid for _, kid in _children(info.annotation, ""))
     return sorted(set(FIELD_NOTES) - used)
 
 

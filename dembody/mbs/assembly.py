@@ -102,9 +102,9 @@ class _Joint:
 
 
 @dataclass
-class JointRevolute(_Joint):
-    """Revolute joint about `axis` (parent frame) through `origin` (parent frame) [m]; q [rad].
-    `motion` None: free (initial q0 [rad], qd0 [rad/s]); else a profile q(t) (prescribed)."""
+class _AxisJoint(_Joint):
+    """A joint with one coordinate q along or about `axis` (parent frame, normalized here): free
+    (`motion` None: initial q0, qd0) or prescribed by the profile q(t) `motion`."""
 
     axis: object = (0.0, 0.0, 1.0)
     q0: float = 0.0
@@ -117,17 +117,18 @@ class JointRevolute(_Joint):
 
 
 @dataclass
-class JointPrismatic(_Joint):
+class JointRevolute(_AxisJoint):
+    """Revolute joint about `axis` (parent frame) through `origin` (parent frame) [m]; q [rad].
+    `motion` None: free (initial q0 [rad], qd0 [rad/s]); else a profile q(t) (prescribed)."""
+
+    axis: object = (0.0, 0.0, 1.0)
+
+
+@dataclass
+class JointPrismatic(_AxisJoint):
     """Prismatic joint along `axis` (parent frame); q [m]. Free or prescribed as `JointRevolute`."""
 
     axis: object = (1.0, 0.0, 0.0)
-    q0: float = 0.0
-    qd0: float = 0.0
-    motion: Profile | None = None
-
-    def __post_init__(self) -> None:
-        self._check_common()
-        self.axis = _unit(self.axis, f"joint {self.name!r}: axis")
 
 
 @dataclass

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -140,10 +140,24 @@ class IntegratorImplicitEuler(_FixedStep):
 
 
 # ------------------------------------------------------------------------ embedded Runge-Kutta pairs
-_BS_C = np.array([0.0, 0.5, 0.75, 1.0])
-_BS_A = [[], [0.5], [0.0, 0.75], [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]]
-_BS_B = np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0, 0.0])
-_BS_E = np.array([2.0 / 9.0 - 7.0 / 24.0, 1.0 / 3.0 - 0.25, 4.0 / 9.0 - 1.0 / 3.0, -0.125])
+class _Tableau(NamedTuple):
+    """Butcher tableau of an embedded pair: nodes C, stage weights A (row i: stage i), solution weights
+    B, error weights E (B minus the embedded solution's), the solution's order, first-same-as-last."""
+
+    C: np.ndarray
+    A: list
+    B: np.ndarray
+    E: np.ndarray
+    order: int
+    fsal: bool
+
+
+_BOGACKI_SHAMPINE = _Tableau(
+    C=np.array([0.0, 0.5, 0.75, 1.0]),
+    A=[[], [0.5], [0.0, 0.75], [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]],
+    B=np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0, 0.0]),
+    E=np.array([2.0 / 9.0 - 7.0 / 24.0, 1.0 / 3.0 - 0.25, 4.0 / 9.0 - 1.0 / 3.0, -0.125]),
+    order=3, fsal=True)
 
 _DP_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _DP_A = [
@@ -157,6 +171,7 @@ _DP_A = [
 ]
 _DP_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])
 _DP_E = _DP_B - np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
+_DORMAND_PRINCE = _Tableau(C=_DP_C, A=_DP_A, B=_DP_B, E=_DP_E, order=5, fsal=True)
 
 
 @dataclass
@@ -194,7 +209,7 @@ class _Embedded:
 
     def _stages(self, rhs, t, y, h, k0):
         ks = [k0]
-        for c, a in zip(self._C[1:], self._A[1:]):
+        for c, a in zip(self._tableau.C[1:], self._tableau.A[1:]):
             yi = y.copy()
             for aj, kj in zip(a, ks):
                 if aj != 0.0:
@@ -214,14 +229,14 @@ class _Embedded:
         h = self._h or self.first_step or self._initial_step(t, y, k0, h_max)
         h = min(h, h_max)
         h_min = 1e-14 * max(1.0, abs(t_end))
-        order = self._order
+        order = self._tableau.order
         while t < t_end:
             last = t + h >= t_end - 1e-12 * max(1.0, abs(t_end))
             h_try = t_end - t if last else h
             ks = self._stages(rhs, t, y, h_try, k0)
             y_new = y.copy()
             err = np.zeros_like(y)
-            for bj, ej, kj in zip(self._B, self._E, ks):
+            for bj, ej, kj in zip(self._tableau.B, self._tableau.E, ks):
                 if bj != 0.0:
                     y_new += (h_try * bj) * kj
                 if ej != 0.0:
@@ -233,8 +248,8 @@ class _Embedded:
                 y = y_new
                 if observer is not None:
                     observer(t, y)
-                k0 = ks[-1] if self._fsal else rhs(t, y)
-                if not self._fsal:
+                k0 = ks[-1] if self._tableau.fsal else rhs(t, y)
+                if not self._tableau.fsal:
                     self.evaluations += 1
                 factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-1.0 / order))
                 if not last or h_try >= h:
@@ -262,12 +277,7 @@ class IntegratorRK23(_Embedded):
     """Adaptive Bogacki-Shampine 3(2) pair (MATLAB ode23), 3rd-order solution, FSAL."""
 
     name: str = field(default="rk23", init=False)
-    _C = _BS_C
-    _A = _BS_A
-    _B = _BS_B
-    _E = _BS_E
-    _order = 3
-    _fsal = True
+    _tableau = _BOGACKI_SHAMPINE
 
 
 @dataclass
@@ -275,12 +285,7 @@ class IntegratorRK45(_Embedded):
     """Adaptive Dormand-Prince 5(4) pair (MATLAB ode45), 5th-order solution, FSAL."""
 
     name: str = field(default="rk45", init=False)
-    _C = _DP_C
-    _A = _DP_A
-    _B = _DP_B
-    _E = _DP_E
-    _order = 5
-    _fsal = True
+    _tableau = _DORMAND_PRINCE
 
 
 @dataclass

@@ -209,16 +209,26 @@ def plot_impact(results: list[ImpactResult], path: str | Path) -> Path:
         a2.plot(s["time"], s["pendulum_speed"], label=f"pendulum ({r.machine})")
         a2.plot(s["time"], s["struck_speed"], "--", label=f"struck sphere ({r.machine})")
     a1.axhline(MASS * G * LENGTH, color="k", lw=0.6, ls=":")
-    a1.set_xlabel("time [s]")
-    a1.set_ylabel("energy [J]")
-    a1.set_title("energy (pendulum: kinetic + potential)")
+    _style(a1, "time [s]", "energy [J]", "energy (pendulum: kinetic + potential)")
     a2.axhline(math.sqrt(2 * G * LENGTH), color="k", lw=0.6, ls=":")
-    a2.set_xlabel("time [s]")
-    a2.set_ylabel("speed [m/s]")
-    a2.set_title("speeds")
-    for a in (a1, a2):
-        a.grid(alpha=0.3)
-        a.legend(fontsize=7)
+    _style(a2, "time [s]", "speed [m/s]", "speeds")
+    return _write(fig, path)
+
+
+def _style(ax, xlabel: str, ylabel: str, title: str | None = None, legend_size: float = 7) -> None:
+    """Axis labels, the title (if any), a light grid and the legend."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_size)
+
+
+def _write(fig, path: str | Path) -> Path:
+    """Lay the figure out, write it to `path` (110 dpi), close it and return the path."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -280,11 +290,5 @@ def plot_sweep(rows: list[dict], potential_energy: float, path: str | Path) -> P
         ax.semilogx([r["youngs_modulus"] for r in sel], [r["struck_energy"] for r in sel], "o-", label=f"dt = {dt:g} s")
     ax.axhline(potential_energy, color="k", lw=0.6, ls=":", label="m g L")
     ax.axvline(5e6, color="gray", lw=0.6, ls="--", label="stable from 5e6 Pa (dissertation)")
-    ax.set_xlabel("Young's modulus [Pa]")
-    ax.set_ylabel("struck-sphere energy after impact [J]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    _style(ax, "Young's modulus [Pa]", "struck-sphere energy after impact [J]", legend_size=8)
+    return _write(fig, path)

@@ -26,17 +26,11 @@ def _models_in(tp):
 
 
 def _reachable_fields():
-    """(model class name, key) of every field of every model reachable from Case."""
-    seen, fields, todo = set(), set(), [Case]
-    while todo:
-        model = todo.pop()
-        if model in seen:
-            continue
-        seen.add(model)
-        for name, info in model.model_fields.items():
-            fields.add((model.__name__, info.alias or name))
-            todo.extend(_models_in(info.annotation))
-    return fields
+    """(model class name, key) of every field of every model reachable from Case (the models found
+    through `_models_in`, not through the module's own annotation walk)."""
+    return {(model.__name__, info.alias or name)
+            for model in case_reference.reachable_models(Case, _models_in)
+            for name, info in model.model_fields.items()}
 
 
 def _documented_fields(text: str):
