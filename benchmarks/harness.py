@@ -272,6 +272,16 @@ def parse_list(text: str) -> list[int]:
     return values
 
 
+def parse_cases(text: str, allowed, ap, option: str) -> list[str]:
+    """The comma-separated case names of `option` (e.g. "--cases"); an argparse error names the
+    unknown ones and those allowed."""
+    cases = [c.strip() for c in text.split(",") if c.strip()]
+    unknown = [c for c in cases if c not in allowed]
+    if unknown or not cases:
+        ap.error(f"{option} {','.join(unknown) or '(none)'}: allowed {', '.join(allowed)}")
+    return cases
+
+
 def add_engine_arguments(ap) -> None:
     """The options `begin` reads, the same in every dembody-against-LIGGGHTS benchmark: --threads,
     --ranks, --json, --no-liggghts, --liggghts."""
@@ -859,6 +869,16 @@ def report_ratios(rows: list[dict], case: str, particles: int, report: dict, log
                                  "dembody_over_liggghts": ratio})
         log(f"  ratio dembody {k} thread{'s' if k != 1 else ''} / LIGGGHTS {k} rank{'s' if k != 1 else ''}: "
             f"{ratio:.2f} (particle-steps/s; > 1 means dembody is faster)")
+
+
+def end_case(rows: list[dict], case: str, particles: int, record: dict, report: dict, log) -> None:
+    """Close one case of a timing benchmark: print and append the dembody / LIGGGHTS ratios, append the
+    case's record to the report, collect the garbage (the caller has dropped its simulation first)
+    and end the case's block with a blank line."""
+    report_ratios(rows, case, particles, report, log)
+    report["cases"].append(record)
+    gc.collect()
+    log()
 
 
 def write_report(report: dict, destination: str | None, log) -> None:

@@ -27,7 +27,6 @@ are cached in benchmarks/.cache/<case>_<N>_<T or B>.npz with their parameters in
 from __future__ import annotations
 
 import argparse
-import gc
 import math
 import sys
 import time
@@ -438,10 +437,7 @@ def parse_args(argv):
     ap.add_argument("--cache-dir", type=Path, default=CACHE_DIR, help=f"settled beds and case states (default {CACHE_DIR})")
     ap.add_argument("--resettle", action="store_true", help="settle the beds and build the case states again")
     args = ap.parse_args(argv)
-    args.cases = [c.strip() for c in args.cases.split(",") if c.strip()]
-    unknown = [c for c in args.cases if c not in CASES]
-    if unknown or not args.cases:
-        ap.error(f"--cases {','.join(unknown) or '(none)'}: allowed {', '.join(CASES)}")
+    args.cases = harness.parse_cases(args.cases, CASES, ap, "--cases")
     harness.finish_timing_arguments(args, ap, full_particles=[REFERENCE_PARTICLES])
     if (args.triangles is not None and args.triangles < 2) or (args.bodies is not None and args.bodies < 1):
         ap.error("--triangles must be >= 2, --bodies >= 1")
@@ -533,11 +529,8 @@ def main(argv=None) -> int:
                 if bp["entries"] > 1.5 * bp["entries_if_not_clamped"]:
                     log(f"    {bp['entries'] - bp['entries_if_not_clamped']:,} of the {bp['entries']:,} entries "
                         "scanned come from particles outside the grid, clamped to its boundary cells")
-            harness.report_ratios(rows, case, n, report, log)
-            report["cases"].append(record)
             del sim, state
-            gc.collect()
-            log()
+            harness.end_case(rows, case, n, record, report, log)
 
     harness.write_report(report, args.json, log)
     return 0

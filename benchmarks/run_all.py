@@ -220,10 +220,7 @@ def parse_args(argv):
     ap.add_argument("--cache-dir", type=Path, default=bed.CACHE_DIR, help=f"case states (default {bed.CACHE_DIR})")
     ap.add_argument("--rebuild", action="store_true", help="build the case states again even if cached")
     args = ap.parse_args(argv)
-    args.case = [c.strip() for c in args.case.split(",") if c.strip()]
-    unknown = [c for c in args.case if c not in CASES]
-    if unknown or not args.case:
-        ap.error(f"--case {','.join(unknown) or '(none)'}: allowed {', '.join(CASES)}")
+    args.case = harness.parse_cases(args.case, CASES, ap, "--case")
     harness.finish_timing_arguments(args, ap)
     return args
 

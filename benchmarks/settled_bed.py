@@ -191,11 +191,8 @@ def main(argv=None) -> int:
             f"{mem['pair_bytes_per_particle']:,.0f} neighbour lists, pair loads and histories); "
             f"process RSS grew {case['rss_growth_bytes_per_particle']:,.0f} B/particle while timing, "
             f"peak RSS {case['peak_rss_bytes'] / 2 ** 20:,.0f} MiB")
-        harness.report_ratios(rows, CASE, n, report, log)
-        report["cases"].append(case)
         del sim, state
-        gc.collect()
-        log()
+        harness.end_case(rows, CASE, n, case, report, log)
 
     harness.write_report(report, args.json, log)
     return 0

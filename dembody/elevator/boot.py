@@ -39,7 +39,7 @@ import numpy as np
 
 from dembody.elevator.trajectory import Trajectory, elevator_trajectory
 from dembody.geometry.bucket import BucketGeometry
-from dembody.geometry.mesh import TriangleMesh, merge
+from dembody.geometry.mesh import TriangleMesh, merge, polygon_centroid
 
 FEED_SIDES = ("return", "loaded")
 GRAVITY = 9.81                      # m/s^2
@@ -271,14 +271,23 @@ def _extrude(polyline: np.ndarray, y0: float, y1: float, element: float, name: s
     return TriangleMesh(v.reshape(-1, 3), tri, name)
 
 
+def _bisect_crossing(height_at, z: float, hi: float) -> float:
+    """s between 0 and `hi` where `height_at(s)` [m] (below z at 0, at least z at hi) reaches z [m];
+    64 bisection steps, i.e. to the resolution of the float."""
+    lo = 0.0
+    for _ in range(64):
+        mid = 0.5 * (lo + hi)
+        if height_at(mid) < z:
+            lo = mid
+        else:
+            hi = mid
+    return float(0.5 * (lo + hi))
+
+
 def _fan(polygon: np.ndarray, y: float, normal_y: float, name: str) -> TriangleMesh:
     """Planar mesh of a star-shaped polygon (x, z) at height y, fan from its area centroid, all
     normals along sign(normal_y) * y. Refuses a polygon that is not star-shaped from the centroid."""
-    x, z = polygon[:, 0], polygon[:, 1]
-    x1, z1 = np.roll(x, -1), np.roll(z, -1)
-    cr = x * z1 - x1 * z
-    area = 0.5 * cr.sum()
-    centre = np.array([((x + x1) * cr).sum(), ((z + z1) * cr).sum()]) / (6.0 * area)
+    area, centre = polygon_centroid(polygon)
     n = len(polygon)
     k = np.arange(n)
     nodes = np.r_[polygon, centre[None]]
@@ -373,32 +382,20 @@ class Boot:
 
     def _belt_crossing(self, z: float, side: int) -> float:
         """s_boot on one side (-1 return, +1 loaded) where the belt line first reaches height z [m]."""
-        lo, hi = 0.0, side * 0.5 * self.trajectory.length * 0.999
+        hi = side * 0.5 * self.trajectory.length * 0.999
         if self.belt_point(hi)[1] < z:
             raise _range_error("height", z, f"above the belt line on the {'return' if side < 0 else 'loaded'} side")
-        for _ in range(64):
-            mid = 0.5 * (lo + hi)
-            if self.belt_point(mid)[1] < z:
-                lo = mid
-            else:
-                hi = mid
-        return float(0.5 * (lo + hi))
+        return _bisect_crossing(lambda s: self.belt_point(s)[1], z, hi)
 
     def _wall_crossing(self, z: float, side: int) -> float:
         """s_boot on one side (-1 return, +1 loaded) where the wall first reaches height z [m]."""
-        lo, hi = 0.0, side * 0.5 * self.trajectory.length * 0.999
+        hi = side * 0.5 * self.trajectory.length * 0.999
         if self.wall_point(hi)[1] < z:
             raise _range_error("height", z, f"below the top of the belt line on the "
                                f"{'return' if side < 0 else 'loaded'} side")
-        if self.wall_point(lo)[1] >= z:
+        if self.wall_point(0.0)[1] >= z:
             return 0.0
-        for _ in range(64):
-            mid = 0.5 * (lo + hi)
-            if self.wall_point(mid)[1] < z:
-                lo = mid
-            else:
-                hi = mid
-        return float(0.5 * (lo + hi))
+        return _bisect_crossing(lambda s: self.wall_point(s)[1], z, hi)
 
     def _samples(self, s_lo: float, s_hi: float, max_len: float, max_turn_deg: float) -> np.ndarray:
         """s_boot samples from s_lo to s_hi (increasing), tangent points included, edges at most

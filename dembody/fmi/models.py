@@ -49,6 +49,14 @@ class FmuModelSpec:
         raise KeyError(state)
 
 
+def _states_and_derivatives(*states: tuple[str, str, str, str]) -> tuple[FmuVar, ...]:
+    """State variables from (name, unit, unit of its derivative, description), then their
+    derivatives "der_<name>" in the same order (value references follow the list position)."""
+    return (*(FmuVar(name, STATE, None, unit, text) for name, unit, _, text in states),
+            *(FmuVar(f"der_{name}", DERIVATIVE, None, rate, f"derivative of {name}", of=name)
+              for name, _, rate, _ in states))
+
+
 _COMMON = (
     FmuVar("cs_step", PARAMETER, 1e-4, "s", "co-simulation: largest RK4 sub-step inside doStep"),
     FmuVar("fail_at_time", PARAMETER, 1e300, "s",
@@ -72,10 +80,8 @@ PENDULUM = FmuModelSpec(
         FmuVar("force_x", INPUT, 0.0, "N", "external force on the bob, x"),
         FmuVar("force_y", INPUT, 0.0, "N", "external force on the bob, y"),
         FmuVar("torque_z", INPUT, 0.0, "N.m", "external torque on the bob about +z"),
-        FmuVar("phi", STATE, None, "rad", "angle from the downward vertical (about +z)"),
-        FmuVar("omega", STATE, None, "rad/s", "angular velocity about +z"),
-        FmuVar("der_phi", DERIVATIVE, None, "rad/s", "derivative of phi", of="phi"),
-        FmuVar("der_omega", DERIVATIVE, None, "rad/s2", "derivative of omega", of="omega"),
+        *_states_and_derivatives(("phi", "rad", "rad/s", "angle from the downward vertical (about +z)"),
+                                 ("omega", "rad/s", "rad/s2", "angular velocity about +z")),
         FmuVar("x", OUTPUT, None, "m", "bob position x"),
         FmuVar("y", OUTPUT, None, "m", "bob position y"),
         FmuVar("vx", OUTPUT, None, "m/s", "bob velocity x"),
@@ -116,10 +122,8 @@ MOTOR_ROTOR = FmuModelSpec(
         FmuVar("rated_frequency", PARAMETER, 50.0, "Hz", "rated inverter frequency"),
         *_COMMON,
         FmuVar("torque_z", INPUT, 0.0, "N.m", "external torque on the rotor about its axis (+z)"),
-        FmuVar("theta", STATE, None, "rad", "rotor angle about +z"),
-        FmuVar("omega", STATE, None, "rad/s", "rotor speed about +z"),
-        FmuVar("der_theta", DERIVATIVE, None, "rad/s", "derivative of theta", of="theta"),
-        FmuVar("der_omega", DERIVATIVE, None, "rad/s2", "derivative of omega", of="omega"),
+        *_states_and_derivatives(("theta", "rad", "rad/s", "rotor angle about +z"),
+                                 ("omega", "rad/s", "rad/s2", "rotor speed about +z")),
         FmuVar("frequency", OUTPUT, None, "Hz", "inverter frequency"),
         FmuVar("motor_speed", OUTPUT, None, "rad/s", "motor shaft speed"),
         FmuVar("motor_torque", OUTPUT, None, "N.m", "motor shaft torque (Kloss)"),

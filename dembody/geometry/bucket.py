@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from dembody.geometry.mass_properties import MassProperties, mesh_mass_properties
-from dembody.geometry.mesh import TriangleMesh, weld
+from dembody.geometry.mesh import TriangleMesh, polygon_centroid, weld
 
 STEEL_DENSITY = 7850.0          # kg/m^3
 MAX_FRONT_ANGLE_DEG = 75.0      # front walls leaning more than this are not buckets
@@ -348,11 +348,7 @@ def _triangulate(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Collinear nodes are fine (no T-joints: every polygon edge is one triangle edge). Both section
     polygons of the bucket are convex for every allowed geometry; a non-convex one is refused.
     """
-    x, z = poly[:, 0], poly[:, 1]
-    x1, z1 = np.roll(x, -1), np.roll(z, -1)
-    cr = x * z1 - x1 * z
-    area = 0.5 * cr.sum()
-    centre = np.array([((x + x1) * cr).sum(), ((z + z1) * cr).sum()]) / (6.0 * area)
+    area, centre = polygon_centroid(poly)
     n = len(poly)
     k = np.arange(n)
     tri = np.c_[k, (k + 1) % n, np.full(n, n)]

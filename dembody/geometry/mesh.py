@@ -71,6 +71,16 @@ class TriangleMesh:
         m.save(str(path), mode=Mode.BINARY if binary else Mode.ASCII)
 
 
+def polygon_centroid(polygon: np.ndarray) -> tuple[float, np.ndarray]:
+    """(signed area [m^2], positive when counter-clockwise; area centroid [m], shape (2,)) of a closed
+    plane polygon given by its nodes [m], shape (n, 2), from the shoelace sums."""
+    x, z = polygon[:, 0], polygon[:, 1]
+    x1, z1 = np.roll(x, -1), np.roll(z, -1)
+    cr = x * z1 - x1 * z
+    area = 0.5 * cr.sum()
+    return area, np.array([((x + x1) * cr).sum(), ((z + z1) * cr).sum()]) / (6.0 * area)
+
+
 def validate(vertices: np.ndarray, triangles: np.ndarray, name: str) -> None:
     """Refuse empty meshes, non-finite vertices, bad indices, degenerate triangles and absurd sizes."""
     if len(triangles) == 0:

@@ -17,6 +17,13 @@ def _finite(name: str, v: float) -> float:
     return float(v)
 
 
+def _positive(name: str, v: float, unit: str) -> float:
+    """`v` as a float when finite and > 0, else a ValueError naming the field, its unit and the value."""
+    if not (_finite(name, v) > 0):
+        raise ValueError(f"{name} must be > 0 {unit}, got {v!r}")
+    return float(v)
+
+
 @dataclass(frozen=True)
 class ProfileConstant:
     """q(t) = value."""
@@ -54,8 +61,7 @@ class ProfileRampSpeed:
 
     def __post_init__(self) -> None:
         _finite("ProfileRampSpeed.speed", self.speed)
-        if not (_finite("ProfileRampSpeed.ramp_time", self.ramp_time) > 0):
-            raise ValueError(f"ProfileRampSpeed.ramp_time must be > 0 s, got {self.ramp_time!r}")
+        _positive("ProfileRampSpeed.ramp_time", self.ramp_time, "s")
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         tau = t - self.t0
@@ -78,8 +84,7 @@ class ProfileSine:
 
     def __post_init__(self) -> None:
         _finite("ProfileSine.amplitude", self.amplitude)
-        if not (_finite("ProfileSine.frequency", self.frequency) > 0):
-            raise ValueError(f"ProfileSine.frequency must be > 0 Hz, got {self.frequency!r}")
+        _positive("ProfileSine.frequency", self.frequency, "Hz")
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         w = 2.0 * math.pi * self.frequency

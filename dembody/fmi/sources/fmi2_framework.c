@@ -68,6 +68,14 @@ static fmi2Status check_mode(ModelInstance *m, const char *fn, int allowed_mask)
 #define M_RUN ((1 << MODE_INSTANTIATED) | (1 << MODE_INIT) | (1 << MODE_EVENT) | (1 << MODE_CONT) | \
                (1 << MODE_STEP) | (1 << MODE_TERMINATED))
 
+/* A plain mode change: allowed only from the modes in allowed_mask. */
+static fmi2Status switch_mode(fmi2Component c, const char *fn, int allowed_mask, int mode) {
+    ModelInstance *m = (ModelInstance *)c;
+    if (check_mode(m, fn, allowed_mask)) return fmi2Error;
+    m->d.mode = mode;
+    return fmi2OK;
+}
+
 static void update(ModelInstance *m) {
     if (m->d.mode == MODE_INSTANTIATED || m->d.mode == MODE_INIT) model_initialize(m->d.r);
     model_outputs(m->d.r, m->d.time);
@@ -137,10 +145,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    ModelInstance *m = (ModelInstance *)c;
-    if (check_mode(m, "fmi2EnterInitializationMode", 1 << MODE_INSTANTIATED)) return fmi2Error;
-    m->d.mode = MODE_INIT;
-    return fmi2OK;
+    return switch_mode(c, "fmi2EnterInitializationMode", 1 << MODE_INSTANTIATED, MODE_INIT);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
@@ -277,10 +282,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 /* ------------------------------------------------------------------------------ model exchange */
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
-    ModelInstance *m = (ModelInstance *)c;
-    if (check_mode(m, "fmi2EnterEventMode", (1 << MODE_EVENT) | (1 << MODE_CONT))) return fmi2Error;
-    m->d.mode = MODE_EVENT;
-    return fmi2OK;
+    return switch_mode(c, "fmi2EnterEventMode", (1 << MODE_EVENT) | (1 << MODE_CONT), MODE_EVENT);
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
@@ -296,10 +298,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
-    ModelInstance *m = (ModelInstance *)c;
-    if (check_mode(m, "fmi2EnterContinuousTimeMode", 1 << MODE_EVENT)) return fmi2Error;
-    m->d.mode = MODE_CONT;
-    return fmi2OK;
+    return switch_mode(c, "fmi2EnterContinuousTimeMode", 1 << MODE_EVENT, MODE_CONT);
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
