@@ -115,6 +115,14 @@ def _permute_slots(order, body, normal, history, force, point, rolling):
 
 
 @njit(cache=True, inline="always")
+def _edge_projections(px, py, pz, tri, k, i, abx, aby, abz, acx, acy, acz):
+    """(AB . (p - V_i), AC . (p - V_i)) [m^2]: p [m] against the edges AB, AC [m] of triangle tri[k]
+    seen from its vertex i (the sums of Ericson's closest-point regions)."""
+    qx, qy, qz = px - tri[k, i, 0], py - tri[k, i, 1], pz - tri[k, i, 2]
+    return abx * qx + aby * qy + abz * qz, acx * qx + acy * qy + acz * qz
+
+
+@njit(cache=True, inline="always")
 def closest_point_on_triangle(px, py, pz, tri, k):
     """Closest point of triangle tri[k] [3, 3] to p and its feature: (cx, cy, cz, kind, local index),
     kind FACE / EDGE (0: v0-v1, 1: v1-v2, 2: v2-v0) / VERTEX (0, 1, 2). Barycentric regions as in
@@ -122,23 +130,17 @@ def closest_point_on_triangle(px, py, pz, tri, k):
     ax, ay, az = tri[k, 0, 0], tri[k, 0, 1], tri[k, 0, 2]
     abx, aby, abz = tri[k, 1, 0] - ax, tri[k, 1, 1] - ay, tri[k, 1, 2] - az
     acx, acy, acz = tri[k, 2, 0] - ax, tri[k, 2, 1] - ay, tri[k, 2, 2] - az
-    apx, apy, apz = px - ax, py - ay, pz - az
-    d1 = abx * apx + aby * apy + abz * apz
-    d2 = acx * apx + acy * apy + acz * apz
+    d1, d2 = _edge_projections(px, py, pz, tri, k, 0, abx, aby, abz, acx, acy, acz)
     if d1 <= 0.0 and d2 <= 0.0:
         return ax, ay, az, VERTEX, 0
-    bpx, bpy, bpz = px - tri[k, 1, 0], py - tri[k, 1, 1], pz - tri[k, 1, 2]
-    d3 = abx * bpx + aby * bpy + abz * bpz
-    d4 = acx * bpx + acy * bpy + acz * bpz
+    d3, d4 = _edge_projections(px, py, pz, tri, k, 1, abx, aby, abz, acx, acy, acz)
     if d3 >= 0.0 and d4 <= d3:
         return tri[k, 1, 0], tri[k, 1, 1], tri[k, 1, 2], VERTEX, 1
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
         v = d1 / (d1 - d3)
         return ax + v * abx, ay + v * aby, az + v * abz, EDGE, 0
-    cpx, cpy, cpz = px - tri[k, 2, 0], py - tri[k, 2, 1], pz - tri[k, 2, 2]
-    d5 = abx * cpx + aby * cpy + abz * cpz
-    d6 = acx * cpx + acy * cpy + acz * cpz
+    d5, d6 = _edge_projections(px, py, pz, tri, k, 2, abx, aby, abz, acx, acy, acz)
     if d6 >= 0.0 and d5 <= d6:
         return tri[k, 2, 0], tri[k, 2, 1], tri[k, 2, 2], VERTEX, 2
     vb = d5 * d2 - d1 * d6
