@@ -204,10 +204,7 @@ class ScoopRun(StudyResult):
 
     def to_dict(self, with_snapshots: bool = False) -> dict:
         """JSON-ready dict (snapshots only if asked: they are large)."""
-        d = super().to_dict()
-        if not with_snapshots:
-            d.pop("snapshots")
-        return d
+        return self._dict_keeping("snapshots", with_snapshots)
 
     def plot(self, path: str | Path) -> Path:
         """Speed, power, bucket torque and bucket fill over time (Fig. 4-31/4-32)."""

@@ -52,10 +52,7 @@ class ImpactResult(StudyResult):
 
     def to_dict(self, with_series: bool = False) -> dict:
         """Plain data (the time series only if asked)."""
-        d = super().to_dict()
-        if not with_series:
-            d.pop("series")
-        return d
+        return self._dict_keeping("series", with_series)
 
     def plot(self, path: str | Path) -> Path:
         """Energy over time (like Fig. 4-11) and speeds (like Fig. 4-12)."""

@@ -86,6 +86,13 @@ class StudyResult:
         skip = set(self.array_fields) | set(self.dict_excluded) | {"case"}  # the case goes to case.yaml
         return {f.name: json_safe(getattr(self, f.name)) for f in fields(self) if f.name not in skip}
 
+    def _dict_keeping(self, name: str, keep: bool) -> dict:
+        """`StudyResult.to_dict()` with the bulky field `name` (a time series, snapshots) only when `keep`."""
+        d = StudyResult.to_dict(self)
+        if not keep:
+            d.pop(name)
+        return d
+
     def plot(self, path: str | Path) -> Path:
         """The result's figure; results without one raise NotImplementedError."""
         raise NotImplementedError(f"{type(self).__name__} has no figure")
