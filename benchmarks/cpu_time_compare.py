@@ -28,7 +28,6 @@ sys.path.insert(0, str(HERE))
 
 import harness  # noqa: E402
 import numba  # noqa: E402
-
 import run_all  # noqa: E402
 import settled_bed as bed  # noqa: E402
 

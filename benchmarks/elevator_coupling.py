@@ -21,7 +21,6 @@ import time
 import warnings
 
 import numpy as np
-
 from harness import format_machine, machine_info  # noqa: E402  (benchmarks/ on sys.path when run as a script)
 
 from dembody.elevator.coupled_belt import belt_simulation

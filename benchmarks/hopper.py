@@ -27,13 +27,13 @@ sys.path.insert(0, str(HERE))
 import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
-
 import settled_bed as bed  # noqa: E402  (the bed's dt and cache folder)
 from mesh_cases import case_dict  # noqa: E402  (PVC and steel, as the other mesh cases)
+
 from dembody.engine.simulation import Simulation  # noqa: E402
 from dembody.geometry.mesh import TriangleMesh  # noqa: E402
-from dembody.io.case import Case, parse_case  # noqa: E402
 from dembody.io.build import build_simulation  # noqa: E402
+from dembody.io.case import Case, parse_case  # noqa: E402
 from dembody.particles.distributions import SizeUniform  # noqa: E402
 from dembody.studies.common import mesh_entry  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402

@@ -38,13 +38,13 @@ sys.path.insert(0, str(HERE))
 import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
-
 import settled_bed as bed  # noqa: E402  (its cached beds, settling rules and argument helpers)
+
 from dembody.engine import mesh_contact  # noqa: E402
 from dembody.engine.simulation import Simulation  # noqa: E402
 from dembody.geometry.mesh import cylinder  # noqa: E402
-from dembody.io.case import Case, parse_case  # noqa: E402
 from dembody.io.build import build_simulation  # noqa: E402
+from dembody.io.case import Case, parse_case  # noqa: E402
 from dembody.studies.common import mesh_entry, pvc_steel_case_part  # noqa: E402
 from dembody.studies.settled_bed import settle  # noqa: E402
 

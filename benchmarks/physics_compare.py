@@ -38,11 +38,11 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import harness  # noqa: E402
+import mesh_cases  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
-
-import mesh_cases  # noqa: E402
 import settled_bed as bed  # noqa: E402
+
 from dembody.engine.model import ContactSettings  # noqa: E402
 from dembody.studies.settled_bed import measure_bed, settle  # noqa: E402
 

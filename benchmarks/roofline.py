@@ -34,7 +34,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import harness  # noqa: E402
-
 import settled_bed as bed  # noqa: E402
 import stream_triad  # noqa: E402
 

@@ -37,7 +37,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import harness  # noqa: E402  (imports dembody first: it selects the threading layer)
-
 import hopper  # noqa: E402
 import mesh_cases  # noqa: E402
 import settled_bed as bed  # noqa: E402

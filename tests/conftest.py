@@ -9,8 +9,8 @@ import pytest
 
 from dembody.engine.simulation import ContactSettings, Simulation
 from dembody.engine.walls import WallBox, WallCylinder, WallPlane, WallRectangle
-from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
+from dembody.io.case import Case, parse_case
 from dembody.materials import MaterialTable
 
 WALL_TYPES = {WallPlane: "plane", WallRectangle: "rectangle", WallBox: "box", WallCylinder: "cylinder"}

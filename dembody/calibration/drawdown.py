@@ -25,13 +25,20 @@ from typing import Callable
 
 import numpy as np
 
-from dembody.calibration.common import (DT_HALVINGS, BulkParameters, check_diameters, check_stable, max_speed,
-                                        mode_config, run_with_time_step_fallback)
+from dembody.calibration.common import (
+    DT_HALVINGS,
+    BulkParameters,
+    check_diameters,
+    check_stable,
+    max_speed,
+    mode_config,
+    run_with_time_step_fallback,
+)
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import Simulation
 from dembody.engine.walls import WallMotion
-from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
+from dembody.io.case import Case, parse_case
 from dembody.studies.result import StudyResult
 
 

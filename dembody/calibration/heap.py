@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-
 # Version of the fit: "median-window" = one radial window for all directions from the median profile.
 FIT_METHOD = "median-window"
 

@@ -101,7 +101,8 @@ def run_point(study: str, mode: str, params: dict, config: dict) -> dict:
         out = res.to_dict()
         out["_arrays"] = {"positions": res.positions, "radii": res.radii}
     elif study == "drawdown":
-        from dembody.calibration.drawdown import config_for as dd_config, run_drawdown
+        from dembody.calibration.drawdown import config_for as dd_config
+        from dembody.calibration.drawdown import run_drawdown
 
         res = run_drawdown(p, mode=mode, config=dd_config(mode, **config))
         out = res.to_dict()

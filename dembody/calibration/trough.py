@@ -28,8 +28,8 @@ from dembody.calibration.common import BulkParameters, check_diameters, mode_con
 from dembody.calibration.heap import fit_profile
 from dembody.engine.simulation import Simulation
 from dembody.geometry.mesh import plate
-from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
+from dembody.io.case import Case, parse_case
 from dembody.studies.common import mesh_entry
 from dembody.studies.result import StudyResult, json_safe
 

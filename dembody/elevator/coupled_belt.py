@@ -12,8 +12,8 @@ import numpy as np
 from dembody.coupling import CoupledSimulation
 from dembody.elevator.bucket_belt import BUCKET_TO_BODY, BucketBeltParams, MachineBucketBelt
 from dembody.geometry.bucket import BucketGeometry
-from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
+from dembody.io.case import Case, parse_case
 from dembody.studies.common import mesh_entry, pvc_steel_case_part
 
 #: Coarse default bucket for coupled runs: 512 triangles instead of 2372 (sheet mass within 0.3 %).

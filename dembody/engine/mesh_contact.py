@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import numba
+import numpy as np
 from numba import njit, prange
 
 from dembody.engine.balance import BALANCE_BLOCK, spread_stride

@@ -25,7 +25,7 @@ from dembody.bodies import RigidBody
 from dembody.engine import kernels, mesh_contact, neighbours, time_step_check
 from dembody.engine.body_meshes import BodyMeshes, rows_of
 from dembody.engine.model import BodyTriangles, ContactSettings, SimulationModel
-from dembody.engine.state import DeletionRegion, Diagnostics, SimulationState, PartAttribute
+from dembody.engine.state import DeletionRegion, Diagnostics, PartAttribute, SimulationState
 from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_masks
 from dembody.materials import MaterialTable
 from dembody.particles.distributions import SizeDistribution

@@ -17,8 +17,13 @@ from dembody.engine.walls import WallArrays
 from dembody.materials import effective_mass
 from dembody.particles.state import ParticleState
 from dembody.physics import contact as laws
-from dembody.physics.timestep import (TimeStepError, TimeStepWarning, assess_time_step, rayleigh_time,
-                                      sticking_mode_critical_step)
+from dembody.physics.timestep import (
+    TimeStepError,
+    TimeStepWarning,
+    assess_time_step,
+    rayleigh_time,
+    sticking_mode_critical_step,
+)
 
 
 def smallest_contacts(model: SimulationModel, p: ParticleState, walls: WallArrays):

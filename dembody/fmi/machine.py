@@ -69,8 +69,12 @@ def _callbacks(key: int):
     """fmi2CallbackFunctions whose logger formats the variadic message (FMPy's native proxy) and
     forwards it to `_log_message`."""
     from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
 
     global _LOGGER
     if _LOGGER is None:

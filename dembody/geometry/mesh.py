@@ -62,7 +62,8 @@ class TriangleMesh:
 
     def save_stl(self, path: str | Path, binary: bool = True) -> None:
         """Write the mesh as an STL file [m]."""
-        from stl import Mode, mesh as stl_mesh
+        from stl import Mode
+        from stl import mesh as stl_mesh
 
         data = np.zeros(len(self.triangles), dtype=stl_mesh.Mesh.dtype)
         data["vectors"] = self.vertices[self.triangles]

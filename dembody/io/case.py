@@ -8,12 +8,11 @@ from pathlib import Path
 from typing import Annotated, Literal, Union
 
 import numpy as np
-
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from dembody.bodies import MotionLinear, MotionRotation, MotionSinusoid, MotionSuperposition, RigidBody
-from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
 from dembody.engine.model import ContactSettings
+from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
 from dembody.geometry import mesh as meshes
 from dembody.geometry.rotation import axis_angle_matrix, matrix_to_quaternion
 from dembody.io.machine_spec import MachineSpec

@@ -5,8 +5,18 @@ prismatic joints, gears/belts, spring-dampers, friction, Kloss drives, prescribe
 through `dembody.fmi.MachineFmu`. See docs/machine_models.md.
 """
 
-from dembody.mbs.assembly import (Body, DriveKloss, GearRatio, JointFixed, JointFriction, JointPrismatic,
-                                  JointRevolute, MachineAssembly, SpringDamperLinear, SpringDamperTorsional)
+from dembody.mbs.assembly import (
+                                  Body,
+                                  DriveKloss,
+                                  GearRatio,
+                                  JointFixed,
+                                  JointFriction,
+                                  JointPrismatic,
+                                  JointRevolute,
+                                  MachineAssembly,
+                                  SpringDamperLinear,
+                                  SpringDamperTorsional,
+)
 from dembody.mbs.integrators import METHODS, IntegrationError, make_integrator
 from dembody.mbs.motor import FrequencyRamp, MotorKloss, kloss_torque, kloss_torque_speed
 from dembody.mbs.motor_rotor import MachineMotorRotor

@@ -22,8 +22,8 @@ import numpy as np
 
 from dembody.coupling import CoupledSimulation
 from dembody.engine.simulation import DeletionRegion, Simulation
-from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
+from dembody.io.case import Case, parse_case
 from dembody.particles.distributions import SizeUniform
 from dembody.particles.insertion import RegionBox
 from dembody.rig.drive import RIG_BODY, RigDrive, check_frequency, machine_signals, rig_machine

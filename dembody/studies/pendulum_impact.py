@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from dembody.coupling import CoupledSimulation
-from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
+from dembody.io.case import Case, parse_case
 from dembody.studies.result import StudyResult
 
 LENGTH = 1.0         # m

@@ -8,10 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from dembody.engine.simulation import Simulation
-from dembody.io.case import Case, parse_case
 from dembody.io.build import build_simulation
+from dembody.io.case import Case, parse_case
 from dembody.particles.distributions import SizeUniform
 from dembody.studies.common import pvc_steel_case_part
+
 
 def settling_bed_case(count: int = 5000, min_diameter: float = 0.0025, max_diameter: float = 0.006,
                       dt: float = 5e-5, seed: int = 1, insertion_fraction: float = 0.3,

@@ -6,14 +6,14 @@ from __future__ import annotations
 
 import zipfile
 
+import fmpy
 import numpy as np
 import pytest
 import typer
 from typer.testing import CliRunner
 
-import fmpy
-from dembody.fmi.build import FmuBuildError, build_fmu, model_guid
 from dembody.cli.fmu import app as fmu_app
+from dembody.fmi.build import FmuBuildError, build_fmu, model_guid
 from dembody.fmi.models import MODELS
 from dembody.mbs import BodyLoad, FrequencyRamp, MachineMotorRotor, MachinePendulum
 from dembody.mbs.integrators import IntegratorRK4

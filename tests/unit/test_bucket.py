@@ -9,8 +9,16 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from dembody.geometry.bucket import (STEEL_DENSITY, BucketGeometry, bucket_mass_properties, bucket_mesh,
-                                     inner_section_area, sheet_mass, sheet_volume, water_fill_volume)
+from dembody.geometry.bucket import (
+    STEEL_DENSITY,
+    BucketGeometry,
+    bucket_mass_properties,
+    bucket_mesh,
+    inner_section_area,
+    sheet_mass,
+    sheet_volume,
+    water_fill_volume,
+)
 from dembody.geometry.mass_properties import mesh_mass_properties, signed_volume
 from dembody.geometry.mesh import box, load_stl
 

@@ -7,8 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from dembody.elevator.boot import (BootParams, build_boot, convex_hull_2d, points_to_polyline_distance,
-                                   removal_height)
+from dembody.elevator.boot import BootParams, build_boot, convex_hull_2d, points_to_polyline_distance, removal_height
 from dembody.elevator.trajectory import smoothed_elevator_trajectory
 from dembody.geometry.bucket import BucketGeometry
 

@@ -5,8 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from dembody.elevator.bucket_belt import (DEFAULT_BUCKET_MASS_KG, BucketBeltParams, MachineBucketBelt,
-                                          revolution_kinematics)
+from dembody.elevator.bucket_belt import (
+    DEFAULT_BUCKET_MASS_KG,
+    BucketBeltParams,
+    MachineBucketBelt,
+    revolution_kinematics,
+)
 from dembody.mbs.protocol import BodyLoad, MachineModel, quaternion_to_matrix
 
 R, H = 0.205, 5.5

@@ -4,10 +4,22 @@ import math
 
 import pytest
 
-from dembody.materials import (Material, MaterialTable, effective_mass, effective_radius, effective_shear,
-                               effective_young, preset)
-from dembody.physics.timestep import (assess_time_step, hertz_contact_time, hertz_impact_overlap, rayleigh_time,
-                                      sticking_mode_critical_step)
+from dembody.materials import (
+    Material,
+    MaterialTable,
+    effective_mass,
+    effective_radius,
+    effective_shear,
+    effective_young,
+    preset,
+)
+from dembody.physics.timestep import (
+    assess_time_step,
+    hertz_contact_time,
+    hertz_impact_overlap,
+    rayleigh_time,
+    sticking_mode_critical_step,
+)
 
 
 def test_effective_moduli_of_identical_materials():

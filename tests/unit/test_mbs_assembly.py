@@ -9,10 +9,25 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from dembody.mbs import (Body, BodyLoad, DriveKloss, FrequencyRamp, GearRatio, JointFixed, JointFriction,
-                         JointPrismatic, JointRevolute, MachineAssembly, MachineMotorRotor, MachinePendulum,
-                         MotorKloss, ProfileConstantSpeed, ProfileRampSpeed, SpringDamperLinear,
-                         SpringDamperTorsional)
+from dembody.mbs import (
+    Body,
+    BodyLoad,
+    DriveKloss,
+    FrequencyRamp,
+    GearRatio,
+    JointFixed,
+    JointFriction,
+    JointPrismatic,
+    JointRevolute,
+    MachineAssembly,
+    MachineMotorRotor,
+    MachinePendulum,
+    MotorKloss,
+    ProfileConstantSpeed,
+    ProfileRampSpeed,
+    SpringDamperLinear,
+    SpringDamperTorsional,
+)
 from dembody.mbs.integrators import IntegratorRK4, IntegratorRK45
 
 G = 9.81

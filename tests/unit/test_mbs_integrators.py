@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from dembody.mbs.integrators import (IntegrationError, IntegratorBDF, IntegratorRK23, IntegratorRK45, make_integrator)
+from dembody.mbs.integrators import IntegrationError, IntegratorBDF, IntegratorRK23, IntegratorRK45, make_integrator
 
 
 def oscillator(t, y):

@@ -8,11 +8,11 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
+from dembody.cli.verify import app as verify_app
 from dembody.io.build import build_machine
 from dembody.io.machine_spec import MachineSpecError, parse_machine
 from dembody.mbs import MachineMotorRotor, MachinePendulum
 from dembody.mbs.integrators import IntegratorRK45
-from dembody.cli.verify import app as verify_app
 
 
 def test_machine_sections_build_the_models():

@@ -6,8 +6,15 @@ import numpy as np
 import pytest
 
 from dembody.engine import neighbours
-from dembody.engine.walls import (WALL_CYLINDER_IN, WALL_CYLINDER_OUT, WALL_RECTANGLE, WallCylinder,
-                                  WallRectangle, build_wall_arrays, wall_contact_geometry)
+from dembody.engine.walls import (
+    WALL_CYLINDER_IN,
+    WALL_CYLINDER_OUT,
+    WALL_RECTANGLE,
+    WallCylinder,
+    WallRectangle,
+    build_wall_arrays,
+    wall_contact_geometry,
+)
 from dembody.particles.distributions import SizeSieve, SizeUniform
 from dembody.particles.insertion import RegionBox, RegionCylinder, diameters_for_target, pack_region
 
