@@ -34,10 +34,6 @@ EXCEPTIONS: dict[tuple[str, str], str] = {
     # compatibility: dembody.io.case still offers build_simulation/build_coupled (loaded on first use
     # through the module's __getattr__) for callers of the path they had before io/build.py.
     ("dembody.io.case", "dembody.io.build"): "compatibility re-export of the builders",
-    # DesignResult.to_text()/plot() call the renderers in report.py, which read the result types;
-    # the CLI (dembody/elevator/cli.py) and docs/elevator_design.md use the methods. Drop the methods
-    # (callers use report.render_text/render_figure) to remove this edge.
-    ("dembody.elevator.result", "dembody.elevator.report"): "DesignResult.to_text/plot render through report",
 }
 
 
@@ -136,7 +132,7 @@ def test_no_import_circles():
 
 
 @pytest.mark.parametrize("source, target", [("dembody.io.case", "dembody.io.build"),
-                                            ("dembody.elevator.report", "dembody.elevator.result")])
+                                            ("dembody.elevator.design", "dembody.elevator.result")])
 def test_graph_sees_known_edges(source, target):
     """The reader finds real edges (guards against a graph that is empty by mistake)."""
     assert target in imports_of(source)
