@@ -52,11 +52,18 @@ def check(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)
 
 
 def plot(run_dir: Path = typer.Argument(..., help="Output folder of a run."),
-         frames: int = typer.Option(4, "--frames", min=1, help="Number of side views.")) -> None:
+         frames: int = typer.Option(4, "--frames", min=1, help="Number of side views."),
+         projection: str = typer.Option("xz", "--projection",
+                                        help="Plane of the side views: xz, yz or xy (one range and one "
+                                             "colour scale for all panels).")) -> None:
     """Plot a run: timeseries.png and side views of the particles (side_views.png)."""
     from dembody.io.output import read_collection
     from dembody.io.plots import plot_side_views, plot_timeseries
 
+    from dembody.io.plots import PROJECTIONS
+
+    if projection not in PROJECTIONS:
+        fail(f"--projection = {projection!r} is invalid; allowed: {', '.join(PROJECTIONS)}")
     if not (run_dir / "timeseries.csv").exists():
         fail(f"{str(run_dir)!r} holds no run (timeseries.csv missing)")
     typer.echo(plot_timeseries(run_dir))
@@ -64,4 +71,5 @@ def plot(run_dir: Path = typer.Argument(..., help="Output folder of a run."),
     if entries:
         picks = sorted({round(k * (len(entries) - 1) / max(frames - 1, 1)) for k in range(frames)})
         chosen = [entries[k] for k in picks]
-        typer.echo(plot_side_views([run_dir / f for _, f in chosen], [t for t, _ in chosen], run_dir / "side_views.png"))
+        typer.echo(plot_side_views([run_dir / f for _, f in chosen], [t for t, _ in chosen],
+                                   run_dir / "side_views.png", projection=projection))
