@@ -58,9 +58,7 @@ def plot(run_dir: Path = typer.Argument(..., help="Output folder of a run."),
                                              "colour scale for all panels).")) -> None:
     """Plot a run: timeseries.png and side views of the particles (side_views.png)."""
     from dembody.io.output import read_collection
-    from dembody.io.plots import plot_side_views, plot_timeseries
-
-    from dembody.io.plots import PROJECTIONS
+    from dembody.io.plots import PROJECTIONS, plot_side_views, plot_timeseries
 
     if projection not in PROJECTIONS:
         fail(f"--projection = {projection!r} is invalid; allowed: {', '.join(PROJECTIONS)}")
