@@ -18,17 +18,22 @@ def build(
     out: Path = typer.Option(Path("fmus"), "--out", "-o", help="output folder for the .fmu files"),
     model: Optional[list[str]] = typer.Option(None, "--model", "-m", help="build only these (pendulum, motor_rotor)"),
     cc: Optional[str] = typer.Option(None, "--cc", help="C compiler command (default: $CC or gcc)"),
+    fmi: str = typer.Option("2", "--fmi", help="FMI version: 2 (<id>.fmu), 3 (<id>_fmi3.fmu) or both"),
 ) -> None:
-    """Compile the example FMUs (FMI 2.0, model exchange + co-simulation) with gcc against FMPy's FMI
-    headers: dembody_pendulum.fmu and dembody_motor_rotor.fmu."""
+    """Compile the example FMUs (FMI 2.0 or 3.0, model exchange + co-simulation) with gcc against FMPy's
+    FMI headers: dembody_pendulum.fmu and dembody_motor_rotor.fmu (FMI 3.0: *_fmi3.fmu)."""
     from dembody.fmi.build import FmuBuildError, build_fmus
 
+    versions = {"2": (2,), "3": (3,), "both": (2, 3)}.get(fmi)
+    if versions is None:
+        fail(f"--fmi = {fmi!r} is not known; allowed: 2, 3, both")
     try:
-        built = build_fmus(out, models=model or None, cc=cc)
+        for version in versions:
+            built = build_fmus(out, models=model or None, cc=cc, fmi_version=version)
+            for name, path in built.items():
+                typer.echo(f"{name} (FMI {version}.0): {path}")
     except FmuBuildError as err:
         fail(str(err))
-    for name, path in built.items():
-        typer.echo(f"{name}: {path}")
 
 
 @app.command()

@@ -59,7 +59,8 @@ def pendulum(
 
 @app.command("pendulum-impact")
 def pendulum_impact(
-    machine: str = typer.Option("builtin", "--machine", help="builtin, fmu-cs, fmu-me or all"),
+    machine: str = typer.Option("builtin", "--machine",
+                                help="builtin, fmu-cs, fmu-me (FMI 2.0), fmu3-cs, fmu3-me (FMI 3.0) or all"),
     youngs_modulus: float = typer.Option(1e7, "--youngs-modulus", min=1.0, help="Young's modulus of both spheres [Pa]"),
     dt: float = typer.Option(5e-5, "--dt", min=1e-9, help="DEM step = coupling interval [s]"),
     t_end: float = typer.Option(0.7, "--t-end", min=0.1, help="simulated time [s]"),

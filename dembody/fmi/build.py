@@ -1,13 +1,14 @@
-"""Build the example FMUs (FMI 2.0, model exchange + co-simulation in one archive) from the C sources
-in `dembody/fmi/sources/` with a C compiler (gcc by default, or $CC) against the FMI 2 headers that
-FMPy ships (`fmpy/c-code`).
+"""Build the example FMUs (FMI 2.0 or 3.0, model exchange + co-simulation in one archive) from the C
+sources in `dembody/fmi/sources/` with a C compiler (gcc by default, or $CC) against the FMI headers
+that FMPy ships (`fmpy/c-code`).
 
-    dembody fmu build --out DIR        (or `build_fmus(DIR)` from Python)
+    dembody fmu build --out DIR [--fmi 2|3|both]   (or `build_fmus(DIR, fmi_version=...)` from Python)
 
 For each model spec in `dembody.fmi.models` the build writes `model_vars.h` and
 `modelDescription.xml` from the spec, compiles `<source>.c` into `binaries/<platform>/<id>.so` and
-zips both into `<id>.fmu`. The GUID is a hash of the description and the sources, so the same
-sources give the same GUID.
+zips both into `<id>.fmu` (FMI 3.0: `<id>_fmi3.fmu`, with Float64 variables, the FMI 3 framework and
+`sources/buildDescription.xml`; see `dembody.fmi.build3`). The GUID (FMI 3: instantiation token) is a
+hash of the description and the sources, so the same sources give the same GUID.
 """
 
 from __future__ import annotations
@@ -23,10 +24,12 @@ import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+from dembody.fmi.build3 import DEFINE3, FRAMEWORK3, build_description3, model_description3
 from dembody.fmi.models import DERIVATIVE, INPUT, MODELS, OUTPUT, PARAMETER, STATE, FmuModelSpec
 
 SOURCES_DIR = Path(__file__).resolve().parent / "sources"
 FRAMEWORK = "fmi2_framework.c"
+FMI_VERSIONS = (2, 3)
 
 
 class FmuBuildError(RuntimeError):
@@ -35,20 +38,38 @@ class FmuBuildError(RuntimeError):
 
 def fmi2_headers_dir() -> Path:
     """Folder holding fmi2Functions.h inside the installed FMPy package."""
+    return fmi_headers_dir(2)
+
+
+def fmi_headers_dir(fmi_version: int = 2) -> Path:
+    """Folder holding fmi<version>Functions.h (FMI 2 or 3) inside the installed FMPy package."""
     try:
         import fmpy
     except ImportError as err:  # pragma: no cover - fmpy is a dependency
-        raise FmuBuildError("FMPy is not installed; it provides the FMI 2 headers (pip install fmpy)") from err
+        raise FmuBuildError("FMPy is not installed; it provides the FMI headers (pip install fmpy)") from err
     d = Path(fmpy.__file__).resolve().parent / "c-code"
-    if not (d / "fmi2Functions.h").is_file():
-        raise FmuBuildError(f"fmi2Functions.h not found in {d}; this FMPy installation ships no FMI 2 headers")
+    header = f"fmi{fmi_version}Functions.h"
+    if not (d / header).is_file():
+        raise FmuBuildError(f"{header} not found in {d}; this FMPy installation ships no FMI {fmi_version} headers")
     return d
 
 
-def _platform() -> tuple[str, str]:
+def _platform(fmi_version: int = 2) -> tuple[str, str]:
+    """Binary folder name (FMI 2: linux64, FMI 3: x86_64-linux) and library suffix."""
     import fmpy
 
-    return fmpy.platform, fmpy.sharedLibraryExtension
+    return (fmpy.platform_tuple if fmi_version == 3 else fmpy.platform), fmpy.sharedLibraryExtension
+
+
+def _check_version(fmi_version) -> int:
+    if fmi_version not in FMI_VERSIONS or isinstance(fmi_version, bool):
+        raise FmuBuildError(f"fmi_version = {fmi_version!r} is not supported; allowed: 2, 3")
+    return int(fmi_version)
+
+
+def fmu_file_name(spec: FmuModelSpec, fmi_version: int = 2) -> str:
+    """Archive name: `<identifier>.fmu` (FMI 2.0) or `<identifier>_fmi3.fmu` (FMI 3.0)."""
+    return f"{spec.identifier}.fmu" if fmi_version == 2 else f"{spec.identifier}_fmi3.fmu"
 
 
 def _fmt(v: float) -> str:
@@ -140,13 +161,18 @@ def model_description(spec: FmuModelSpec, guid: str) -> str:
     return "\n".join(out)
 
 
-def model_guid(spec: FmuModelSpec) -> str:
-    """Deterministic GUID from the spec and the C sources."""
+def model_guid(spec: FmuModelSpec, fmi_version: int = 2) -> str:
+    """Deterministic GUID (FMI 3: instantiation token) from the spec and the C sources."""
     h = hashlib.sha256()
-    h.update(model_description(spec, "{GUID}").encode())
-    for name in (spec.source, FRAMEWORK):
+    if fmi_version == 3:
+        h.update(model_description3(spec, "{GUID}").encode())
+        names, tag = (spec.source, FRAMEWORK3), "dembody3:"
+    else:
+        h.update(model_description(spec, "{GUID}").encode())
+        names, tag = (spec.source, FRAMEWORK), "dembody:"
+    for name in names:
         h.update((SOURCES_DIR / name).read_bytes())
-    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "dembody:" + spec.identifier + ":" + h.hexdigest())) + "}"
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, tag + spec.identifier + ":" + h.hexdigest())) + "}"
 
 
 def _compiler(cc: str | None) -> list[str]:
@@ -156,39 +182,47 @@ def _compiler(cc: str | None) -> list[str]:
     return cmd
 
 
-def build_fmu(model: str, out_dir: Path | str, cc: str | None = None) -> Path:
-    """Build one example FMU (`model` in `MODELS`: 'pendulum', 'motor_rotor') into `out_dir`;
-    returns the path of `<identifier>.fmu`."""
+def build_fmu(model: str, out_dir: Path | str, cc: str | None = None, fmi_version: int = 2) -> Path:
+    """Build one example FMU (`model` in `MODELS`: 'pendulum', 'motor_rotor') as FMI 2.0 or 3.0
+    (`fmi_version` 2 or 3) into `out_dir`; returns the path of `fmu_file_name(spec, fmi_version)`."""
     if model not in MODELS:
         raise FmuBuildError(f"unknown example FMU {model!r}; allowed: {', '.join(MODELS)}")
+    fmi_version = _check_version(fmi_version)
     spec = MODELS[model]
-    headers = fmi2_headers_dir()
+    headers = fmi_headers_dir(fmi_version)
     compiler = _compiler(cc)
-    platform, ext = _platform()
+    platform, ext = _platform(fmi_version)
+    framework = FRAMEWORK3 if fmi_version == 3 else FRAMEWORK
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    guid = model_guid(spec)
+    guid = model_guid(spec, fmi_version)
     with tempfile.TemporaryDirectory(prefix=f"{spec.identifier}_") as tmp:
         tmp = Path(tmp)
         (tmp / "model_vars.h").write_text(model_header(spec, guid))
         lib = tmp / f"{spec.identifier}{ext}"
         cmd = [*compiler, "-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wno-unused-function",
+               *([f"-D{DEFINE3}"] if fmi_version == 3 else []),
                f"-I{tmp}", f"-I{SOURCES_DIR}", f"-I{headers}", str(SOURCES_DIR / spec.source), "-o", str(lib), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise FmuBuildError(f"compiling {spec.source} failed ({' '.join(cmd)}):\n{proc.stderr.strip()}")
-        target = out_dir / f"{spec.identifier}.fmu"
-        partial = out_dir / f".{spec.identifier}.fmu.partial"
+        target = out_dir / fmu_file_name(spec, fmi_version)
+        partial = out_dir / f".{target.name}.partial"
+        description = model_description3(spec, guid) if fmi_version == 3 else model_description(spec, guid)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", model_description(spec, guid))
+            z.writestr("modelDescription.xml", description)
             z.write(lib, f"binaries/{platform}/{lib.name}")
-            for name in (spec.source, FRAMEWORK):
+            for name in (spec.source, framework):
                 z.write(SOURCES_DIR / name, f"sources/{name}")
             z.write(tmp / "model_vars.h", "sources/model_vars.h")
+            if fmi_version == 3:
+                z.writestr("sources/buildDescription.xml", build_description3(spec))
         os.replace(partial, target)
     return target
 
 
-def build_fmus(out_dir: Path | str, models: list[str] | None = None, cc: str | None = None) -> dict[str, Path]:
-    """Build the example FMUs (all, or `models`) into `out_dir`; returns {model: path}."""
-    return {m: build_fmu(m, out_dir, cc) for m in (models or list(MODELS))}
+def build_fmus(out_dir: Path | str, models: list[str] | None = None, cc: str | None = None,
+               fmi_version: int = 2) -> dict[str, Path]:
+    """Build the example FMUs (all, or `models`) as FMI 2.0 or 3.0 (`fmi_version`) into `out_dir`;
+    returns {model: path}."""
+    return {m: build_fmu(m, out_dir, cc, fmi_version) for m in (models or list(MODELS))}

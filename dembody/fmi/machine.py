@@ -36,6 +36,8 @@ from dembody.mbs.protocol import BodyLoad, BodyState, MachineArraysFromDicts, ch
 log = logging.getLogger("dembody.fmi")
 
 INTERFACES = ("co-simulation", "model-exchange")
+FLOAT_TYPES = ("Real", "Float32", "Float64")  # FMI 2, FMI 3
+INTEGER_TYPES = ("Integer", "Enumeration", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 _LEVEL = [logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging.ERROR, logging.INFO]
 
@@ -98,7 +100,7 @@ _LOGGER = None
 
 # ----------------------------------------------------------------------------------- FMU checks
 def open_model_description(path: Path | str):
-    """Read and check an FMU file: exists, is a zip with modelDescription.xml, FMI 2.0.
+    """Read and check an FMU file: exists, is a zip with modelDescription.xml, FMI 2.0 or 3.0.
     Returns FMPy's `ModelDescription`; raises `FmuError` saying what is wrong."""
     import fmpy
 
@@ -118,8 +120,9 @@ def open_model_description(path: Path | str):
         md = fmpy.read_model_description(str(p), validate=True)
     except Exception as err:
         raise FmuError(f"FMU {str(p)!r}: modelDescription.xml is not valid: {err}") from err
-    if not str(md.fmiVersion).startswith("2."):
-        raise FmuError(f"FMU {str(p)!r} is FMI {md.fmiVersion}; dembody's MachineFmu supports FMI 2.0")
+    if not str(md.fmiVersion).startswith(("2.", "3.")):
+        raise FmuError(f"FMU {str(p)!r} is FMI {md.fmiVersion}; dembody supports FMI 2.0 (MachineFmu) and 3.0 "
+                       "(MachineFmu3)")
     return md
 
 
@@ -131,7 +134,8 @@ def _binary(path: Path, md, interface: str) -> str:
     import fmpy
 
     ident = (md.coSimulation if interface == "co-simulation" else md.modelExchange).modelIdentifier
-    want = f"binaries/{fmpy.platform}/{ident}{fmpy.sharedLibraryExtension}"
+    platform = fmpy.platform_tuple if str(md.fmiVersion).startswith("3.") else fmpy.platform  # FMI 3: x86_64-linux
+    want = f"binaries/{platform}/{ident}{fmpy.sharedLibraryExtension}"
     with zipfile.ZipFile(path) as z:
         names = z.namelist()
     if want not in names:
@@ -177,7 +181,10 @@ class MachineFmu(MachineArraysFromDicts):
     "co-simulation" or "model-exchange"; parameters: {name: value} set before initialization
     (checked: exists, causality parameter, type); integrator: for model exchange (default RK4,
     sub-steps <= 1e-4 s); tolerance: passed to fmi2SetupExperiment; logging_on: FMU debug logging.
+    FMI 2.0 only; FMI 3.0 FMUs go to `dembody.fmi.machine3.MachineFmu3` (`open_fmu_machine` picks).
     """
+
+    fmi_version = "2"  # the FMI major version this class drives
 
     def __init__(self, fmu: Path | str, variables: FmuVariableMap | dict, interface: str = "co-simulation",
                  parameters: dict | None = None, integrator=None, instance_name: str | None = None,
@@ -188,6 +195,9 @@ class MachineFmu(MachineArraysFromDicts):
         self.interface = interface
         self._cs = interface == "co-simulation"
         self.md = open_model_description(self.path)
+        if not str(self.md.fmiVersion).startswith(self.fmi_version + "."):
+            raise FmuError(f"FMU {str(self.path)!r} is FMI {self.md.fmiVersion}; {type(self).__name__} takes FMI "
+                           f"{self.fmi_version}.0 FMUs (open_fmu_machine and the case type 'fmu' pick by fmiVersion)")
         self.label = f"FMU {self.md.modelName!r} ({self.path.name})"
         have = _interfaces(self.md)
         if interface not in have:
@@ -231,15 +241,18 @@ class MachineFmu(MachineArraysFromDicts):
             if var.causality != "parameter":
                 problems.append(f"parameters.{name}: that variable has causality {var.causality!r}, not 'parameter'")
                 continue
-            if var.type == "Real":
+            if var.type in FLOAT_TYPES:
                 ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
                 value = float(value) if ok else value
-            elif var.type in ("Integer", "Enumeration"):
+            elif var.type in INTEGER_TYPES:
                 ok = isinstance(value, int) and not isinstance(value, bool)
             elif var.type == "Boolean":
                 ok = isinstance(value, bool)
-            else:
+            elif var.type == "String":
                 ok = isinstance(value, str)
+            else:  # FMI 3 Binary, Clock
+                problems.append(f"parameters.{name}: variables of type {var.type} cannot be set from a case")
+                continue
             if not ok:
                 problems.append(f"parameters.{name} = {value!r}: the FMU variable is of type {var.type}")
                 continue
@@ -300,7 +313,8 @@ class MachineFmu(MachineArraysFromDicts):
         self._dirty = True
 
     def _error(self, call: str, status: int | None = None, detail: str = "") -> FmuError:
-        st = f" returned fmi2{_STATUS[status]}" if status is not None and 0 <= status < 6 else " failed"
+        ok = status is not None and 0 <= status < 6
+        st = f" returned fmi{self.fmi_version}{_STATUS[status]}" if ok else " failed"
         msgs = "; ".join(self.messages) if self.messages else "(no log message)"
         return FmuError(f"{self.label}: {call}{st}{detail}; FMU log: {msgs}")
 

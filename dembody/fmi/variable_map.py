@@ -16,6 +16,8 @@ from all four `quaternion_w|x|y|z`; without either it is the identity. Unmapped 
 
 `FmuVariableMap.resolve(model_description)` checks every name against the FMU (exists, causality,
 type) and returns the value references; every problem is reported in one `FmuVariableMapError`.
+The same map serves FMI 2.0 and FMI 3.0 FMUs: mapped variables are scalar Real (FMI 2) or Float64
+(FMI 3) variables.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ STATE_SLOT = {"position_x": 0, "position_y": 1, "position_z": 2, "quaternion_w":
               "quaternion_y": 5, "quaternion_z": 6, "velocity_x": 7, "velocity_y": 8, "velocity_z": 9,
               "angular_velocity_x": 10, "angular_velocity_y": 11, "angular_velocity_z": 12}
 STATE_SIZE = 13
+MAPPABLE_TYPES = ("Real", "Float64")  # FMI 2.0 Real, FMI 3.0 Float64: C double on both sides
 
 
 class FmuVariableMapError(ValueError):
@@ -134,7 +137,8 @@ class FmuVariableMap(_Strict):
         used_inputs: dict[str, str] = {}
 
         def names_with(causalities) -> str:
-            names = [v.name for v in model_description.modelVariables if v.causality in causalities and v.type == "Real"]
+            names = [v.name for v in model_description.modelVariables
+                     if v.causality in causalities and v.type in MAPPABLE_TYPES]
             return ", ".join(names) if names else "(none)"
 
         def check(where: str, name: str, allowed: tuple[str, ...], role: str):
@@ -150,9 +154,13 @@ class FmuVariableMap(_Strict):
                                 f"{'body loads go to' if role == 'inputs' else 'body states come from'} variables "
                                 f"of causality {' or '.join(repr(a) for a in allowed)} ({role} there: {names_with(allowed)})")
                 return None
-            if var.type != "Real":
-                problems.append(f"{where} = {name!r}: that variable is of type {var.type}; only Real variables "
-                                "can be mapped")
+            if var.type not in MAPPABLE_TYPES:
+                problems.append(f"{where} = {name!r}: that variable is of type {var.type}; only Real (FMI 2) or "
+                                "Float64 (FMI 3) variables can be mapped")
+                return None
+            if getattr(var, "shape", ()):
+                problems.append(f"{where} = {name!r}: that variable is an array of shape {tuple(var.shape)}; only "
+                                "scalar variables can be mapped")
                 return None
             return var
 
@@ -192,7 +200,7 @@ class FmuVariableMap(_Strict):
         signals = []
         if self.signals is None:
             signals = [(v.name, v.valueReference) for v in model_description.modelVariables
-                       if v.causality == "output" and v.type == "Real"]
+                       if v.causality == "output" and v.type in MAPPABLE_TYPES and not getattr(v, "shape", ())]
         else:
             for i, name in enumerate(self.signals):
                 var = check(f"variables.signals[{i}]", name, ("output", "local", "parameter", "input",

@@ -33,15 +33,15 @@ def build_machine(spec, base_dir: Path | str = "."):
         return MachineMotorRotor(motor=MotorKloss(**spec.motor.model_dump()), ramp=FrequencyRamp(**spec.ramp.model_dump()),
                                  integrator=spec.integrator.build(), **d)
     if isinstance(spec, FmuMachineSpec):
-        from dembody.fmi.machine import MachineFmu
+        from dembody.fmi.machine3 import open_fmu_machine  # MachineFmu (FMI 2.0) or MachineFmu3 (FMI 3.0)
 
         path = Path(spec.fmu)
         if not path.is_absolute():
             path = Path(base_dir) / path
         integ = spec.integrator.build() if spec.integrator is not None else None
-        return MachineFmu(path, spec.variables, interface=spec.interface, parameters=dict(spec.parameters),
-                          integrator=integ, instance_name=spec.instance_name, tolerance=spec.tolerance,
-                          logging_on=spec.logging_on)
+        return open_fmu_machine(path, spec.variables, interface=spec.interface, parameters=dict(spec.parameters),
+                                integrator=integ, instance_name=spec.instance_name, tolerance=spec.tolerance,
+                                logging_on=spec.logging_on)
     raise MachineSpecError(f"not a machine spec: {type(spec).__name__}")
 
 

@@ -4,7 +4,8 @@ A case's `machine:` section (embedded by the case schema of `dembody.io.case`) i
 
     type: pendulum      -> MachinePendulum        (PendulumSpec)
     type: motor_rotor   -> MachineMotorRotor      (MotorRotorSpec)
-    type: fmu           -> dembody.fmi.MachineFmu (FmuMachineSpec; path relative to the case file)
+    type: fmu           -> dembody.fmi.MachineFmu or MachineFmu3 by the FMU's fmiVersion (FmuMachineSpec;
+                           path relative to the case file)
 
 `parse_machine(data)` validates a dict and raises `MachineSpecError` naming field, value and what is
 allowed; `dembody.io.build.build_machine(spec, base_dir)` returns the model. Examples in

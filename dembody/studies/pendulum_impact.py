@@ -25,7 +25,7 @@ RADIUS = 0.125       # m
 DENSITY = 7850.0     # kg/m^3 (steel)
 G = 9.81             # m/s^2
 MASS = DENSITY * 4.0 / 3.0 * math.pi * RADIUS ** 3  # 64.23 kg
-MACHINES = ("builtin", "fmu-cs", "fmu-me")
+MACHINES = ("builtin", "fmu-cs", "fmu-me", "fmu3-cs", "fmu3-me")  # fmu3: the FMI 3.0 build of the same FMU
 
 
 @dataclass
@@ -59,11 +59,11 @@ class ImpactResult(StudyResult):
         return plot_impact([self], path)
 
 
-def _pendulum_fmu(interface: str, work_dir: Path):
+def _pendulum_fmu(interface: str, work_dir: Path, fmi_version: int = 2):
     from dembody.fmi.build import build_fmu
-    from dembody.fmi.machine import MachineFmu
+    from dembody.fmi.machine3 import open_fmu_machine  # MachineFmu (FMI 2.0) or MachineFmu3 (FMI 3.0)
 
-    fmu = build_fmu("pendulum", work_dir)
+    fmu = build_fmu("pendulum", work_dir, fmi_version=fmi_version)
     variables = {"bodies": {"bob": {
         "inputs": {"force_x": "force_x", "force_y": "force_y", "torque_z": "torque_z"},
         "outputs": {"position_x": "x", "position_y": "y", "position_z": {"offset": 0.0},
@@ -71,11 +71,11 @@ def _pendulum_fmu(interface: str, work_dir: Path):
     params = {"L": LENGTH, "m": MASS, "g": G, "phi0": math.pi / 2, "omega0": 0.0}
     if interface == "co-simulation":
         params["cs_step"] = 1e-5
-        return MachineFmu(fmu, variables, interface="co-simulation", parameters=params)
+        return open_fmu_machine(fmu, variables, interface="co-simulation", parameters=params)
     from dembody.mbs.integrators import make_integrator
 
-    return MachineFmu(fmu, variables, interface="model-exchange", parameters=params,
-                      integrator=make_integrator("rk4", step=1e-5))
+    return open_fmu_machine(fmu, variables, interface="model-exchange", parameters=params,
+                            integrator=make_integrator("rk4", step=1e-5))
 
 
 def hertz_max_overlap(youngs_modulus: float, poisson_ratio: float = 0.3) -> float:
@@ -87,7 +87,7 @@ def hertz_max_overlap(youngs_modulus: float, poisson_ratio: float = 0.3) -> floa
 
 
 def make_machine(machine: str, work_dir: Path):
-    """The pendulum as built-in model or FMU (co-simulation or model exchange). Angle phi from the
+    """The pendulum as built-in model or FMU (FMI 2.0 or 3.0, co-simulation or model exchange). Angle phi from the
     downward vertical (-y), positive about +z: it starts at phi = 90 deg, bob at (1, 0, 0) m... for
     the FMU (L sin phi, -L cos phi); the built-in model uses the same convention."""
     if machine == "builtin":
@@ -100,6 +100,10 @@ def make_machine(machine: str, work_dir: Path):
         return _pendulum_fmu("co-simulation", work_dir)
     if machine == "fmu-me":
         return _pendulum_fmu("model-exchange", work_dir)
+    if machine == "fmu3-cs":
+        return _pendulum_fmu("co-simulation", work_dir, fmi_version=3)
+    if machine == "fmu3-me":
+        return _pendulum_fmu("model-exchange", work_dir, fmi_version=3)
     raise ValueError(f"machine = {machine!r} is unknown; allowed: {', '.join(MACHINES)}")
 
 

@@ -54,4 +54,8 @@ static void model_outputs(double *r, double t) {
     r[VR_power] = r[VR_motor_torque] * wm;
 }
 
+#ifdef DEMBODY_FMI3 /* set by `dembody fmu build --fmi 3` */
+#include "fmi3_framework.c"
+#else
 #include "fmi2_framework.c"
+#endif

@@ -37,4 +37,8 @@ static void model_outputs(double *r, double t) {
     r[VR_energy] = 0.5 * r[VR_m] * L * L * w * w + r[VR_m] * r[VR_g] * L * (1.0 - c);
 }
 
+#ifdef DEMBODY_FMI3 /* set by `dembody fmu build --fmi 3` */
+#include "fmi3_framework.c"
+#else
 #include "fmi2_framework.c"
+#endif
