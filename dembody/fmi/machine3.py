@@ -123,7 +123,7 @@ class MachineFmu3(MachineFmu):
             self._set_inputs("fmi3SetFloat64 (inputs)")
             self._call("fmi3EnterInitializationMode", fmu.enterInitializationMode, self.tolerance, float(t0))
             self._call("fmi3ExitInitializationMode", fmu.exitInitializationMode)
-            self.t = float(t0)
+            self.t = self.t0 = float(t0)
             if self.interface == "model-exchange":
                 self._init_me()
             self._get_outputs(self._n_all)
@@ -270,6 +270,47 @@ class MachineFmu3(MachineFmu):
         if other:
             raise FmuError(f"{self.label}: get_real reads Float64 variables; not Float64: {', '.join(other)}")
         return self._call("fmi3GetFloat64", self._fmu.getFloat64, [by[n].valueReference for n in names])
+
+
+    # ------------------------------------------------------------------------------- FMU state
+    def _check_state_flags(self, call: str) -> None:
+        kind = self.md.coSimulation if self._cs else self.md.modelExchange
+        missing = [f for f in ("canGetAndSetFMUstate", "canSerializeFMUstate") if not getattr(kind, f, False)]
+        if missing:
+            raise FmuError(f"{self.label}: {call}: the FMU does not declare {' and '.join(missing)} "
+                           f"({self.interface}), so its state cannot be saved or restored")
+        if self._fmu is None:
+            raise FmuError(f"{self.label}: {call} before initialize() or after terminate()")
+
+    def fmu_state_bytes(self) -> bytes:
+        """The FMU's own state, serialized (fmi3GetFMUState + fmi3SerializeFMUState; the handle is
+        freed). Our side (time, held inputs; model exchange: states, integrator) is not in it."""
+        self._check_state_flags("fmu_state_bytes")
+        fmu = self._fmu
+        handle = self._call("fmi3GetFMUState", fmu.getFMUState)
+        try:
+            return bytes(self._call("fmi3SerializeFMUState", fmu.serializeFMUState, handle))
+        finally:
+            self._free_fmu_state(handle)
+
+    def set_fmu_state_bytes(self, data: bytes) -> None:
+        """Set the FMU's state from `fmu_state_bytes()` of this FMU (this or another instance, in this or
+        another process): fmi3DeserializeFMUState + fmi3SetFMUState; the outputs are read anew."""
+        self._check_state_flags("set_fmu_state_bytes")
+        fmu = self._fmu
+        handle = self._call("fmi3DeserializeFMUState", fmu.deserializeFMUState, bytes(data))
+        try:
+            self._call("fmi3SetFMUState", fmu.setFMUState, handle)
+        finally:
+            self._free_fmu_state(handle)
+        self._failed = False
+        self._get_outputs(self._n_all)
+
+    def _free_fmu_state(self, handle) -> None:
+        try:
+            self._fmu.freeFMUState(handle)
+        except Exception as err:  # a leak at worst; the state itself was handled
+            log.warning("%s: fmi3FreeFMUState failed: %s", self.label, err)
 
 
 def open_fmu_machine(fmu: Path | str, variables: FmuVariableMap | dict, interface: str = "co-simulation",

@@ -295,6 +295,31 @@ def test_fmi3_state_serializes_without_pointers_and_restores_in_a_fresh_process(
     assert float(proc.stdout.strip()) == phi and abs(phi) > 0.1
 
 
+def test_machine_fmu3_saves_and_restores_the_fmu_state(fmus):
+    """MachineFmu3.fmu_state_bytes after 0.3 s, 0.3 s more, then set_fmu_state_bytes and the same 0.3 s
+    again (co-simulation): the body state equals the first continuation's bit for bit; a restored
+    state in a second instance gives the same; garbage is refused with the FMU's message."""
+    load = BodyLoad(force=[2.0, -1.0, 0.0])
+    with MachineFmu3(fmus[("pendulum", 3)], PENDULUM_MAP) as a, MachineFmu3(fmus[("pendulum", 3)], PENDULUM_MAP) as b:
+        a.initialize(0.0)
+        b.initialize(0.0)
+        a.apply_loads({"bob": load})
+        b.apply_loads({"bob": load})
+        for k in range(300):
+            a.step(k * 1e-3, 1e-3)
+        blob = a.fmu_state_bytes()
+        for k in range(300, 600):
+            a.step(k * 1e-3, 1e-3)
+        first = a.body_states()["bob"].position.copy()
+        for m in (a, b):
+            m.set_fmu_state_bytes(blob)
+            for k in range(300, 600):
+                m.step(k * 1e-3, 1e-3)
+            assert np.array_equal(m.body_states()["bob"].position, first)
+        with pytest.raises(FmuError, match="fmi3DeserializeFMUState.*not a serialized state of dembody_pendulum"):
+            b.set_fmu_state_bytes(b"x" * len(blob))
+
+
 # ------------------------------------------------------------------------------ pendulum impact
 @pytest.fixture(scope="module")
 def impacts(tmp_path_factory):
