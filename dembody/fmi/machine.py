@@ -10,6 +10,12 @@ FMU log messages go to the python logger "dembody.fmi" and the last ones are quo
 The instance is freed on every exit path: use `with MachineFmu(...) as m:` or call `terminate()`
 (idempotent) in a `finally`.
 
+Coupled checkpoints (`MachineCheckpoint`): `machine_state` gets the FMU state through
+fmi2GetFMUstate / fmi2SerializeFMUstate, `restore_machine_state` sets it in this (or a new, in
+another process) instance through fmi2DeSerializeFMUstate / fmi2SetFMUstate, together with our side
+(time, held inputs; for model exchange our states, event indicators and integrator). Both refuse an
+FMU that does not declare canGetAndSetFMUstate and canSerializeFMUstate (`FmuStateError`).
+
 Event handling (model exchange): step events (`fmi2CompletedIntegratorStep`), time events and
 state events (sign change of an event indicator over a coupling step) are handled at the end of the
 coupling step in which they occur, without locating them inside the step.
@@ -31,7 +37,16 @@ from pathlib import Path
 import numpy as np
 
 from dembody.fmi.variable_map import STATE_SIZE, FmuVariableMap, parse_variable_map
-from dembody.mbs.protocol import BodyLoad, BodyState, MachineArraysFromDicts, check_load_names
+from dembody.mbs.integrators import integrator_state, restore_integrator_state
+from dembody.mbs.protocol import (
+    BodyLoad,
+    BodyState,
+    MachineArraysFromDicts,
+    MachineStateError,
+    check_load_names,
+    check_state_text,
+    state_scalar,
+)
 
 log = logging.getLogger("dembody.fmi")
 
@@ -43,6 +58,11 @@ _LEVEL = [logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging
 class FmuError(RuntimeError):
     """An FMU could not be opened, used or stepped; the message names the FMU, the call and the FMU's
     own log messages."""
+
+
+class FmuStateError(FmuError, MachineStateError):
+    """An FMU's state cannot be saved or restored for a coupled checkpoint (the FMU does not declare
+    canGetAndSetFMUstate / canSerializeFMUstate, or the saved state is of another FMU)."""
 
 
 # ------------------------------------------------------------------------------------- logging
@@ -215,6 +235,7 @@ class MachineFmu(MachineArraysFromDicts):
         self._finalizer = weakref.finalize(self, _cleanup_dir, None)
         self._setup_buffers()
         self.t = math.nan
+        self.t0 = math.nan
         self._failed = False
 
     # --------------------------------------------------------------------------------- set-up
@@ -352,7 +373,7 @@ class MachineFmu(MachineArraysFromDicts):
             self._set_inputs("fmi2SetReal (inputs)")
             self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
             self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode)
-            self.t = float(t0)
+            self.t = self.t0 = float(t0)
             if self.interface == "model-exchange":
                 self._init_me()
             self._get_outputs(self._n_all)
@@ -536,6 +557,90 @@ class MachineFmu(MachineArraysFromDicts):
         if missing:
             raise FmuError(f"{self.label} has no variables {', '.join(map(repr, missing))}")
         return self._call("fmi2GetReal", self._fmu.getReal, [by[n].valueReference for n in names])
+
+    # ------------------------------------------------------------------------ coupled checkpoints
+    def check_state_capability(self) -> None:
+        """Refuse (`FmuStateError`) unless the model description declares canGetAndSetFMUstate and
+        canSerializeFMUstate for the interface in use: coupled checkpoints need both."""
+        kind = self.md.coSimulation if self._cs else self.md.modelExchange
+        missing = [flag for flag in ("canGetAndSetFMUstate", "canSerializeFMUstate") if not getattr(kind, flag, False)]
+        if missing:
+            raise FmuStateError(f"{self.label} does not declare {' and '.join(missing)} ({self.interface}): "
+                                "coupled checkpoints need it")
+
+    def machine_state(self) -> dict[str, np.ndarray]:
+        """`MachineCheckpoint.machine_state`: the serialized FMU state (`fmu_state`, bytes), the GUID,
+        interface, start time t0 [s], time t [s] and the held inputs; for model exchange also our
+        continuous states, the last event indicators, the next time event [s] and the integrator's
+        state (`integrator/...`)."""
+        self.check_state_capability()
+        if self._fmu is None:
+            raise FmuStateError(f"{self.label}: machine_state asked before initialize() or after terminate()")
+        if self._failed:
+            raise FmuStateError(f"{self.label}: the FMU failed earlier; its state cannot be saved")
+        fmu = self._fmu
+        handle = self._call("fmi2GetFMUstate", fmu.getFMUstate)
+        try:
+            data = self._call("fmi2SerializeFMUstate", fmu.serializeFMUstate, handle)
+        finally:
+            self._free_state(handle)
+        state = {"kind": np.array("MachineFmu"), "guid": np.array(self.md.guid), "interface": np.array(self.interface),
+                 "initial_time": np.array(self.t0), "time": np.array(self.t), "inputs": self._in_np.copy(),
+                 "fmu_state": np.frombuffer(data, dtype=np.uint8).copy()}
+        if not self._cs:
+            state.update({"x": self.x.copy(), "event_indicators": self._z_prev.copy(),
+                          "next_event_time": np.array(self._next_event)})
+            for key, value in integrator_state(self.integrator, self.label).items():
+                state[f"integrator/{key}"] = value
+        return state
+
+    def restore_machine_state(self, state: dict[str, np.ndarray]) -> None:
+        """`MachineCheckpoint.restore_machine_state`: instantiates the FMU at the saved start time when
+        no healthy instance is held, de-serializes the FMU state and sets it, then takes our side
+        (time, inputs; model exchange: states, event indicators, integrator)."""
+        who = self.label
+        self.check_state_capability()
+        check_state_text(state, "kind", "MachineFmu", who)
+        check_state_text(state, "guid", str(self.md.guid), who)
+        check_state_text(state, "interface", self.interface, who)
+        inputs = np.asarray(state_scalar(state, "inputs", who), dtype=np.float64)
+        if inputs.shape != self._in_np.shape:
+            raise FmuStateError(f"{who}: the saved state holds {inputs.size} inputs; the variable map has {self._n_in}")
+        t0 = float(state_scalar(state, "initial_time", who))
+        if self._fmu is None or self._failed:
+            self.initialize(t0)
+        fmu = self._fmu
+        data = np.asarray(state_scalar(state, "fmu_state", who), dtype=np.uint8).tobytes()
+        try:
+            handle = self._call("fmi2DeSerializeFMUstate", fmu.deSerializeFMUstate, data)
+            try:
+                self._call("fmi2SetFMUstate", fmu.setFMUstate, handle)
+            finally:
+                self._free_state(handle)
+        except FmuError as err:
+            raise FmuStateError(f"the saved FMU state could not be restored: {err}") from err
+        self._failed = False
+        self.t0, self.t = t0, float(state_scalar(state, "time", who))
+        self._in_np[:] = inputs
+        if not self._cs:
+            x = np.asarray(state_scalar(state, "x", who), dtype=np.float64)
+            z = np.asarray(state_scalar(state, "event_indicators", who), dtype=np.float64)
+            if x.shape != (self._nx,) or z.shape != (self._nz,):
+                raise FmuStateError(f"{who}: the saved state has {x.size} states and {z.size} event indicators; "
+                                    f"the FMU has {self._nx} and {self._nz}")
+            restore_integrator_state(self.integrator, {k[len("integrator/"):]: v for k, v in state.items()
+                                                       if k.startswith("integrator/")}, who)
+            self.x = x.copy()
+            self._x_np[:] = x
+            self._z_prev[:] = z
+            self._next_event = float(state_scalar(state, "next_event_time", who))
+        self._get_outputs(self._n_all)
+
+    def _free_state(self, handle) -> None:
+        try:
+            self._fmu.freeFMUstate(handle)
+        except Exception as err:  # a leak at worst; the state itself was handled
+            log.warning("%s: fmi2FreeFMUstate failed: %s", self.label, err)
 
     @property
     def extracted_folder(self) -> str | None:

@@ -293,8 +293,9 @@ class TimeSeries:
         atomic_write_text(self.path, buf.getvalue())
 
 
-def write_checkpoint(sim: Simulation, path: str | Path) -> None:
-    """Complete state for an exact restart, written atomically (.npz)."""
+def write_checkpoint(sim, path: str | Path) -> None:
+    """Complete state for an exact restart, written atomically (.npz): `sim.state_dict()` of a
+    `Simulation`, or of a `CoupledSimulation` (then with the `machine/...` and `coupling/...` keys)."""
     buf = io.BytesIO()
     np.savez(buf, **sim.state_dict())
     atomic_write_bytes(path, buf.getvalue())

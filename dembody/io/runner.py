@@ -14,7 +14,8 @@ Output folder layout:
                       only when the case has meshes)
   paraview_scene.py   pvpython script opening the scene (pvpython paraview_scene.py)
   bodies.csv          per output and body: force [N] and torque [N m] about its reference point, now and mean
-  checkpoints/        checkpoint_NNNNNNNNN.npz (exact restart)
+  checkpoints/        checkpoint_NNNNNNNNN.npz (exact restart; coupled runs: also the machine's and the
+                      coupling's state under machine/ and coupling/)
 """
 
 from __future__ import annotations
@@ -77,6 +78,23 @@ class RunSummary:
     resumed_from: Path | None
 
 
+def resume_coupled(case: Case, sim, state: dict, checkpoint: Path):
+    """The coupled simulation of `case` continued from a checkpoint's `state` (engine, coupling and
+    machine: `CoupledSimulation.load_state_dict`); a checkpoint without a usable machine state (an FMU
+    that cannot serialize its state, another FMU build) is refused with the reason."""
+    coupled = build_coupled(case, sim)
+    try:
+        coupled.load_state_dict(state)
+    except (RuntimeError, ValueError) as err:  # MachineStateError, FmuError
+        coupled.close()
+        raise OutputError(f"--restart from {checkpoint.name}: the coupled run cannot be resumed: {err}; run the case "
+                          "again without --restart") from None
+    except BaseException:
+        coupled.close()
+        raise
+    return coupled
+
+
 def prepare_output(out_dir: Path, overwrite: bool) -> Path:
     """Create the output folders; with `overwrite`, remove the files of the earlier run first."""
     out_dir = ensure_writable_folder(out_dir)
@@ -113,9 +131,6 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
     resumed_from = None
     coupled = None
     body_series = TimeSeries(out_dir / "bodies.csv", BODY_COLUMNS)
-    if restart and case.machine is not None:
-        raise OutputError("--restart: runs coupled with a machine cannot be resumed yet (the machine's "
-                          "state is not in the checkpoint); run the case again")
     if restart:
         checkpoint = latest_checkpoint(out_dir / "checkpoints")
         if checkpoint is None:
@@ -125,7 +140,11 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
             raise ValueError(f"--restart: the case differs from the one that wrote {str(out_dir)!r} "
                              "(only time.end may change)")
         sim = build_simulation(case, insert=False)
-        sim.load_state_dict(read_checkpoint(checkpoint))
+        state = read_checkpoint(checkpoint)
+        if case.machine is None:
+            sim.load_state_dict(state)
+        else:
+            coupled = resume_coupled(case, sim, state, checkpoint)
         prepare_output(out_dir, overwrite=False)
         resumed_from = checkpoint
         body_series.load(up_to_step=sim.step_count)
@@ -186,6 +205,10 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         if sim.bodies:
             body_series.append(body_rows(sim))
 
+    def write_checkpoint_now() -> None:
+        # A coupled run's checkpoint holds the machine's and the coupling's state beside the engine's.
+        write_checkpoint(coupled or sim, out_dir / "checkpoints" / f"checkpoint_{sim.step_count:09d}.npz")
+
     if not restart:
         write_outputs()
     bar = Progress(end_time, enabled=progress)
@@ -209,13 +232,13 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
             if sim.step_count % out_every == 0 or sim.step_count == end_step:
                 write_outputs()
             if ckpt_every and sim.step_count % ckpt_every == 0:
-                write_checkpoint(sim, out_dir / "checkpoints" / f"checkpoint_{sim.step_count:09d}.npz")
+                write_checkpoint_now()
             bar.update(sim, sim.step_count - start_steps)
+        write_checkpoint_now()  # before the machine is closed: its state goes in too
     finally:
         bar.close()
         if coupled is not None:
             coupled.close()
-    write_checkpoint(sim, out_dir / "checkpoints" / f"checkpoint_{sim.step_count:09d}.npz")
     wall = time.perf_counter() - wall0
     steps = sim.step_count - start_steps
     meta.update({"status": "finished", "time": sim.time, "steps": sim.step_count, "wall_seconds": wall,

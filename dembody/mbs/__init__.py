@@ -22,12 +22,19 @@ from dembody.mbs.motor import FrequencyRamp, MotorKloss, kloss_torque, kloss_tor
 from dembody.mbs.motor_rotor import MachineMotorRotor
 from dembody.mbs.pendulum import MachinePendulum
 from dembody.mbs.profiles import ProfileConstant, ProfileConstantSpeed, ProfileRampSpeed, ProfileSine, ProfileSum
-from dembody.mbs.protocol import BodyLoad, BodyState, MachineModel, MachineSignals
+from dembody.mbs.protocol import (
+    BodyLoad,
+    BodyState,
+    MachineCheckpoint,
+    MachineModel,
+    MachineSignals,
+    MachineStateError,
+)
 
 __all__ = [
     "Body", "BodyLoad", "BodyState", "DriveKloss", "FrequencyRamp", "GearRatio", "IntegrationError", "JointFixed",
-    "JointFriction", "JointPrismatic", "JointRevolute", "METHODS", "MachineAssembly", "MachineModel",
-    "MachineMotorRotor", "MachinePendulum", "MachineSignals", "MotorKloss", "ProfileConstant",
-    "ProfileConstantSpeed", "ProfileRampSpeed", "ProfileSine", "ProfileSum", "SpringDamperLinear",
+    "JointFriction", "JointPrismatic", "JointRevolute", "METHODS", "MachineAssembly", "MachineCheckpoint",
+    "MachineModel", "MachineMotorRotor", "MachinePendulum", "MachineSignals", "MachineStateError", "MotorKloss",
+    "ProfileConstant", "ProfileConstantSpeed", "ProfileRampSpeed", "ProfileSine", "ProfileSum", "SpringDamperLinear",
     "SpringDamperTorsional", "kloss_torque", "kloss_torque_speed", "make_integrator",
 ]

@@ -23,6 +23,8 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from dembody.mbs.protocol import MachineStateError
+
 Rhs = Callable[[float, np.ndarray], np.ndarray]
 
 FIXED_METHODS = ("euler", "heun", "rk4", "implicit_euler")
@@ -32,6 +34,30 @@ METHODS = FIXED_METHODS + ADAPTIVE_METHODS
 
 class IntegrationError(RuntimeError):
     """An integrator could not reach the end of its interval (step-size underflow, Newton failure)."""
+
+
+def _check_name(name: str, state: dict[str, np.ndarray]) -> None:
+    found = str(state["name"][()]) if "name" in state else "(none)"
+    if found != name:
+        raise MachineStateError(f"integrator: the saved integrator state is of method {found!r}; this machine "
+                                f"integrates with {name!r} (restart with the case that wrote the checkpoint)")
+
+
+def integrator_state(integrator, who: str) -> dict[str, np.ndarray]:
+    """`integrator.integrator_state()`, or a `MachineStateError` naming `who` when the integrator
+    (a user's own object with `advance`) cannot give its state."""
+    if not hasattr(integrator, "integrator_state"):
+        raise MachineStateError(f"{who}: integrator {type(integrator).__name__} has no integrator_state() / "
+                                "restore_integrator_state(): coupled checkpoints need them")
+    return integrator.integrator_state()
+
+
+def restore_integrator_state(integrator, state: dict[str, np.ndarray], who: str) -> None:
+    """`integrator.restore_integrator_state(state)`, refused as in `integrator_state`."""
+    if not hasattr(integrator, "restore_integrator_state"):
+        raise MachineStateError(f"{who}: integrator {type(integrator).__name__} has no integrator_state() / "
+                                "restore_integrator_state(): coupled checkpoints need them")
+    integrator.restore_integrator_state(state)
 
 
 def _substeps(dt: float, h: float) -> int:
@@ -51,6 +77,16 @@ class _FixedStep:
 
     def reset(self) -> None:
         """Forget any carried state (nothing for fixed-step methods)."""
+
+    def integrator_state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint keeps (`restore_integrator_state`): the method's name and its count of
+        right-hand-side evaluations; a fixed-step method carries nothing else between intervals."""
+        return {"name": np.array(self.name), "evaluations": np.array(self.evaluations, np.int64)}
+
+    def restore_integrator_state(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from an `integrator_state()` of the same method."""
+        _check_name(self.name, state)
+        self.evaluations = int(state["evaluations"])
 
     def advance(self, rhs: Rhs, t: float, y: np.ndarray, dt: float) -> np.ndarray:
         """Integrate dy/dt = rhs(t, y) from t [s] to t + dt [s]; returns y(t + dt) (a new array)."""
@@ -202,6 +238,20 @@ class _Embedded:
         """Forget the carried step size."""
         self._h = None
 
+    def integrator_state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint keeps (`restore_integrator_state`): the name, the step size [s] carried
+        into the next interval (NaN: none yet) and the counts of evaluations and rejected steps."""
+        return {"name": np.array(self.name), "evaluations": np.array(self.evaluations, np.int64),
+                "rejected": np.array(self.rejected, np.int64),
+                "step_size": np.array(math.nan if self._h is None else self._h, np.float64)}
+
+    def restore_integrator_state(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from an `integrator_state()` of the same method (the carried step size exactly)."""
+        _check_name(self.name, state)
+        h = float(state["step_size"])
+        self._h = None if math.isnan(h) else h
+        self.evaluations, self.rejected = int(state["evaluations"]), int(state["rejected"])
+
     @property
     def step_size(self) -> float | None:
         """The step size [s] carried into the next interval (None before the first and after `reset`)."""
@@ -306,6 +356,16 @@ class IntegratorBDF:
 
     def reset(self) -> None:
         """Nothing carried between intervals."""
+
+    def integrator_state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint keeps: the name and the count of evaluations (each interval restarts
+        the BDF method, so nothing else is carried)."""
+        return {"name": np.array(self.name), "evaluations": np.array(self.evaluations, np.int64)}
+
+    def restore_integrator_state(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from an `integrator_state()` of the same method."""
+        _check_name(self.name, state)
+        self.evaluations = int(state["evaluations"])
 
     def advance(self, rhs: Rhs, t: float, y: np.ndarray, dt: float) -> np.ndarray:
         """Integrate from t [s] to t + dt [s]; returns y(t + dt)."""

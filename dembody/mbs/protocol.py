@@ -187,6 +187,18 @@ class MachineThroughDicts(MachineArraysFromDicts):
         """The wrapped machine's `terminate`."""
         self.machine.terminate()
 
+    def machine_state(self) -> dict[str, np.ndarray]:
+        """The wrapped machine's `machine_state` (`MachineCheckpoint`)."""
+        if not isinstance(self.machine, MachineCheckpoint):
+            raise MachineStateError(machine_state_missing(self.machine))
+        return self.machine.machine_state()
+
+    def restore_machine_state(self, state: dict[str, np.ndarray]) -> None:
+        """The wrapped machine's `restore_machine_state` (`MachineCheckpoint`)."""
+        if not isinstance(self.machine, MachineCheckpoint):
+            raise MachineStateError(machine_state_missing(self.machine))
+        self.machine.restore_machine_state(state)
+
 
 @runtime_checkable
 class MachineSignals(Protocol):
@@ -196,6 +208,57 @@ class MachineSignals(Protocol):
     def signals(self) -> dict[str, float]:
         """Named scalar signals at the model's current time (SI units; the name ends in the unit)."""
         ...
+
+
+class MachineStateError(RuntimeError):
+    """A machine cannot save or restore its state for a coupled checkpoint (it does not provide
+    `machine_state`, an FMU does not declare canGetAndSetFMUstate / canSerializeFMUstate, or a saved
+    state does not fit the machine); the message names the machine and what is missing."""
+
+
+@runtime_checkable
+class MachineCheckpoint(Protocol):
+    """Optional extra of a machine model: its complete state for an exact restart (coupled
+    checkpoints, `dembody run --restart`).
+
+    `machine_state()` gives everything that determines the machine's future besides its spec: time,
+    states, held loads, the integrator's carried state (adaptive step size, counters), an FMU's
+    serialized FMU state. Values are numpy arrays (scalars as 0-d arrays, text as 0-d unicode arrays,
+    bytes as uint8 arrays), so the dict goes into an .npz file as it is. `restore_machine_state(d)`
+    on a machine built from the same spec (initialized or not; it initializes itself at the saved
+    start time when needed) makes the machine continue exactly, bit for bit, as the one that gave `d`.
+    Both raise `MachineStateError` when the machine cannot do it (a clear refusal, not a crash).
+    """
+
+    def machine_state(self) -> dict[str, np.ndarray]:
+        """The machine's complete state at its current time (arrays; see the class docstring)."""
+        ...
+
+    def restore_machine_state(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from a `machine_state()` of a machine built from the same spec."""
+        ...
+
+
+def state_scalar(state: dict[str, np.ndarray], key: str, who: str) -> np.ndarray:
+    """`state[key]`, or a `MachineStateError` naming `who` and the missing key."""
+    if key not in state:
+        raise MachineStateError(f"{who}: the saved machine state has no {key!r} (keys there: "
+                                f"{', '.join(sorted(state)) or 'none'}); it was not written by this machine")
+    return state[key]
+
+
+def state_text(state: dict[str, np.ndarray], key: str, who: str) -> str:
+    """The text stored under `key` (a 0-d unicode array)."""
+    return str(state_scalar(state, key, who)[()])
+
+
+def check_state_text(state: dict[str, np.ndarray], key: str, expected: str, who: str) -> None:
+    """Refuse a saved state whose text entry `key` is not `expected` (another machine kind,
+    integrator or FMU wrote it)."""
+    found = state_text(state, key, who)
+    if found != expected:
+        raise MachineStateError(f"{who}: the saved machine state has {key} = {found!r}; this machine has "
+                                f"{expected!r} (restart with the case that wrote the checkpoint)")
 
 
 # ----------------------------------------------------------------------------- rotation helpers
@@ -251,6 +314,12 @@ def axis_rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
         [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
         [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
     ])
+
+
+def machine_state_missing(machine) -> str:
+    """The refusal text for a machine without `machine_state` / `restore_machine_state`."""
+    return (f"machine {type(machine).__name__} has no machine_state() / restore_machine_state(): coupled "
+            "checkpoints need them (protocol MachineCheckpoint in dembody/mbs/protocol.py)")
 
 
 def check_load_names(model: str, loads: dict, known) -> None:

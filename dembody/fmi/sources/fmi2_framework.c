@@ -17,6 +17,7 @@
  */
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -224,6 +225,7 @@ NO_VARS(fmi2SetBoolean, const fmi2Boolean)
 NO_VARS(fmi2SetString, const fmi2String)
 
 /* ---------------------------------------------------------------------------------- FMU state */
+/* An fmi2FMUstate is a heap copy of ModelData (values only: r, time, mode; no pointers). */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     ModelInstance *m = (ModelInstance *)c;
     ModelData *s;
@@ -248,28 +250,79 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     return fmi2OK;
 }
 
+/* The serialized FMU state holds plain values only, never a pointer (a memory copy of a struct with
+ * pointers crashes when restored in another process), each written with memcpy at a fixed offset:
+ *   "DMBS" (4 bytes) | format version, fmuType, mode, N_REALS (int32 each) | GUID (64 bytes, zero-padded)
+ *   | time (double) | r[0 .. N_REALS-1] (double)
+ * r holds every Real variable: parameters, inputs, states, derivatives and outputs. De-serializing
+ * checks the marker, version, model (GUID and variable count) and interface type, so the state of
+ * another model, build or interface is refused with a log message instead of being used. */
+#define STATE_MAGIC "DMBS"
+#define STATE_FORMAT 1
+#define STATE_GUID_BYTES 64
+#define STATE_HEADER_BYTES (4 + 4 * 4 + STATE_GUID_BYTES)
+#define STATE_BYTES ((size_t)STATE_HEADER_BYTES + sizeof(double) * (1 + N_REALS))
+
+static void put_int(fmi2Byte *at, int v) { int32_t w = (int32_t)v; memcpy(at, &w, 4); }
+static int get_int(const fmi2Byte *at) { int32_t w; memcpy(&w, at, 4); return (int)w; }
+
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
     (void)c; (void)state;
-    *size = sizeof(ModelData);
+    if (!size) return fmi2Error;
+    *size = STATE_BYTES;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
     ModelInstance *m = (ModelInstance *)c;
-    if (!m || !state) return fmi2Error;
-    if (size < sizeof(ModelData)) return ERR(m, "fmi2SerializeFMUstate: buffer of %zu bytes too small", size);
-    memcpy(bytes, state, sizeof(ModelData));
+    const ModelData *s = (const ModelData *)state;
+    char guid[STATE_GUID_BYTES];
+    if (!m || !state || !bytes) return fmi2Error;
+    if (size < STATE_BYTES) return ERR(m, "fmi2SerializeFMUstate: buffer of %zu bytes too small, %zu needed", size, STATE_BYTES);
+    memset(bytes, 0, STATE_BYTES);
+    memcpy(bytes, STATE_MAGIC, 4);
+    put_int(bytes + 4, STATE_FORMAT);
+    put_int(bytes + 8, (int)m->type);
+    put_int(bytes + 12, s->mode);
+    put_int(bytes + 16, N_REALS);
+    memset(guid, 0, sizeof(guid));
+    strncpy(guid, MODEL_GUID, sizeof(guid) - 1);
+    memcpy(bytes + 20, guid, sizeof(guid));
+    memcpy(bytes + STATE_HEADER_BYTES, &s->time, sizeof(double));
+    memcpy(bytes + STATE_HEADER_BYTES + sizeof(double), s->r, sizeof(double) * N_REALS);
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
     ModelInstance *m = (ModelInstance *)c;
-    if (!m || !state) return fmi2Error;
-    if (size != sizeof(ModelData))
-        return ERR(m, "fmi2DeSerializeFMUstate: %zu bytes given, %zu expected", size, sizeof(ModelData));
+    ModelData d;
+    char guid[STATE_GUID_BYTES];
+    int type, mode;
+    if (!m || !state || !bytes) return fmi2Error;
+    if (size != STATE_BYTES)
+        return ERR(m, "fmi2DeSerializeFMUstate: %zu bytes given, %zu expected (a state of another model or build)",
+                   size, STATE_BYTES);
+    if (memcmp(bytes, STATE_MAGIC, 4) != 0 || get_int(bytes + 4) != STATE_FORMAT)
+        return ERR(m, "fmi2DeSerializeFMUstate: not a state of a dembody example FMU (marker or format version)");
+    memcpy(guid, bytes + 20, sizeof(guid));
+    guid[sizeof(guid) - 1] = '\0';
+    if (get_int(bytes + 16) != N_REALS || strcmp(guid, MODEL_GUID) != 0)
+        return ERR(m, "fmi2DeSerializeFMUstate: the state is of FMU %s, this is %s", guid, MODEL_GUID);
+    type = get_int(bytes + 8);
+    if (type != (int)m->type)
+        return ERR(m, "fmi2DeSerializeFMUstate: the state is of the %s interface, this instance is %s",
+                   type == fmi2CoSimulation ? "co-simulation" : "model exchange",
+                   m->type == fmi2CoSimulation ? "co-simulation" : "model exchange");
+    mode = get_int(bytes + 12);
+    if (mode < MODE_INSTANTIATED || mode > MODE_ERROR)
+        return ERR(m, "fmi2DeSerializeFMUstate: mode %d in the state is not a mode of this FMU", mode);
+    memset(&d, 0, sizeof(d));
+    d.mode = mode;
+    memcpy(&d.time, bytes + STATE_HEADER_BYTES, sizeof(double));
+    memcpy(d.r, bytes + STATE_HEADER_BYTES + sizeof(double), sizeof(double) * N_REALS);
     if (!*state) *state = malloc(sizeof(ModelData));
     if (!*state) return ERR(m, "fmi2DeSerializeFMUstate: out of memory");
-    memcpy(*state, bytes, sizeof(ModelData));
+    *(ModelData *)*state = d;
     return fmi2OK;
 }
 
