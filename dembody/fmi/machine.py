@@ -592,12 +592,7 @@ class MachineFmu(MachineArraysFromDicts):
             raise FmuStateError(f"{self.label}: machine_state asked before initialize() or after terminate()")
         if self._failed:
             raise FmuStateError(f"{self.label}: the FMU failed earlier; its state cannot be saved")
-        fmu = self._fmu
-        handle = self._call("fmi2GetFMUstate", fmu.getFMUstate)
-        try:
-            data = self._call("fmi2SerializeFMUstate", fmu.serializeFMUstate, handle)
-        finally:
-            self._free_state(handle)
+        data = self._serialized_fmu_state()
         state = {"kind": np.array("MachineFmu"), "guid": np.array(self.md.guid), "interface": np.array(self.interface),
                  "initial_time": np.array(self.t0), "time": np.array(self.t), "inputs": self._in_np.copy(),
                  "fmu_state": np.frombuffer(data, dtype=np.uint8).copy()}
@@ -623,14 +618,9 @@ class MachineFmu(MachineArraysFromDicts):
         t0 = float(state_scalar(state, "initial_time", who))
         if self._fmu is None or self._failed:
             self.initialize(t0)
-        fmu = self._fmu
         data = np.asarray(state_scalar(state, "fmu_state", who), dtype=np.uint8).tobytes()
         try:
-            handle = self._call("fmi2DeSerializeFMUstate", fmu.deSerializeFMUstate, data)
-            try:
-                self._call("fmi2SetFMUstate", fmu.setFMUstate, handle)
-            finally:
-                self._free_state(handle)
+            self._set_serialized_fmu_state(data)
         except FmuError as err:
             raise FmuStateError(f"the saved FMU state could not be restored: {err}") from err
         self._failed = False
@@ -649,6 +639,24 @@ class MachineFmu(MachineArraysFromDicts):
             self._z_prev[:] = z
             self._next_event = float(state_scalar(state, "next_event_time", who))
         self._get_outputs(self._n_all)
+
+    def _serialized_fmu_state(self) -> bytes:
+        """The FMU's own state as bytes (fmi2GetFMUstate + fmi2SerializeFMUstate; FMI 3 overrides)."""
+        fmu = self._fmu
+        handle = self._call("fmi2GetFMUstate", fmu.getFMUstate)
+        try:
+            return bytes(self._call("fmi2SerializeFMUstate", fmu.serializeFMUstate, handle))
+        finally:
+            self._free_state(handle)
+
+    def _set_serialized_fmu_state(self, data: bytes) -> None:
+        """Set the FMU's own state from bytes (fmi2DeSerializeFMUstate + fmi2SetFMUstate)."""
+        fmu = self._fmu
+        handle = self._call("fmi2DeSerializeFMUstate", fmu.deSerializeFMUstate, data)
+        try:
+            self._call("fmi2SetFMUstate", fmu.setFMUstate, handle)
+        finally:
+            self._free_state(handle)
 
     def _free_state(self, handle) -> None:
         try:

@@ -306,6 +306,14 @@ class MachineFmu3(MachineFmu):
         self._failed = False
         self._get_outputs(self._n_all)
 
+    # The coupled checkpoints of `MachineFmu` (machine_state / restore_machine_state) with FMI 3 calls
+    # (FMPy reads FMI 3's canGetAndSetFMUState flags into the FMI 2 attribute names: the check is shared).
+    def _serialized_fmu_state(self) -> bytes:
+        return self.fmu_state_bytes()
+
+    def _set_serialized_fmu_state(self, data: bytes) -> None:
+        self.set_fmu_state_bytes(data)
+
     def _free_fmu_state(self, handle) -> None:
         try:
             self._fmu.freeFMUState(handle)

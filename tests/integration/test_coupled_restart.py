@@ -1,7 +1,7 @@
 """Coupled checkpoints: the README's main job (cases/pendulum_impact.yaml) stopped half-way, before the
 impact at 0.59 s, and resumed with `dembody run --restart` in a new process ends in the same state as
 the uninterrupted run, bit for bit, with the built-in machine, the co-simulation FMU and the
-model-exchange FMU; a checkpoint without a machine state is refused with the reason."""
+model-exchange FMU, FMI 2.0 and 3.0; a checkpoint without a machine state is refused with the reason."""
 
 from __future__ import annotations
 
@@ -26,27 +26,28 @@ END_STEP = 14000  # 0.7 s: the contact (about 0.587 ... 0.615 s) is over
 
 
 @pytest.fixture(scope="module")
-def pendulum_fmu(tmp_path_factory):
-    """The example pendulum FMU compiled from its C sources."""
-    return build_fmu("pendulum", tmp_path_factory.mktemp("fmu_restart"))
+def pendulum_fmus(tmp_path_factory):
+    """The example pendulum FMU compiled from its C sources, as FMI 2.0 and as FMI 3.0."""
+    folder = tmp_path_factory.mktemp("fmu_restart")
+    return {2: build_fmu("pendulum", folder), 3: build_fmu("pendulum", folder, fmi_version=3)}
 
 
 def pendulum_case(machine: str, fmu: Path | None) -> dict:
     """cases/pendulum_impact.yaml with its built-in machine, or with the pendulum FMU as co-simulation
     (RK4 inside, 1e-5 s) or model exchange (our RK4, 1e-5 s) - the machines of
-    `dembody verify pendulum-impact --machine builtin|fmu-cs|fmu-me`."""
+    `dembody verify pendulum-impact --machine builtin|fmu-cs|fmu-me|fmu3-cs|fmu3-me`."""
     case = yaml.safe_load((CASES / "pendulum_impact.yaml").read_text())
     if machine == "builtin":
         return case
     case["machine"] = {
-        "type": "fmu", "fmu": str(fmu), "interface": "co-simulation" if machine == "fmu-cs" else "model-exchange",
+        "type": "fmu", "fmu": str(fmu), "interface": "co-simulation" if machine.endswith("-cs") else "model-exchange",
         "parameters": {"L": 1.0, "m": 64.2236, "g": 9.81, "phi0": 1.5707963267948966},
         "variables": {"bodies": {"bob": {
             "inputs": {"force_x": "force_x", "force_y": "force_y", "torque_z": "torque_z"},
             "outputs": {"position_x": "x", "position_y": "y", "position_z": {"offset": 0.0},
                         "velocity_x": "vx", "velocity_y": "vy", "angular_velocity_z": "omega"}}}},
     }
-    if machine == "fmu-cs":
+    if machine.endswith("-cs"):
         case["machine"]["parameters"]["cs_step"] = 1e-5
     else:
         case["machine"]["integrator"] = {"method": "rk4", "step": 1e-5}
@@ -69,13 +70,14 @@ def checkpoint(out: Path, step: int) -> dict:
     return read_checkpoint(out / "checkpoints" / f"checkpoint_{step:09d}.npz")
 
 
-@pytest.mark.parametrize("machine", ["builtin", "fmu-cs", "fmu-me"])
-def test_pendulum_impact_stopped_half_way_resumes_to_the_bit(tmp_path, pendulum_fmu, machine):
+@pytest.mark.parametrize("machine", ["builtin", "fmu-cs", "fmu-me", "fmu3-cs", "fmu3-me"])
+def test_pendulum_impact_stopped_half_way_resumes_to_the_bit(tmp_path, pendulum_fmus, machine):
     """0.7 s in one run against 0.35 s (`--until`) in one process and `--restart` to 0.7 s in another:
     every array of the final checkpoint (particles, contact history, bodies, the coupling's previous
     loads, the machine's states, integrator and serialized FMU state) and the time series are
     identical, and the run did cross the impact (the struck sphere leaves at 4.43 m/s)."""
-    path = write_case(tmp_path, pendulum_case(machine, pendulum_fmu), machine)
+    fmu = pendulum_fmus[3 if machine.startswith("fmu3") else 2]
+    path = write_case(tmp_path, pendulum_case(machine, fmu), machine)
     full = CliRunner().invoke(app, ["run", str(path), "--out", str(tmp_path / "full"), "--quiet", "--threads", "1"])
     assert full.exit_code == 0, full.output
     first = dembody("run", str(path), "--out", str(tmp_path / "split"), "--quiet", "--until", "0.35", "--threads", "1")
@@ -111,10 +113,10 @@ def without_serialization(fmu: Path, folder: Path) -> Path:
     return target
 
 
-def test_restart_with_an_fmu_that_cannot_serialize_is_refused(tmp_path, pendulum_fmu):
+def test_restart_with_an_fmu_that_cannot_serialize_is_refused(tmp_path, pendulum_fmus):
     """The run itself goes on and writes its checkpoints (with the reason instead of the machine
     state); `--restart` then refuses, naming the FMU and the missing capability, and writes nothing."""
-    case = pendulum_case("fmu-cs", without_serialization(pendulum_fmu, tmp_path))
+    case = pendulum_case("fmu-cs", without_serialization(pendulum_fmus[2], tmp_path))
     case["time"]["end"] = 0.01
     path = write_case(tmp_path, case, "no_serialize")
     out = tmp_path / "out"
