@@ -18,18 +18,37 @@ def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."
         until: Optional[float] = typer.Option(None, "--until", help="Stop at this time [s] instead of time.end."),
         threads: Optional[int] = typer.Option(None, "--threads", "-t", min=1, help="Worker threads."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display.")) -> None:
-    """Run a DEM case: VTK series for ParaView, time-series CSV and checkpoints in --out."""
+    """Run a DEM case: VTK series for ParaView, time-series CSV and checkpoints in --out.
+
+    Ctrl-C (SIGINT) or SIGTERM stops the run cleanly after the current steps: a checkpoint is
+    written and run.json says "interrupted at t = ... s"; continue with --restart. A second signal
+    stops at once. The run also stops when it becomes unstable (NaN or infinite values, kinetic
+    energy above its bound, particles flung out of the domain), with a diagnosis in run.json.
+
+    Exit codes: 0 finished; 2 bad input, an unusable output folder, a failed step or a write error
+    (run.json: "failed"); 3 unstable (run.json: "unstable", the latest checkpoint is the last good
+    state); 130 interrupted by SIGINT, 143 by SIGTERM.
+    """
     from dembody.io.case import CaseError, load_case
     from dembody.io.files import OutputError
-    from dembody.io.runner import RunError, run_case
+    from dembody.io.runner import RunError, RunInterrupted, run_case
 
     warnings.showwarning = warn_to_stderr
     try:
         case = load_case(case_file)
         summary = run_case(case, out, restart=restart, overwrite=overwrite, until=until, threads=threads,
                            progress=not quiet)
-    except (CaseError, OutputError, ValueError, RunError) as err:
+    except RunInterrupted as err:
+        typer.echo(str(err), err=True)
+        raise typer.Exit(code=err.exit_code)
+    except RunError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(code=err.exit_code)
+    except (CaseError, OutputError, ValueError) as err:
         fail(str(err))
+    except KeyboardInterrupt:  # a second Ctrl-C: stopped at once, run.json says "aborted"
+        typer.echo("aborted (no checkpoint at the stop)", err=True)
+        raise typer.Exit(code=130)
     resumed = f" (resumed from {summary.resumed_from.name})" if summary.resumed_from else ""
     typer.echo(f"finished {case.name}: t = {summary.time:.6g} s, {summary.steps} steps in {summary.wall_seconds:.1f} s "
                f"({summary.steps_per_second:.0f} steps/s, {summary.particles} particles){resumed}; "

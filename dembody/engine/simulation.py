@@ -22,7 +22,7 @@ import numba
 import numpy as np
 
 from dembody.bodies import RigidBody
-from dembody.engine import kernels, mesh_contact, neighbours, time_step_check
+from dembody.engine import kernels, mesh_contact, neighbours, stability, time_step_check
 from dembody.engine.body_meshes import BodyMeshes, rows_of
 from dembody.engine.model import BodyTriangles, ContactSettings, SimulationModel
 from dembody.engine.state import DeletionRegion, Diagnostics, PartAttribute, SimulationState
@@ -75,6 +75,7 @@ class Simulation:
         self._pair_forces_fresh = False
         self._mid_step = False        # between step_begin and step_finish
         self._drifted = False         # the last step_finish did the next step's half kick and drift
+        self.nonfinite_deleted = 0    # particles with a NaN/inf position removed as lost (engine/stability.py)
         self.set_bodies(self.bodies)
 
     def set_contact(self, contact: ContactSettings) -> None:
@@ -216,6 +217,7 @@ class Simulation:
         """Delete particles outside the domain or in deletion regions, sort the rest by cell, rebuild
         the Verlet list and carry the contact history over."""
         s = self.state
+        self.nonfinite_deleted += stability.count_nonfinite_rows(s.particles.position)
         n_keep, r_max = s.rebuild_lists(self.domain, self.deletion_regions, self._lists_valid, bool(self.bodies))
         self._index_pairs(n_keep)
         self._update_wall_near()

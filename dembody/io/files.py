@@ -61,17 +61,37 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def current_umask() -> int:
+    """The process's file-mode creation mask: read from /proc where it can be (Linux), so no other
+    thread sees a changed umask; elsewhere set and restored at once."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return umask
+
+
 def give_default_permissions(path: str | Path) -> None:
     """Set `path` to the permissions a plain open() would give (0666 less the umask): mkstemp makes
     its files 0600, which would hide results from other users once renamed into place."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(path, 0o666 & ~umask)
+    os.chmod(path, 0o666 & ~current_umask())
 
 
 def temporary_sibling(path: str | Path, suffix: str) -> Path:
-    """A fresh temporary path next to `path` ending in `suffix` (for writers that need a file name)."""
+    """A fresh temporary path next to `path` ending in `suffix`, for writers that need a file name
+    (meshio, matplotlib), with the default permissions (`give_default_permissions`) so the file keeps
+    them when renamed into place."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=suffix)
     os.close(fd)
+    try:
+        give_default_permissions(tmp)
+    except BaseException:
+        os.unlink(tmp)
+        raise
     return Path(tmp)
