@@ -168,10 +168,16 @@ class StabilityMonitor:
         """The kinetic energy [J] above which particles of total `mass` [kg] count as unstable."""
         return self.energy_factor * 0.5 * mass * self.reference_speed() ** 2
 
-    def check(self, sim) -> Diagnosis | None:
-        """None when the state passes the checks (it then becomes the last good one), else the diagnosis."""
+    def check(self, sim, loads: bool = False) -> Diagnosis | None:
+        """None when the state passes the checks (it then becomes the last good one), else the
+        diagnosis. `loads`: also test the particles' forces and torques (for a state that no kick
+        has used yet, such as the first: a NaN in gravity is only in the loads then)."""
         p = sim.particles
         bad, first, energy, mass = scan_particles(p.position, p.velocity, p.angular_velocity, p.mass, p.inertia)
+        if loads and not bad and p.count:
+            broken = ~(np.isfinite(p.force).all(axis=1) & np.isfinite(p.torque).all(axis=1))
+            if broken.any():
+                bad, first = int(broken.sum()), int(np.argmax(broken))
         found = None
         deleted = sim.nonfinite_deleted - self.last_nonfinite_deleted
         if bad or deleted:

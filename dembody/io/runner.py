@@ -342,7 +342,7 @@ def _steps(case: Case, sim, coupled, out_dir: Path, end_time: float, restart: bo
         if check_stability:
             sim.prepare()  # loads of the state to check (done by the first output or step otherwise)
             monitor = StabilityMonitor(sim)
-            diagnosis = monitor.check(sim)
+            diagnosis = monitor.check(sim, loads=True)
             if diagnosis is not None:
                 raise_unstable(diagnosis)
         if not restart:

@@ -32,10 +32,10 @@ CASE = {
     "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003, "max_diameter": 0.005},
                    "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": 300, "seed": 3}],
     "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
-    "time": {"step": 2e-5, "end": 0.16},
+    "time": {"step": 2e-5, "end": 0.4},
     "output": {"interval": 0.004, "vtk": False, "checkpoint_interval": 0.04},
 }
-END_STEPS = 8000
+END_STEPS = 20000
 
 
 def write_case(folder: Path, case: dict) -> Path:

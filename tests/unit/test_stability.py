@@ -157,3 +157,14 @@ def test_an_unsafe_step_is_named_with_its_estimates_and_the_remedy():
     suggested = float(d.remedy.split("lower time.step to ")[1].split(" s")[0])
     assert suggested < rayleigh
     assert "unstable at t = " in d.text() and d.to_dict()["check"] == "non-finite values"
+
+
+def test_non_finite_loads_of_a_first_state_are_found_before_any_kick():
+    """A NaN in gravity is only in the loads before the first step: `check(loads=True)` (the runner's
+    check of the state it starts from) finds it, so nothing of it is written."""
+    sim = bed()
+    monitor = StabilityMonitor(sim)
+    sim.particles.force[3] = np.nan
+    assert monitor.check(sim) is None  # velocities and positions are still finite
+    d = monitor.check(sim, loads=True)
+    assert d is not None and d.check == "non-finite values" and "in force" in d.detail
