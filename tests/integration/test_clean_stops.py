@@ -234,3 +234,34 @@ def test_outputs_have_the_umask_permissions(tmp_path):
     assert {".vtu", ".pvd", ".csv", ".png", ".json", ".npz", ".yaml", ".py"} <= kinds
     modes = {str(p.relative_to(tmp_path)): oct(p.stat().st_mode & 0o777) for p in files}
     assert set(modes.values()) == {oct(0o664)}, modes
+
+
+def test_sigint_during_a_coupled_run_stops_it_cleanly(tmp_path, monkeypatch):
+    """The pendulum impact (coupled with the built-in machine): a SIGINT at step 400 (sent by the
+    process to itself) ends the run after that chunk with a checkpoint, run.json "interrupted" and
+    RunInterrupted's exit code 130; the machine is closed."""
+    from dembody.coupling import CoupledSimulation
+    from dembody.io.case import load_case
+
+    original_step, closed = CoupledSimulation.step, []
+
+    def step(self, steps=1):
+        original_step(self, steps)
+        if self.sim.step_count == 400:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def close(self):
+        closed.append(True)
+
+    monkeypatch.setattr(CoupledSimulation, "step", step)
+    monkeypatch.setattr(CoupledSimulation, "close", close)
+    case = load_case(Path(__file__).resolve().parents[2] / "cases" / "pendulum_impact.yaml")
+    out = tmp_path / "out"
+    with pytest.raises(runner.RunInterrupted) as caught:
+        runner.run_case(case, out, progress=False, threads=1)
+    assert caught.value.exit_code == 130 and caught.value.signal_name == "SIGINT"
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"].startswith("interrupted at t = ") and meta["steps"] <= 400 + CHECK_EVERY
+    assert int(read_checkpoint(meta["checkpoint"])["step_count"]) == meta["steps"]
+    assert closed == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is given back
