@@ -265,3 +265,49 @@ def test_sigint_during_a_coupled_run_stops_it_cleanly(tmp_path, monkeypatch):
     assert int(read_checkpoint(meta["checkpoint"])["step_count"]) == meta["steps"]
     assert closed == [True]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is given back
+
+
+def pendulum_case() -> dict:
+    """The README's main job (cases/pendulum_impact.yaml, coupled with the built-in machine) without VTK."""
+    case = yaml.safe_load((Path(__file__).resolve().parents[2] / "cases" / "pendulum_impact.yaml").read_text())
+    case["output"] = {"interval": 0.01, "vtk": False, "checkpoint_interval": 0.1}
+    return case
+
+
+@pytest.fixture(scope="module")
+def uninterrupted_coupled(tmp_path_factory):
+    """The coupled pendulum impact run to its end in one go (one thread)."""
+    folder = tmp_path_factory.mktemp("full_coupled")
+    proc = cli("run", str(write_case(folder, pendulum_case())), "--out", str(folder / "out"), "--quiet",
+               "--threads", "1")
+    _, err = proc.communicate(timeout=900)
+    assert proc.returncode == 0, err
+    return folder / "out"
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_stops_a_coupled_run_and_restart_ends_bit_identical(tmp_path, uninterrupted_coupled, sig, code):
+    """The same for a coupled run (the pendulum impact, built-in machine): the checkpoint written at the
+    stop holds the machine's and the coupling's state, and `--restart` in a new process ends with the
+    same final state (particles, bodies, machine, coupling) and time series as the uninterrupted run."""
+    case = write_case(tmp_path, pendulum_case())
+    out = tmp_path / "out"
+    proc = cli("run", str(case), "--out", str(out), "--quiet", "--threads", "1")
+    wait_until_stepping(out, proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == code, err
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"].startswith("interrupted at t = ") and meta["exit_code"] == code
+    stopped = read_checkpoint(meta["checkpoint"])
+    assert 0 < int(stopped["step_count"]) < 14000 and "machine/y" in stopped and "coupling/steps" in stopped
+
+    proc = cli("run", str(case), "--out", str(out), "--quiet", "--threads", "1", "--restart")
+    _, err = proc.communicate(timeout=900)
+    assert proc.returncode == 0, err
+    a, b = final_checkpoint(uninterrupted_coupled), final_checkpoint(out)
+    assert int(a["step_count"]) == int(b["step_count"]) == 14000
+    assert sorted(a) == sorted(b)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert (out / "timeseries.csv").read_text() == (uninterrupted_coupled / "timeseries.csv").read_text()
