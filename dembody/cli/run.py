@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from pathlib import Path
 from typing import Optional
@@ -11,8 +12,20 @@ import typer
 from dembody.cli.common import fail, warn_to_stderr
 
 
+def _checked_out(out: str) -> Path:
+    # typer turns "" into Path("") == "." (the current folder): check the text as typed
+    if not out.strip():
+        fail(f"--out = {out!r}: an output folder is required; allowed: a non-empty path")
+    return Path(out)
+
+
+def _checked_until(until: float | None) -> None:
+    if until is not None and not (math.isfinite(until) and until > 0):
+        fail(f"--until = {until!r} is invalid; allowed: a finite time > 0 s")
+
+
 def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."),
-        out: Path = typer.Option(..., "--out", "-o", help="Output folder."),
+        out: str = typer.Option(..., "--out", "-o", metavar="PATH", help="Output folder."),
         restart: bool = typer.Option(False, "--restart", help="Continue from the latest checkpoint in --out."),
         overwrite: bool = typer.Option(False, "--overwrite", help="Replace a finished run in --out."),
         until: Optional[float] = typer.Option(None, "--until", help="Stop at this time [s] instead of time.end."),
@@ -21,12 +34,19 @@ def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."
     """Run a DEM case: VTK series for ParaView, time-series CSV and checkpoints in --out."""
     from dembody.io.case import CaseError, load_case
     from dembody.io.files import OutputError
+    from dembody.io.limits import run_length_problems
     from dembody.io.runner import RunError, run_case
 
+    out_dir = _checked_out(out)
+    _checked_until(until)
     warnings.showwarning = warn_to_stderr
     try:
         case = load_case(case_file)
-        summary = run_case(case, out, restart=restart, overwrite=overwrite, until=until, threads=threads,
+        if until is not None:
+            too_long = run_length_problems(case, until)
+            if too_long:
+                fail("\n".join(too_long))
+        summary = run_case(case, out_dir, restart=restart, overwrite=overwrite, until=until, threads=threads,
                            progress=not quiet)
     except (CaseError, OutputError, ValueError, RunError) as err:
         fail(str(err))
@@ -37,18 +57,20 @@ def run(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml)."
 
 
 def check(case_file: Path = typer.Argument(..., help="Case file (.yaml or .toml).")) -> None:
-    """Validate a case, insert its particles and print the time-step estimates."""
-    from dembody.io.build import build_simulation
-    from dembody.io.case import CaseError, load_case
+    """Check a case: validate it and build everything a run would build (materials, particles,
+    walls, meshes, the machine with its variable map and the coupling) without stepping; print every
+    problem found, or the counts, the memory estimate and the time-step estimates."""
+    from dembody.io.check import CaseCheckError, check_case
 
     warnings.showwarning = warn_to_stderr
     try:
-        case = load_case(case_file)
-        sim = build_simulation(case)
-    except (CaseError, ValueError) as err:
+        report = check_case(case_file)
+    except CaseCheckError as err:
         fail(str(err))
-    typer.echo(f"case {case.name}: {sim.particles.count} particles, {sim.walls.count} wall primitives")
-    typer.echo(sim.check_time_step())
+    machine = f", machine {report.machine}" if report.machine else ""
+    typer.echo(f"case {report.case.name}: {report.particles} particles, {report.wall_primitives} wall primitives, "
+               f"{report.triangles} triangles{machine}; memory estimate {report.memory.describe()}")
+    typer.echo(report.time_step)
 
 
 def plot(run_dir: Path = typer.Argument(..., help="Output folder of a run."),

@@ -50,15 +50,15 @@ class ContactSettings(BaseModel):
     energy density > 0. Frozen: the choice is fixed per simulation. Also the case file's `contact`
     section (unknown fields are errors)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     normal: Literal[tuple(laws.NORMAL_MODELS)] = "hertz"
     rolling: Literal[tuple(laws.ROLLING_MODELS)] = "epsd2"
     limit_normal_force: bool = False
     friction_convention: Literal[tuple(laws.FRICTION_CONVENTIONS)] = "dembody"
-    epsd_damping_ratio: float = Field(0.3, ge=0)
-    hooke_normal_stiffness: float = Field(0.0, ge=0, description="N/m")
-    hooke_tangential_stiffness: float | None = Field(None, ge=0, description="N/m")
+    epsd_damping_ratio: float = Field(0.3, ge=0, le=100.0)
+    hooke_normal_stiffness: float = Field(0.0, ge=0, le=1.0e15, description="N/m")
+    hooke_tangential_stiffness: float | None = Field(None, ge=0, le=1.0e15, description="N/m")
 
     def __init__(self, **values) -> None:
         # Called directly (not as a case section): a ValueError naming field, value and what is allowed.

@@ -23,7 +23,7 @@ from __future__ import annotations
 import difflib
 from dataclasses import dataclass
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 INPUT_KEYS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
 OUTPUT_KEYS = ("position_x", "position_y", "position_z", "quaternion_w", "quaternion_x", "quaternion_y",
@@ -41,21 +41,40 @@ class FmuVariableMapError(ValueError):
     """The variable map does not fit the FMU; the message lists every problem."""
 
 
+SCALE_MAX = 1.0e12  # |scale| and |offset| of a mapped variable
+
+
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # finite floats only: an infinite scale or offset would carry inf into the body states
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class FmuVariable(_Strict):
     """One mapped FMU variable: name, and value = scale * x + offset (see module docstring)."""
 
     variable: str | None = Field(None, min_length=1)
-    scale: float = 1.0
-    offset: float = 0.0
+    scale: float = Field(1.0, ge=-SCALE_MAX, le=SCALE_MAX)
+    offset: float = Field(0.0, ge=-SCALE_MAX, le=SCALE_MAX)
 
     @model_validator(mode="before")
     @classmethod
     def _shorthand(cls, v):
         return {"variable": v} if isinstance(v, str) else v
+
+    @field_validator("scale", "offset", mode="before")
+    @classmethod
+    def _not_a_boolean(cls, v):
+        if isinstance(v, bool):
+            raise ValueError(f"a boolean ({v}) is not a number; give a number")
+        return v
+
+    @field_validator("scale")
+    @classmethod
+    def _non_zero_scale(cls, v: float) -> float:
+        if v == 0.0:
+            raise ValueError("a scale of 0 maps every value to the offset; allowed: a non-zero number "
+                             "(for a constant give only `offset`)")
+        return v
 
 
 class FmuBodyInputs(_Strict):
@@ -236,5 +255,7 @@ def parse_variable_map(data, prefix: str = "variables") -> FmuVariableMap:
                 parent = e["loc"][-2] if len(e["loc"]) >= 2 else ""
                 allowed = INPUT_KEYS if parent == "inputs" else OUTPUT_KEYS if parent == "outputs" else None
                 msg = "unknown field" + (f"; allowed: {', '.join(allowed)}" if allowed else "")
+            elif e["type"] in ("finite_number", "greater_than_equal", "less_than_equal"):
+                msg += f"; allowed: a finite number >= {-SCALE_MAX:g} and <= {SCALE_MAX:g}"
             lines.append(f"field '{loc}' = {e.get('input')!r}: {msg}")
         raise FmuVariableMapError("variable map is not valid:\n  - " + "\n  - ".join(lines)) from None

@@ -114,6 +114,44 @@ def weld(corners: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray]
     return flat[first], inverse.reshape(-1, 3)
 
 
+STL_HEADER_BYTES = 84   # 80-byte header and the uint32 triangle count of a binary STL
+STL_TRIANGLE_BYTES = 50  # normal, three corners (12 float32) and the attribute count
+
+
+def _is_text(head: bytes) -> bool:
+    return all(32 <= c < 127 or c in (9, 10, 13) for c in head)
+
+
+def _is_ascii_stl(head: bytes) -> bool:
+    # "solid" opens ASCII files, but some exporters also start a binary header with it: an ASCII
+    # file's first bytes are all printable text.
+    return head.lstrip().lower().startswith(b"solid") and _is_text(head)
+
+
+def check_binary_stl_size(path: str | Path) -> None:
+    """Refuse a binary STL whose header's triangle count does not match the file size (a truncated
+    or padded download); ASCII files pass (their parser finds a cut-off facet)."""
+    path = Path(path)
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        head = f.read(1024)
+    if _is_ascii_stl(head):
+        return
+    if _is_text(head):
+        raise MeshError(f"{str(path)!r} is not a readable STL file: text that does not start with 'solid' "
+                        "(an ASCII STL does)")
+    if size < STL_HEADER_BYTES:
+        raise MeshError(f"{str(path)!r} is not a readable STL file: {size} bytes, shorter than the "
+                        f"{STL_HEADER_BYTES}-byte header of a binary STL (truncated?)")
+    count = int.from_bytes(head[80:84], "little")
+    expected = STL_HEADER_BYTES + STL_TRIANGLE_BYTES * count
+    if size != expected:
+        what = "truncated" if size < expected else "longer than its header says"
+        raise MeshError(f"STL file {str(path)!r} is {what}: its header gives {count} triangles ({expected} bytes), "
+                        f"the file has {size} bytes; allowed: {STL_HEADER_BYTES} + {STL_TRIANGLE_BYTES} bytes per "
+                        "triangle (re-export or re-download the mesh)")
+
+
 def load_stl(path: str | Path, scale: float = 1.0, name: str | None = None) -> TriangleMesh:
     """Read a binary or ASCII STL file; `scale` multiplies coordinates (0.001 for a file in mm)."""
     from stl import mesh as stl_mesh
@@ -126,6 +164,7 @@ def load_stl(path: str | Path, scale: float = 1.0, name: str | None = None) -> T
         raise MeshError(f"mesh '{label}': scale = {scale!r} is invalid; allowed: a finite value > 0")
     if path.stat().st_size == 0:
         raise MeshError(f"STL file {str(path)!r} is empty")
+    check_binary_stl_size(path)
     try:
         m = stl_mesh.Mesh.from_file(str(path), calculate_normals=False, remove_empty_areas=False)
     except Exception as err:  # numpy-stl raises several types for files that are not STL

@@ -15,13 +15,35 @@ from dembody.engine.model import ContactSettings
 from dembody.engine.walls import WallBox, WallCylinder, WallMotion, WallPlane, WallRectangle
 from dembody.geometry import mesh as meshes
 from dembody.geometry.rotation import axis_angle_matrix, matrix_to_quaternion
+from dembody.io.limits import (
+    LENGTH_MAX,
+    MAX_PARTICLE_COUNT,
+    SPEED_MAX,
+    TIME_MAX,
+    AccelerationVector,
+    Angle,
+    AngularComponent,
+    AngularVelocityVector,
+    Coordinate,
+    Diameter,
+    Direction,
+    EndTime,
+    FarPosition,
+    Length,
+    OpenCoordinate,
+    Position,
+    Seed,
+    StartTime,
+    VelocityVector,
+    case_problems,
+)
 from dembody.io.machine_spec import MachineSpec
 from dembody.io.schema import CaseError, Strict, format_validation_error, read_document
 from dembody.materials import FRICTION_MAX, PRESETS, Material, preset
 from dembody.particles.distributions import SizeFixed, SizeSieve, SizeUniform
 from dembody.particles.insertion import RateInsertion, RegionBox, RegionCylinder
 
-Vector = tuple[float, float, float]
+Vector = Position  # a point [m]; velocities, directions and accelerations have their own ranges
 
 
 # ---------------------------------------------------------------- materials
@@ -29,14 +51,14 @@ class MaterialSpec(Strict):
     """A material: a preset and/or explicit values (SI units)."""
 
     preset: str | None = None
-    density: float | None = Field(None, gt=0, description="kg/m^3")
-    youngs_modulus: float | None = Field(None, gt=0, description="Pa")
-    shear_modulus: float | None = Field(None, gt=0, description="Pa")
+    density: float | None = Field(None, ge=1.0, le=1.0e5, description="kg/m^3")
+    youngs_modulus: float | None = Field(None, ge=1.0e3, le=1.0e13, description="Pa")
+    shear_modulus: float | None = Field(None, ge=1.0e3, le=1.0e13, description="Pa")
     poisson_ratio: float | None = Field(None, gt=-1, lt=0.5)
     restitution: float | None = Field(None, gt=0, le=1)
     friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
     rolling_friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
-    cohesion_energy_density: float | None = Field(None, ge=0, description="J/m^3")
+    cohesion_energy_density: float | None = Field(None, ge=0, le=1.0e10, description="J/m^3")
 
     @field_validator("preset")
     @classmethod
@@ -65,7 +87,7 @@ class InteractionSpec(Strict):
     restitution: float | None = Field(None, gt=0, le=1)
     friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
     rolling_friction: float | None = Field(None, ge=0, le=FRICTION_MAX)
-    cohesion_energy_density: float | None = Field(None, ge=0)
+    cohesion_energy_density: float | None = Field(None, ge=0, le=1.0e10)
 
 
 # ---------------------------------------------------------------- regions and sizes
@@ -90,10 +112,10 @@ class CylinderRegionSpec(Strict):
     """Vertical cylinder [m]."""
 
     type: Literal["cylinder"]
-    center: tuple[float, float]
-    radius: float = Field(gt=0)
-    z_min: float
-    z_max: float
+    center: tuple[Coordinate, Coordinate]
+    radius: Length
+    z_min: Coordinate
+    z_max: Coordinate
 
     @model_validator(mode="after")
     def _ordered(self) -> "CylinderRegionSpec":
@@ -112,7 +134,7 @@ class FixedSizeSpec(Strict):
     """One diameter [m]."""
 
     distribution: Literal["fixed"]
-    diameter: float = Field(gt=0)
+    diameter: Diameter
 
     def build(self) -> SizeFixed:
         return SizeFixed(self.diameter)
@@ -122,8 +144,8 @@ class UniformSizeSpec(Strict):
     """Diameters uniform in [min_diameter, max_diameter] [m]."""
 
     distribution: Literal["uniform"]
-    min_diameter: float = Field(gt=0)
-    max_diameter: float = Field(gt=0)
+    min_diameter: Diameter
+    max_diameter: Diameter
 
     @model_validator(mode="after")
     def _ordered(self) -> "UniformSizeSpec":
@@ -138,8 +160,8 @@ class UniformSizeSpec(Strict):
 class SieveClassSpec(Strict):
     """One sieve class: diameters [m] and its mass fraction."""
 
-    min_diameter: float = Field(gt=0)
-    max_diameter: float = Field(gt=0)
+    min_diameter: Diameter
+    max_diameter: Diameter
     mass_fraction: float = Field(gt=0, le=1)
 
 
@@ -161,8 +183,8 @@ class SphereSpec(Strict):
 
     material: str
     position: Vector
-    diameter: float = Field(gt=0)
-    velocity: Vector = (0.0, 0.0, 0.0)
+    diameter: Diameter
+    velocity: VelocityVector = (0.0, 0.0, 0.0)
 
 
 class InsertionSpec(Strict):
@@ -171,12 +193,12 @@ class InsertionSpec(Strict):
     material: str
     size: SizeSpec
     region: RegionSpec
-    count: int | None = Field(None, gt=0)
-    mass: float | None = Field(None, gt=0, description="kg")
-    fill_height: float | None = Field(None, gt=0, description="m, settled bed height")
+    count: int | None = Field(None, gt=0, le=MAX_PARTICLE_COUNT)
+    mass: float | None = Field(None, gt=0, le=1.0e9, description="kg")
+    fill_height: float | None = Field(None, gt=0, le=LENGTH_MAX, description="m, settled bed height")
     packing_fraction: float = Field(0.6, gt=0, lt=0.75, description="assumed for fill_height")
-    velocity: Vector = (0.0, 0.0, 0.0)
-    seed: int = 1
+    velocity: VelocityVector = (0.0, 0.0, 0.0)
+    seed: Seed = 1
 
     @model_validator(mode="after")
     def _one_target(self) -> "InsertionSpec":
@@ -191,10 +213,16 @@ class MotionSpec(Strict):
     """Prescribed wall motion: translation velocity [m/s] from start to end [s]; spin [rad/s] about
     a cylinder's axis."""
 
-    velocity: Vector = (0.0, 0.0, 0.0)
-    angular_velocity: float = 0.0
-    start: float = Field(0.0, ge=0)
-    end: float = math.inf
+    velocity: VelocityVector = (0.0, 0.0, 0.0)
+    angular_velocity: AngularComponent = 0.0
+    start: StartTime = 0.0
+    end: EndTime = math.inf
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "MotionSpec":
+        if self.end < self.start:
+            raise ValueError(f"end {self.end} must not be before start {self.start}")
+        return self
 
     def build(self) -> WallMotion:
         return WallMotion(self.velocity, self.angular_velocity, self.start, self.end)
@@ -207,7 +235,7 @@ class PlaneSpec(Strict):
     name: str = "plane"
     material: str
     point: Vector
-    normal: Vector
+    normal: Direction
     motion: MotionSpec = MotionSpec()
 
     def build(self) -> WallPlane:
@@ -221,10 +249,10 @@ class RectangleSpec(Strict):
     name: str = "rectangle"
     material: str
     center: Vector
-    normal: Vector
-    u_axis: Vector
-    size_u: float = Field(gt=0)
-    size_v: float = Field(gt=0)
+    normal: Direction
+    u_axis: Direction
+    size_u: Length
+    size_v: Length
     motion: MotionSpec = MotionSpec()
 
     def build(self) -> WallRectangle:
@@ -243,6 +271,12 @@ class BoxWallSpec(Strict):
     open_top: bool = False
     motion: MotionSpec = MotionSpec()
 
+    @model_validator(mode="after")
+    def _ordered(self) -> "BoxWallSpec":
+        if any(hi <= lo for lo, hi in zip(self.min, self.max)):
+            raise ValueError(f"max {list(self.max)} must exceed min {list(self.min)} in every coordinate")
+        return self
+
     def build(self) -> WallBox:
         return WallBox(self.min, self.max, self.material, self.open_top, self.motion.build(), self.name)
 
@@ -254,12 +288,18 @@ class CylinderWallSpec(Strict):
     name: str = "cylinder"
     material: str
     point: Vector
-    axis: Vector
-    radius: float = Field(gt=0)
+    axis: Direction
+    radius: Length
     side: Literal["inner", "outer"] = "inner"
-    axial_min: float = -math.inf
-    axial_max: float = math.inf
+    axial_min: OpenCoordinate = -math.inf
+    axial_max: OpenCoordinate = math.inf
     motion: MotionSpec = MotionSpec()
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "CylinderWallSpec":
+        if self.axial_max <= self.axial_min:
+            raise ValueError(f"axial_max {self.axial_max} must exceed axial_min {self.axial_min}")
+        return self
 
     def build(self) -> WallCylinder:
         return WallCylinder(self.point, self.axis, self.radius, self.material, self.side, self.axial_min,
@@ -277,12 +317,15 @@ class DeletionSpec(Strict):
 
 
 # ---------------------------------------------------------------- bodies, meshes, motions
+QuaternionComponent = Annotated[float, Field(ge=-1.0e6, le=1.0e6)]
+
+
 class Placement(Strict):
     """Where a mesh sits in its body: rotation by `angle` [deg] about `axis`, then `offset` [m]."""
 
     offset: Vector = (0.0, 0.0, 0.0)
-    axis: Vector = (0.0, 0.0, 1.0)
-    angle: float = 0.0
+    axis: Direction = (0.0, 0.0, 1.0)
+    angle: Angle = 0.0
 
     def apply(self, m: meshes.TriangleMesh) -> meshes.TriangleMesh:
         if self.angle == 0.0 and self.offset == (0.0, 0.0, 0.0):
@@ -294,8 +337,8 @@ class StlMeshSpec(Placement):
     """A mesh from an STL file (binary or ASCII); `scale` multiplies its coordinates (0.001 for mm)."""
 
     type: Literal["stl"]
-    path: str
-    scale: float = Field(1.0, gt=0)
+    path: str = Field(min_length=1)
+    scale: float = Field(1.0, gt=0, le=1.0e6)
 
     def build(self) -> meshes.TriangleMesh:
         return self.apply(meshes.load_stl(self.path, self.scale))
@@ -305,8 +348,8 @@ class PlateMeshSpec(Placement):
     """Plate in the body's x-y plane, centred, normal +z."""
 
     type: Literal["plate"]
-    size: tuple[float, float]
-    divisions: tuple[int, int] = (1, 1)
+    size: tuple[Length, Length]
+    divisions: tuple[Annotated[int, Field(ge=1, le=10_000)], Annotated[int, Field(ge=1, le=10_000)]] = (1, 1)
 
     def build(self) -> meshes.TriangleMesh:
         return self.apply(meshes.plate(self.size[0], self.size[1], self.divisions))
@@ -316,7 +359,7 @@ class BoxMeshSpec(Placement):
     """Closed box centred at the body origin."""
 
     type: Literal["box"]
-    size: Vector
+    size: tuple[Length, Length, Length]
 
     def build(self) -> meshes.TriangleMesh:
         return self.apply(meshes.box(self.size))
@@ -326,9 +369,9 @@ class CylinderMeshSpec(Placement):
     """Cylinder shell about the body z axis."""
 
     type: Literal["cylinder"]
-    radius: float = Field(gt=0)
-    length: float = Field(gt=0)
-    segments: int = Field(48, ge=3)
+    radius: Length
+    length: Length
+    segments: int = Field(48, ge=3, le=100_000)
     caps: bool = False
 
     def build(self) -> meshes.TriangleMesh:
@@ -339,11 +382,11 @@ class DrumMeshSpec(Placement):
     """Closed drum about the body z axis with radial lifters inside."""
 
     type: Literal["drum"]
-    radius: float = Field(gt=0)
-    length: float = Field(gt=0)
-    lifters: int = Field(4, ge=0)
-    lifter_height: float = Field(0.0, ge=0)
-    segments: int = Field(64, ge=3)
+    radius: Length
+    length: Length
+    lifters: int = Field(4, ge=0, le=10_000)
+    lifter_height: float = Field(0.0, ge=0, le=LENGTH_MAX)
+    segments: int = Field(64, ge=3, le=100_000)
 
     def build(self) -> meshes.TriangleMesh:
         return self.apply(meshes.drum(self.radius, self.length, self.lifters, self.lifter_height, self.segments))
@@ -353,9 +396,9 @@ class ChuteMeshSpec(Placement):
     """Open chute along the body x axis."""
 
     type: Literal["chute"]
-    width: float = Field(gt=0)
-    length: float = Field(gt=0)
-    wall_height: float = Field(gt=0)
+    width: Length
+    length: Length
+    wall_height: Length
 
     def build(self) -> meshes.TriangleMesh:
         return self.apply(meshes.chute(self.width, self.length, self.wall_height))
@@ -392,8 +435,8 @@ class LinearMotionSpec(Strict):
     """Constant translation [m/s] from `start` [s]."""
 
     type: Literal["linear"]
-    velocity: Vector
-    start: float = Field(0.0, ge=0)
+    velocity: VelocityVector
+    start: StartTime = 0.0
 
     def build(self):
         return MotionLinear(self.velocity, self.start)
@@ -403,11 +446,11 @@ class RotationMotionSpec(Strict):
     """Rotation about `axis` through `point` [m] at `angular_speed` [rad/s] (or `rpm`)."""
 
     type: Literal["rotation"]
-    axis: Vector
+    axis: Direction
     point: Vector = (0.0, 0.0, 0.0)
-    angular_speed: float | None = None
-    rpm: float | None = None
-    start: float = Field(0.0, ge=0)
+    angular_speed: AngularComponent | None = None
+    rpm: Annotated[float, Field(ge=-1.0e6, le=1.0e6)] | None = None
+    start: StartTime = 0.0
 
     @model_validator(mode="after")
     def _one_speed(self) -> "RotationMotionSpec":
@@ -425,8 +468,8 @@ class SinusoidMotionSpec(Strict):
 
     type: Literal["sinusoid"]
     amplitude: Vector
-    frequency: float = Field(gt=0)
-    phase: float = 0.0
+    frequency: float = Field(gt=0, le=1.0e6)
+    phase: Angle = 0.0
 
     def build(self):
         return MotionSinusoid(self.amplitude, self.frequency, self.phase)
@@ -453,7 +496,7 @@ class CarriedSphereSpec(Strict):
     """A DEM sphere carried rigidly by a body (offset in the body frame [m], diameter [m])."""
 
     offset: Vector = (0.0, 0.0, 0.0)
-    diameter: float = Field(gt=0)
+    diameter: Diameter
 
 
 class BodySpec(Strict):
@@ -467,18 +510,20 @@ class BodySpec(Strict):
     meshes: list[MeshSpec] = []
     spheres: list[CarriedSphereSpec] = []
     position: Vector = (0.0, 0.0, 0.0)
-    axis: Vector = (0.0, 0.0, 1.0)
-    angle: float = 0.0
-    quaternion: tuple[float, float, float, float] | None = None
-    velocity: Vector = (0.0, 0.0, 0.0)
-    angular_velocity: Vector = (0.0, 0.0, 0.0)
-    reference_point: Vector = (0.0, 0.0, 0.0)
+    axis: Direction = (0.0, 0.0, 1.0)
+    angle: Angle = 0.0
+    quaternion: tuple[QuaternionComponent, QuaternionComponent, QuaternionComponent, QuaternionComponent] | None = None
+    velocity: VelocityVector = (0.0, 0.0, 0.0)
+    angular_velocity: AngularVelocityVector = (0.0, 0.0, 0.0)
+    reference_point: FarPosition = (0.0, 0.0, 0.0)
     motion: BodyMotionSpec | None = None
 
     @model_validator(mode="after")
     def _one_orientation(self) -> "BodySpec":
         if self.quaternion is not None and self.angle != 0.0:
             raise ValueError(f"give either angle ({self.angle}) or quaternion ({list(self.quaternion)}), not both")
+        if self.quaternion is not None and math.hypot(*self.quaternion) < 1e-6:
+            raise ValueError(f"quaternion = {list(self.quaternion)} is zero; allowed: a unit quaternion (w, x, y, z)")
         return self
 
     def build(self) -> RigidBody:
@@ -493,7 +538,7 @@ class CouplingSpec(Strict):
     """Exchange with the machine every `every` DEM steps; `bodies` maps machine body names to the
     case's body names (default: the same names)."""
 
-    every: int = Field(1, ge=1)
+    every: int = Field(1, ge=1, le=1_000_000)
     bodies: dict[str, str] | None = None
     extrapolate_loads: bool = True
 
@@ -505,12 +550,12 @@ class RateInsertionSpec(Strict):
     material: str
     size: SizeSpec
     region: BoxRegionSpec
-    mass_flow: float = Field(gt=0)
-    velocity: Vector = (0.0, 0.0, 0.0)
-    start: float = Field(0.0, ge=0)
-    end: float = math.inf
-    interval: float | None = Field(None, gt=0)
-    seed: int = 1
+    mass_flow: float = Field(gt=0, le=1.0e6)
+    velocity: VelocityVector = (0.0, 0.0, 0.0)
+    start: StartTime = 0.0
+    end: EndTime = math.inf
+    interval: float | None = Field(None, gt=0, le=TIME_MAX)
+    seed: Seed = 1
 
     def build(self) -> RateInsertion:
         return RateInsertion(self.region.build(), self.size.build(), self.material, self.mass_flow, self.velocity,
@@ -535,23 +580,30 @@ class TimeSpec(Strict):
     """Time step and end time [s]."""
 
     step: float = Field(gt=0, le=1e-2)
-    end: float = Field(gt=0)
-    max_impact_speed: float | None = Field(None, gt=0, description="m/s, for the contact-time estimate")
+    end: float = Field(gt=0, le=TIME_MAX)
+    max_impact_speed: float | None = Field(None, gt=0, le=SPEED_MAX, description="m/s, for the contact-time estimate")
     allow_unsafe_step: bool = False
 
 
 class OutputSpec(Strict):
     """What is written and how often (intervals in s of simulated time)."""
 
-    interval: float = Field(0.01, gt=0)
+    interval: float = Field(0.01, gt=0, le=TIME_MAX)
     vtk: bool = True
-    checkpoint_interval: float | None = Field(None, gt=0)
+    checkpoint_interval: float | None = Field(None, gt=0, le=TIME_MAX)
 
 
 class NeighbourSpec(Strict):
     """Verlet skin [m] (default 0.4 x the largest radius)."""
 
-    skin: float | None = Field(None, gt=0)
+    skin: float | None = Field(None, gt=0, le=LENGTH_MAX)
+
+
+class LimitsSpec(Strict):
+    """What the case may allocate: the memory cap [bytes] the estimate is checked against (default:
+    the environment variable DEMBODY_MAX_MEMORY_BYTES, else half the machine's RAM; `dembody.io.limits`)."""
+
+    max_memory_bytes: int | None = Field(None, gt=0, le=2**62)
 
 
 class Case(Strict):
@@ -560,7 +612,7 @@ class Case(Strict):
     name: str = "case"
     description: str = ""
     domain: DomainSpec
-    gravity: Vector = (0.0, 0.0, -9.81)
+    gravity: AccelerationVector = (0.0, 0.0, -9.81)
     materials: dict[str, MaterialSpec] = Field(min_length=1)
     interactions: list[InteractionSpec] = []
     contact: ContactSettings = ContactSettings()
@@ -575,7 +627,10 @@ class Case(Strict):
     time: TimeSpec
     output: OutputSpec = OutputSpec()
     neighbour: NeighbourSpec = NeighbourSpec()
-    threads: int | None = Field(None, ge=1)
+    threads: int | None = Field(None, ge=1, le=4096)
+    # Left out of model_dump: a cap on memory changes nothing in the results, so it is not part of
+    # the case digest (a run may be resumed under another cap) nor of the run's case.yaml.
+    limits: LimitsSpec = Field(LimitsSpec(), exclude=True)
 
     @model_validator(mode="after")
     def _bodies_have_geometry(self) -> "Case":
@@ -602,18 +657,28 @@ class Case(Strict):
 
 
 def parse_case(data: dict, source: str = "case") -> Case:
-    """Validate a case given as a dict; raises CaseError naming field, value and what is allowed."""
+    """Validate a case given as a dict; raises CaseError naming field, value and what is allowed
+    (every problem found, one line each): the schema's fields and ranges, the materials, and what
+    the ranges cannot see (`dembody.io.limits.case_problems`: run length, regions outside the
+    domain, the memory estimate against its cap)."""
     if not isinstance(data, dict):
         raise CaseError(f"{source}: a case must be a mapping of sections, got {type(data).__name__}")
     try:
         case = Case.model_validate(data)
     except ValidationError as err:
-        raise CaseError(f"{source}: invalid case\n" + format_validation_error(err, indent="  ")) from None
-    try:
-        for name, spec in case.materials.items():
+        raise CaseError(f"{source}: invalid case\n" + format_validation_error(err, indent="  ", model=Case)) from None
+    problems = []
+    for name, spec in case.materials.items():
+        try:
             spec.build(name)
-    except ValueError as err:
-        raise CaseError(f"{source}: {err}") from None
+        except ValueError as err:
+            problems.append(str(err))
+    if problems:
+        raise CaseError(f"{source}: " + "\n".join(problems) if len(problems) == 1 else
+                        f"{source}: invalid case\n" + "\n".join("  " + p for p in problems))
+    problems = case_problems(case)
+    if problems:
+        raise CaseError(f"{source}: invalid case\n" + "\n".join("  " + p for p in problems))
     return case
 
 
@@ -624,8 +689,10 @@ def _resolve_mesh_paths(data, base: Path) -> None:
     machine = data.get("machine")
     if isinstance(machine, dict) and isinstance(machine.get("fmu"), str) and not Path(machine["fmu"]).is_absolute():
         machine["fmu"] = str((base / machine["fmu"]).resolve())
-    for body in data.get("bodies") or []:
-        for m in (body.get("meshes") or []) if isinstance(body, dict) else []:
+    bodies = data.get("bodies")
+    for body in bodies if isinstance(bodies, list) else []:  # a malformed section is reported by the schema
+        body_meshes = body.get("meshes") if isinstance(body, dict) else None
+        for m in body_meshes if isinstance(body_meshes, list) else []:
             if isinstance(m, dict) and m.get("type") == "stl" and isinstance(m.get("path"), str):
                 m["path"] = str((base / m["path"]).resolve()) if not Path(m["path"]).is_absolute() else m["path"]
 

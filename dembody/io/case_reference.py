@@ -71,6 +71,9 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "Case.output": ("", "What is written and how often."),
     "Case.neighbour": ("", "Neighbour-list settings."),
     "Case.threads": (NO_UNIT, "Worker threads (`--threads` overrides it; default: all cores)."),
+    "Case.limits": ("", "What the case may allocate (the memory estimate's cap)."),
+    "LimitsSpec.max_memory_bytes": ("B", "Cap on the estimated memory of the case (default: environment variable "
+                                         "DEMBODY_MAX_MEMORY_BYTES, else half the machine's RAM)."),
     "DomainSpec.min": ("m", "Lower corner."),
     "DomainSpec.max": ("m", "Upper corner; must exceed `min` in every coordinate."),
     # materials
@@ -500,6 +503,8 @@ def _allowed(tp, info: FieldInfo) -> str:
             upper = f"< {_value(m.lt)}"
         elif isinstance(m, at.Le):
             upper = f"<= {_value(m.le)}"
+        elif type(m).__name__ == "AtLeast":  # dembody.io.limits.AtLeast: a physical minimum
+            lower = f">= {_value(m.minimum)}"
         elif isinstance(m, at.MinLen):
             parts.append(f"at least {m.min_length} {'entry' if m.min_length == 1 else 'entries'}"
                          if not _is_str(tp) else f"at least {m.min_length} character")

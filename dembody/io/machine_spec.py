@@ -20,10 +20,23 @@ from typing import Annotated, Literal, Union
 from pydantic import Field, TypeAdapter, ValidationError, model_validator
 
 from dembody.fmi.variable_map import FmuVariableMap
+from dembody.io.limits import (
+    ACCELERATION_MAX,
+    LENGTH_MAX,
+    TIME_MAX,
+    Angle,
+    AngularComponent,
+    Direction,
+    Position,
+)
 from dembody.io.schema import CaseError, Strict, format_validation_error
 from dembody.mbs.integrators import ADAPTIVE_METHODS, FIXED_METHODS, make_integrator
 
-Vector = tuple[float, float, float]
+Vector = Position
+MASS_MAX = 1.0e9       # kg
+INERTIA_MAX = 1.0e9    # kg m^2
+DAMPING_MAX = 1.0e9    # N m s/rad, N m
+FREQUENCY_MAX = 1.0e4  # Hz
 
 
 MACHINE_TYPES = ("pendulum", "motor_rotor", "fmu")
@@ -39,10 +52,10 @@ class IntegratorSpec(Strict):
     sub-step) for fixed-step methods; rtol, atol, max_step [s] for adaptive ones."""
 
     method: Literal["euler", "heun", "rk4", "implicit_euler", "rk23", "rk45", "bdf"] = "rk4"
-    step: float | None = Field(None, gt=0, description="s")
-    rtol: float | None = Field(None, gt=0)
-    atol: float | None = Field(None, gt=0)
-    max_step: float | None = Field(None, gt=0, description="s")
+    step: float | None = Field(None, ge=1.0e-12, le=TIME_MAX, description="s")
+    rtol: float | None = Field(None, ge=1.0e-14, le=1.0)
+    atol: float | None = Field(None, gt=0, le=1.0e6)
+    max_step: float | None = Field(None, ge=1.0e-12, le=TIME_MAX, description="s")
 
     @model_validator(mode="after")
     def _fits(self):
@@ -64,37 +77,37 @@ class PendulumSpec(Strict):
 
     type: Literal["pendulum"]
     body: str = "bob"
-    length: float = Field(1.0, gt=0)
-    mass: float = Field(1.0, gt=0)
-    gravity: float = Field(9.81, ge=0)
-    damping: float = Field(0.0, ge=0)
-    phi0: float = math.pi / 2
-    omega0: float = 0.0
+    length: float = Field(1.0, gt=0, le=LENGTH_MAX)
+    mass: float = Field(1.0, gt=0, le=MASS_MAX)
+    gravity: float = Field(9.81, ge=0, le=ACCELERATION_MAX)
+    damping: float = Field(0.0, ge=0, le=DAMPING_MAX)
+    phi0: Angle = math.pi / 2
+    omega0: AngularComponent = 0.0
     pivot: Vector = (0.0, 0.0, 0.0)
-    axis: Vector = (0.0, 0.0, 1.0)
-    down: Vector = (0.0, -1.0, 0.0)
-    bob_inertia: float = Field(0.0, ge=0)
+    axis: Direction = (0.0, 0.0, 1.0)
+    down: Direction = (0.0, -1.0, 0.0)
+    bob_inertia: float = Field(0.0, ge=0, le=INERTIA_MAX)
     integrator: IntegratorSpec = Field(default_factory=lambda: IntegratorSpec(method="rk4", step=1e-3))
 
 
 class MotorSpec(Strict):
     """`MotorKloss` data (defaults: Table 4-6, Fig. 4-25)."""
 
-    rated_power: float = Field(380.0, gt=0, description="W")
-    rated_speed_rpm: float = Field(1428.6, gt=0, description="1/min")
-    pole_pairs: int = Field(2, ge=1)
-    breakdown_factor: float = Field(2.2, gt=0)
+    rated_power: float = Field(380.0, gt=0, le=1.0e9, description="W")
+    rated_speed_rpm: float = Field(1428.6, gt=0, le=1.0e6, description="1/min")
+    pole_pairs: int = Field(2, ge=1, le=1000)
+    breakdown_factor: float = Field(2.2, gt=0, le=1000.0)
     breakdown_slip: float = Field(0.2, gt=0, lt=1)
-    inertia: float = Field(0.00075, gt=0, description="kg m^2")
+    inertia: float = Field(0.00075, gt=0, le=INERTIA_MAX, description="kg m^2")
 
 
 class RampSpec(Strict):
     """`FrequencyRamp`: f_start -> f_end [Hz] over ramp_time [s] from t_start [s]."""
 
-    f_end: float = Field(50.0, ge=0)
-    ramp_time: float = Field(1.0, ge=0)
-    f_start: float = Field(0.0, ge=0)
-    t_start: float = 0.0
+    f_end: float = Field(50.0, ge=0, le=FREQUENCY_MAX)
+    ramp_time: float = Field(1.0, ge=0, le=TIME_MAX)
+    f_start: float = Field(0.0, ge=0, le=FREQUENCY_MAX)
+    t_start: float = Field(0.0, ge=-TIME_MAX, le=TIME_MAX)
 
 
 class MotorRotorSpec(Strict):
@@ -104,21 +117,21 @@ class MotorRotorSpec(Strict):
     body: str = "rotor"
     motor: MotorSpec = Field(default_factory=MotorSpec)
     ramp: RampSpec = Field(default_factory=RampSpec)
-    ratio: float = Field(4.8, gt=0)
-    rotor_inertia: float = Field(0.1, gt=0)
-    viscous_friction: float = Field(0.02, ge=0)
-    coulomb_friction: float = Field(0.2, ge=0)
-    friction_speed: float = Field(0.05, gt=0)
-    theta0: float = 0.0
-    omega0: float = 0.0
+    ratio: float = Field(4.8, gt=0, le=1.0e4)
+    rotor_inertia: float = Field(0.1, gt=0, le=INERTIA_MAX)
+    viscous_friction: float = Field(0.02, ge=0, le=DAMPING_MAX)
+    coulomb_friction: float = Field(0.2, ge=0, le=DAMPING_MAX)
+    friction_speed: float = Field(0.05, gt=0, le=1.0e5)
+    theta0: Angle = 0.0
+    omega0: AngularComponent = 0.0
     center: Vector = (0.0, 0.0, 0.0)
-    axis: Vector = (0.0, 0.0, 1.0)
-    eccentric_mass: float = Field(0.0, ge=0, description="kg")
-    eccentric_radius: float = Field(0.129, ge=0, description="m")
-    eccentric_phase: float = Field(0.0, description="rad from hanging down at theta = 0")
-    gravity: float = Field(9.81, ge=0, description="m/s^2")
+    axis: Direction = (0.0, 0.0, 1.0)
+    eccentric_mass: float = Field(0.0, ge=0, le=MASS_MAX, description="kg")
+    eccentric_radius: float = Field(0.129, ge=0, le=LENGTH_MAX, description="m")
+    eccentric_phase: Angle = Field(0.0, description="rad from hanging down at theta = 0")
+    gravity: float = Field(9.81, ge=0, le=ACCELERATION_MAX, description="m/s^2")
     breakdown_scaling: Literal["constant", "frequency"] = "constant"
-    rated_frequency: float = Field(50.0, gt=0, description="Hz")
+    rated_frequency: float = Field(50.0, gt=0, le=FREQUENCY_MAX, description="Hz")
     integrator: IntegratorSpec = Field(default_factory=lambda: IntegratorSpec(method="rk4", step=1e-4))
 
 
@@ -132,7 +145,7 @@ class FmuMachineSpec(Strict):
     parameters: dict[str, float | int | bool | str] = Field(default_factory=dict)
     variables: FmuVariableMap
     integrator: IntegratorSpec | None = None
-    tolerance: float | None = Field(None, gt=0)
+    tolerance: float | None = Field(None, gt=0, le=1.0)
     logging_on: bool = False
     instance_name: str | None = None
 
@@ -158,7 +171,7 @@ def parse_machine(data: dict, prefix: str = "machine") -> PendulumSpec | MotorRo
     try:
         return _ADAPTER.validate_python(data)
     except ValidationError as err:
-        raise MachineSpecError(format_validation_error(err, prefix, skip_tags=MACHINE_TYPES)) from None
+        raise MachineSpecError(format_validation_error(err, prefix, skip_tags=MACHINE_TYPES, model=MachineSpec)) from None
 
 
 __all__ = ["MACHINE_TYPES", "FmuMachineSpec", "IntegratorSpec", "MachineSpec", "MachineSpecError", "MotorRotorSpec",
