@@ -22,7 +22,6 @@ check), and `read_document` refuses documents nested deeper than `MAX_DOCUMENT_D
 
 from __future__ import annotations
 
-import math
 import tomllib
 import types
 import typing
