@@ -30,7 +30,7 @@ BED = {
     "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003, "max_diameter": 0.005},
                    "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": 20, "seed": 3}],
     "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
-    "time": {"step": 5e-5, "end": 0.01},
+    "time": {"step": 2.5e-5, "end": 0.01},  # below the sticking limit of the 3 mm grains: no warning
     "output": {"interval": 0.005},
 }
 
