@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import signal
 import sys
 import threading
@@ -216,8 +217,8 @@ def run_case(case: Case, out_dir: str | Path, restart: bool = False, overwrite: 
         numba.set_num_threads(min(n_threads, numba.config.NUMBA_NUM_THREADS))
     digest = case_digest(case)
     end_time = case.time.end if until is None else until
-    if not end_time > 0:
-        raise ValueError(f"until = {end_time} is invalid; allowed: > 0 s")
+    if not (end_time > 0 and math.isfinite(end_time)):
+        raise ValueError(f"until = {end_time} is invalid; allowed: a finite time > 0 s")
     if progress:
         print_compile_notice_if_cold(meshes=bool(case.bodies))  # before the build: insertion compiles too
     resumed_from = None
