@@ -257,6 +257,7 @@ def test_sigint_during_a_coupled_run_stops_it_cleanly(tmp_path, monkeypatch):
     monkeypatch.setattr(CoupledSimulation, "close", close)
     case = load_case(Path(__file__).resolve().parents[2] / "cases" / "pendulum_impact.yaml")
     out = tmp_path / "out"
+    before = signal.getsignal(signal.SIGINT)  # the default handler, or SIG_IGN under nohup / in a background job
     with pytest.raises(runner.RunInterrupted) as caught:
         runner.run_case(case, out, progress=False, threads=1)
     assert caught.value.exit_code == 130 and caught.value.signal_name == "SIGINT"
@@ -264,7 +265,7 @@ def test_sigint_during_a_coupled_run_stops_it_cleanly(tmp_path, monkeypatch):
     assert meta["status"].startswith("interrupted at t = ") and meta["steps"] <= 400 + CHECK_EVERY
     assert int(read_checkpoint(meta["checkpoint"])["step_count"]) == meta["steps"]
     assert closed == [True]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is given back
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is given back
 
 
 def pendulum_case() -> dict:
