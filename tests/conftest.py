@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import asdict
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,6 +54,36 @@ def single_material_case(walls=(), dt=1e-6, gravity=(0.0, 0.0, 0.0), contact=Non
 def single_material_sim(walls=(), dt=1e-6, gravity=(0.0, 0.0, 0.0), contact=None, **material_changes) -> Simulation:
     """A simulation with one PVC-like material 'm' used by particles and walls."""
     return build_simulation(single_material_case(walls, dt, gravity, contact, **material_changes))
+
+
+def small_bed_case(name: str, count: int, seed: int, step: float, end: float, output: dict) -> dict:
+    """The case dict of a small PVC bed for the run, CLI and stop tests: `count` grains of 3-5 mm
+    (`seed`) packed in the lower 60 mm of an open steel box of 30 x 30 x 100 mm (also the domain);
+    time step `step` [s] up to `end` [s], the `output` section as given."""
+    return {
+        "name": name,
+        "domain": {"min": [0, 0, 0], "max": [0.03, 0.03, 0.1]},
+        "materials": {"pvc": {"preset": "pvc"}, "steel": {"preset": "steel"}},
+        "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003,
+                                                   "max_diameter": 0.005},
+                       "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": count,
+                       "seed": seed}],
+        "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
+        "time": {"step": step, "end": end},
+        "output": output,
+    }
+
+
+def without_serialization(fmu: Path, folder: Path) -> Path:
+    """A copy of the FMU whose modelDescription.xml does not declare canSerializeFMUstate."""
+    target = folder / "no_serialize.fmu"
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'canSerializeFMUstate="true"', b'canSerializeFMUstate="false"')
+            dst.writestr(item, data)
+    return target
 
 
 @pytest.fixture

@@ -24,17 +24,10 @@ from dembody.io import runner
 from dembody.io.build import build_simulation
 from dembody.io.case import parse_case
 from dembody.io.output import read_checkpoint
+from tests.conftest import small_bed_case
 
-CASE = {
-    "name": "stop_bed",
-    "domain": {"min": [0, 0, 0], "max": [0.03, 0.03, 0.1]},
-    "materials": {"pvc": {"preset": "pvc"}, "steel": {"preset": "steel"}},
-    "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003, "max_diameter": 0.005},
-                   "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": 300, "seed": 3}],
-    "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
-    "time": {"step": 2e-5, "end": 0.4},
-    "output": {"interval": 0.004, "vtk": False, "checkpoint_interval": 0.04},
-}
+CASE = small_bed_case("stop_bed", count=300, seed=3, step=2e-5, end=0.4,
+                      output={"interval": 0.004, "vtk": False, "checkpoint_interval": 0.04})
 END_STEPS = 20000
 
 

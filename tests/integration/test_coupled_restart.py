@@ -8,7 +8,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from typer.testing import CliRunner
 from dembody.cli import app
 from dembody.fmi.build import build_fmu
 from dembody.io.output import read_checkpoint
+from tests.conftest import without_serialization
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
 HALF_STEP = 7000  # 0.35 s of 5e-5 s: the bob is still on its way down
@@ -99,18 +99,6 @@ def test_pendulum_impact_stopped_half_way_resumes_to_the_bit(tmp_path, pendulum_
     assert speeds[0] < 0.1 and speeds[1] == pytest.approx(4.427, rel=5e-3)
     for name in ("timeseries.csv", "bodies.csv"):
         assert (tmp_path / "split" / name).read_text() == (tmp_path / "full" / name).read_text(), name
-
-
-def without_serialization(fmu: Path, folder: Path) -> Path:
-    """A copy of the FMU whose modelDescription.xml does not declare canSerializeFMUstate."""
-    target = folder / "no_serialize.fmu"
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = data.replace(b'canSerializeFMUstate="true"', b'canSerializeFMUstate="false"')
-            dst.writestr(item, data)
-    return target
 
 
 def test_restart_with_an_fmu_that_cannot_serialize_is_refused(tmp_path, pendulum_fmus):

@@ -12,17 +12,10 @@ import pytest
 import yaml
 
 from dembody.io.progress import COMPILE_NOTICE, RateWindow, format_eta
+from tests.conftest import small_bed_case
 
-CASE = {
-    "name": "progress_bed",
-    "domain": {"min": [0, 0, 0], "max": [0.03, 0.03, 0.1]},
-    "materials": {"pvc": {"preset": "pvc"}, "steel": {"preset": "steel"}},
-    "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003, "max_diameter": 0.005},
-                   "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": 200, "seed": 3}],
-    "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
-    "time": {"step": 5e-5, "end": 0.02},
-    "output": {"interval": 0.005, "vtk": False},
-}
+CASE = small_bed_case("progress_bed", count=200, seed=3, step=5e-5, end=0.02,
+                      output={"interval": 0.005, "vtk": False})
 
 ETA = re.compile(r"ETA (\S+)")
 

@@ -13,17 +13,10 @@ from typer.testing import CliRunner
 
 from dembody.cli import app
 from dembody.io.output import read_checkpoint, read_collection
+from tests.conftest import small_bed_case
 
-SMALL_CASE = {
-    "name": "small_bed",
-    "domain": {"min": [0, 0, 0], "max": [0.03, 0.03, 0.1]},
-    "materials": {"pvc": {"preset": "pvc"}, "steel": {"preset": "steel"}},
-    "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003, "max_diameter": 0.005},
-                   "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": 300, "seed": 3}],
-    "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
-    "time": {"step": 5e-5, "end": 0.04},
-    "output": {"interval": 0.01, "vtk": True, "checkpoint_interval": 0.02},
-}
+SMALL_CASE = small_bed_case("small_bed", count=300, seed=3, step=5e-5, end=0.04,
+                            output={"interval": 0.01, "vtk": True, "checkpoint_interval": 0.02})
 
 
 def write_case(tmp_path: Path, case: dict, name: str = "case.yaml") -> Path:

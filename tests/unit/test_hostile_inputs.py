@@ -22,17 +22,10 @@ from dembody.io.case import load_case, parse_case
 from dembody.io.check import CaseCheckError, check_case
 from dembody.io.limits import MAX_MACHINE_SUBSTEPS, MAX_STEPS_PER_RUN, MEMORY_ENV, estimate_memory
 from dembody.io.schema import MAX_DOCUMENT_DEPTH, CaseError, read_document
+from tests.conftest import small_bed_case
 
-BED = {
-    "name": "bed",
-    "domain": {"min": [0, 0, 0], "max": [0.03, 0.03, 0.1]},
-    "materials": {"pvc": {"preset": "pvc"}, "steel": {"preset": "steel"}},
-    "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003, "max_diameter": 0.005},
-                   "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": 20, "seed": 3}],
-    "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
-    "time": {"step": 2.5e-5, "end": 0.01},  # below the sticking limit of the 3 mm grains: no warning
-    "output": {"interval": 0.005},
-}
+BED = small_bed_case("bed", count=20, seed=3, step=2.5e-5, end=0.01,
+                     output={"interval": 0.005})  # below the sticking limit of the 3 mm grains: no warning
 
 PENDULUM = yaml.safe_load((Path(__file__).resolve().parents[2] / "cases" / "pendulum_impact.yaml").read_text())
 FMU_MAP = {"bodies": {"bob": {"inputs": {"force_x": "force_x", "force_y": "force_y", "torque_z": "torque_z"},

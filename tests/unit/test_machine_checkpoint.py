@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import io
 import math
-import zipfile
 
 import numpy as np
 import pytest
@@ -16,6 +15,7 @@ from dembody.fmi.machine import FmuStateError
 from dembody.mbs import BodyLoad, FrequencyRamp, MachineMotorRotor, MachinePendulum
 from dembody.mbs.integrators import IntegratorRK4, IntegratorRK45, make_integrator
 from dembody.mbs.protocol import MachineCheckpoint, MachineStateError, MachineThroughDicts
+from tests.conftest import without_serialization
 
 PENDULUM_MAP = {"bodies": {"bob": {
     "inputs": {"force_x": "force_x", "force_y": "force_y", "torque_z": "torque_z"},
@@ -131,18 +131,6 @@ def test_machine_without_state_is_refused_clearly():
 @pytest.fixture(scope="module")
 def pendulum_fmu(tmp_path_factory):
     return build_fmus(tmp_path_factory.mktemp("fmus_state"), ["pendulum"])["pendulum"]
-
-
-def without_serialization(fmu, folder):
-    """A copy of the FMU whose modelDescription.xml does not declare canSerializeFMUstate."""
-    target = folder / "no_serialize.fmu"
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = data.replace(b'canSerializeFMUstate="true"', b'canSerializeFMUstate="false"')
-            dst.writestr(item, data)
-    return target
 
 
 @pytest.mark.parametrize("interface", ["co-simulation", "model-exchange"])

@@ -19,17 +19,10 @@ from dembody.engine.stability import (
 from dembody.io.build import build_simulation
 from dembody.io.case import parse_case
 from dembody.physics.timestep import TimeStepWarning
+from tests.conftest import small_bed_case
 
-BED = {
-    "name": "stability_bed",
-    "domain": {"min": [0, 0, 0], "max": [0.03, 0.03, 0.1]},
-    "materials": {"pvc": {"preset": "pvc"}, "steel": {"preset": "steel"}},
-    "particles": [{"material": "pvc", "size": {"distribution": "uniform", "min_diameter": 0.003, "max_diameter": 0.005},
-                   "region": {"type": "box", "min": [0, 0, 0], "max": [0.03, 0.03, 0.06]}, "count": 200, "seed": 5}],
-    "walls": [{"type": "box", "material": "steel", "min": [0, 0, 0], "max": [0.03, 0.03, 0.1], "open_top": True}],
-    "time": {"step": 2e-5, "end": 0.01},
-    "output": {"interval": 0.005},
-}
+BED = small_bed_case("stability_bed", count=200, seed=5, step=2e-5, end=0.01,
+                     output={"interval": 0.005})
 
 
 def bed(**time):
