@@ -52,6 +52,17 @@ class BodyMeshes:
         self._attached_rows_cache = np.zeros(0, np.int64)
 
     @property
+    def candidates(self) -> int:
+        """Distinct triangles one particle may test in a step (the row length of `scratch`)."""
+        return self.scratch[0].shape[2]
+
+    def grow_candidates(self, candidates: int) -> None:
+        """Scratch rows of at least `candidates` triangles (fresh rows: the scratch holds nothing
+        between load evaluations; the visit stamps restart with it)."""
+        if candidates > self.candidates:
+            self.scratch = mesh_contact.mesh_scratch(len(self.triangles.local), int(candidates))
+
+    @property
     def has_triangles(self) -> bool:
         """Whether any body carries a mesh."""
         return len(self.tri_world) > 0

@@ -24,8 +24,10 @@ from dembody.engine.balance import BALANCE_BLOCK, spread_stride
 from dembody.engine.kernels import add_surface_contact
 from dembody.physics.contact import HISTORY_SLOTS, surface_contact
 
-MESH_SLOTS = 6            # mesh contacts one particle can hold at once
-MAX_CANDIDATES = 512      # distinct triangles one particle may test in a step
+# Starting capacities of a simulation; each grows (doubling) when a load evaluation needs more
+# (`Simulation.compute_forces`). The compiled code reads the capacities from the array shapes.
+MESH_SLOTS = 6            # mesh contacts one particle holds at once (MeshContactState.slots)
+MAX_CANDIDATES = 512      # distinct triangles one particle tests in a step (mesh_scratch)
 SAME_SURFACE_ANGLE = math.radians(20.0)
 SLOT_MATCH_COS = math.cos(math.radians(45.0))
 MAX_GRID_CELLS = 4_000_000
@@ -36,19 +38,38 @@ VERTEX = 2
 
 
 class MeshContactState:
-    """Per-particle mesh-contact slots (permuted with the particles)."""
+    """Per-particle mesh-contact slots (permuted with the particles): `capacity` rows (particles)
+    of `slots` slots each (contacts one particle holds at once; `grow_slots` adds more)."""
 
-    def __init__(self, capacity: int, enabled: bool = True) -> None:
+    def __init__(self, capacity: int, enabled: bool = True, slots: int = MESH_SLOTS) -> None:
         # Without bodies nothing uses the slots: they stay empty (no memory) and do not grow.
         self.enabled = bool(enabled)
+        if int(slots) < 1:
+            raise ValueError(f"MeshContactState: slots = {slots}; allowed: an integer >= 1")
         capacity = capacity if self.enabled else 0
-        self.body = -np.ones((capacity, MESH_SLOTS), np.int64)
-        self.normal = np.zeros((capacity, MESH_SLOTS, 3))
-        self.history = np.zeros((capacity, MESH_SLOTS, HISTORY_SLOTS))
-        self.force = np.zeros((capacity, MESH_SLOTS, 3))
-        self.point = np.zeros((capacity, MESH_SLOTS, 3))
+        slots = int(slots)
+        self.body = -np.ones((capacity, slots), np.int64)
+        self.normal = np.zeros((capacity, slots, 3))
+        self.history = np.zeros((capacity, slots, HISTORY_SLOTS))
+        self.force = np.zeros((capacity, slots, 3))
+        self.point = np.zeros((capacity, slots, 3))
         # Rolling-resistance torque [N m] on the particle: the body takes it back (angular momentum).
-        self.rolling = np.zeros((capacity, MESH_SLOTS, 3))
+        self.rolling = np.zeros((capacity, slots, 3))
+
+    @property
+    def slots(self) -> int:
+        """Contacts one particle can hold at once (the second dimension of the slot arrays)."""
+        return self.body.shape[1]
+
+    def grow_slots(self, slots: int) -> None:
+        """At least `slots` slots per particle; the slots held keep their place (the new ones are
+        empty, body -1), so contacts, histories and body loads are those of the smaller arrays."""
+        if slots <= self.slots:
+            return
+        for name, arr in self.arrays().items():
+            grown = np.full((arr.shape[0], slots) + arr.shape[2:], -1 if name == "body" else 0, arr.dtype)
+            grown[:, : arr.shape[1]] = arr
+            setattr(self, name, grown)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The slot arrays by name."""
@@ -202,11 +223,18 @@ def bin_triangles(tri, origin, cell_size, dims):
     return counts, items
 
 
-def mesh_scratch(n_triangles: int) -> tuple[np.ndarray, ...]:
+def scratch_candidates(candidates: int, slots: int) -> int:
+    """Row length of the candidate scratch: `candidates` triangles per particle, and at least room
+    for the copy of `slots` old slots (body, normal, history each) that shares those rows."""
+    return max(int(candidates), int(slots) * (4 + HISTORY_SLOTS))
+
+
+def mesh_scratch(n_triangles: int, candidates: int = MAX_CANDIDATES) -> tuple[np.ndarray, ...]:
     """Per-thread work arrays of `mesh_forces` (integer, float, triangle visit stamps and their
-    counters), sized for all possible threads."""
+    counters), sized for all possible threads; `candidates` distinct triangles one particle may test
+    in a step (the rows' length, which the kernel reads as its candidate capacity)."""
     threads = numba.config.NUMBA_NUM_THREADS
-    return (np.zeros((threads, 6, MAX_CANDIDATES), np.int64), np.zeros((threads, 6, MAX_CANDIDATES)),
+    return (np.zeros((threads, 6, candidates), np.int64), np.zeros((threads, 6, candidates)),
             np.zeros((threads, max(n_triangles, 1)), np.int64), np.zeros(threads, np.int64))
 
 
@@ -214,17 +242,26 @@ def mesh_scratch(n_triangles: int) -> tuple[np.ndarray, ...]:
 def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edges, tri_vertices, edge_vertices,
                 body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
                 cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, slot_rolling, table, dt, model,
-                force, torque, mesh_contacts, mesh_max_overlap, overflow, scratch_int, scratch_float, stamp, stamp_counter):
+                force, torque, mesh_contacts, mesh_max_overlap, overflow, overflow_rows, retry, scratch_int,
+                scratch_float, stamp, stamp_counter):
     """Add the loads of all particle-triangle contacts to `force` [N] and `torque` [N m]; store each
     kept contact's force on the particle, contact point and rolling torque in its slot (for the body
     loads).
     `model`: the contact-model bundle (`physics.contact.contact_model_bundle`).
+
+    Capacities are the array shapes: slots per particle `slot_body.shape[1]`, candidate triangles per
+    particle `scratch_int.shape[2]`. A particle that needs more is left untouched (its slots, force
+    and torque as they were): it is marked in `overflow_rows` [n] (uint8) and overflow[0] (candidates)
+    or overflow[1] (slots) set to 1, so that the caller can grow the arrays and call again with
+    `retry` True, which evaluates only the marked rows (and clears their marks). The result is then
+    bit for bit that of arrays large enough from the start.
 
     Per particle: the grid cells its sphere overlaps (`_particle_cells`), its old history slots
     (`_take_old_slots`), the candidate contacts of the triangles there (`_find_candidates`), the
     de-duplication of shared edges and vertices (`_deduplicate`), then the contact law on the kept
     ones with their history slots matched (`_apply_contacts`)."""
     n = x.shape[0]
+    n_slots = slot_body.shape[1]
     cos_same = math.cos(SAME_SURFACE_ANGLE)
     # Particles near a mesh cluster in index (they are sorted by cell), so a plain prange would
     # hand all the mesh work to one thread: blocks are dealt out in a strided order instead.
@@ -233,10 +270,14 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
     for blk in prange(n_blocks):
         block = (blk * stride) % n_blocks
         for i in range(block * BALANCE_BLOCK, min(n, (block + 1) * BALANCE_BLOCK)):
+            if retry:
+                if overflow_rows[i] == 0:
+                    continue
+                overflow_rows[i] = 0
             ri = radius[i]
             near, lo0, hi0, lo1, hi1, lo2, hi2 = _particle_cells(x, i, ri, origin, cell_size, dims, cell_start)
             if near == 0:  # the common case far from any mesh: no work, no contacts
-                for s in range(MESH_SLOTS):
+                for s in range(n_slots):
                     slot_body[i, s] = -1
                 mesh_contacts[i] = 0
                 mesh_max_overlap[i] = 0.0
@@ -246,17 +287,29 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
             # This thread's candidate rows (`mesh_scratch`; their layout in `_find_candidates`).
             cand_int = scratch_int[tid]
             cand_float = scratch_float[tid]
-            _take_old_slots(i, cand_float[4], slot_body, slot_normal, slot_hist)
             # (Inlined helpers take fewer than 30 arguments: CPython passes more as *args, which
             # Numba cannot inline.)
             n_cand = _find_candidates(x[i, 0], x[i, 1], x[i, 2], ri, tri, tri_edges, tri_vertices, dims,
                                       cell_start, cell_triangles, lo0, hi0, lo1, hi1, lo2, hi2, stamp[tid],
-                                      stamp_counter[tid], cand_int, cand_float, overflow)
+                                      stamp_counter[tid], cand_int, cand_float)
+            if n_cand < 0:  # more triangles than the scratch holds: nothing of i changed yet
+                overflow[0] = 1
+                overflow_rows[i] = 1
+                continue
             _deduplicate(n_cand, cand_int, cand_float, tri_body, tri_edges, tri_vertices, edge_vertices, cos_same)
+            n_kept = 0
+            for a in range(n_cand):
+                n_kept += cand_int[5, a]
+            if n_kept > n_slots:  # more contacts than slots: nothing of i changed yet
+                overflow[1] = 1
+                overflow_rows[i] = 1
+                continue
+            # The old slots are taken only now, once the particle is known to fit.
+            _take_old_slots(i, cand_float[4], slot_body, slot_normal, slot_hist)
             fx, fy, fz, tx, ty, tz, n_slot, max_ratio = _apply_contacts(
                 i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
                 body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
-                slot_force, slot_point, slot_rolling, overflow)
+                slot_force, slot_point, slot_rolling)
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz
@@ -326,16 +379,18 @@ def _feature_id(kind, local, k, tri_edges, tri_vertices):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _find_candidates(px, py, pz, ri, tri, tri_edges, tri_vertices, dims, cell_start, cell_triangles,
-                     lo0, hi0, lo1, hi1, lo2, hi2, stamp_row, visit, cand_int, cand_float, overflow):
+                     lo0, hi0, lo1, hi1, lo2, hi2, stamp_row, visit, cand_int, cand_float):
     """Narrow phase of a sphere at p [m] with radius ri [m] against the triangles of its cells, each
     tested once (`stamp_row` marked with `visit`): writes the candidates in contact into the rows of
     cand_int (triangle, kind, feature id, `order`: their indices deepest first, ties in scan order;
-    keep cleared) and cand_float (overlap [m], unit normal); returns their number. More than
-    MAX_CANDIDATES triangles set overflow[0]."""
+    keep cleared) and cand_float (overlap [m], unit normal); returns their number, or -1 when there
+    are more triangles than the rows hold (their length, `mesh_scratch`)."""
     c_tri, c_kind, c_feature, order, keep = cand_int[1], cand_int[2], cand_int[3], cand_int[4], cand_int[5]
     c_overlap, c_nx, c_ny, c_nz = cand_float[0], cand_float[1], cand_float[2], cand_float[3]
+    capacity = cand_int.shape[1]
     n_seen = 0
     n_cand = 0
+    full = False
     for cz in range(lo2, hi2 + 1):
         for cy in range(lo1, hi1 + 1):
             for cx in range(lo0, hi0 + 1):
@@ -345,8 +400,8 @@ def _find_candidates(px, py, pz, ri, tri, tri_edges, tri_vertices, dims, cell_st
                     if stamp_row[k] == visit:  # already tested from another cell
                         continue
                     stamp_row[k] = visit
-                    if n_seen >= MAX_CANDIDATES:
-                        overflow[0] = 1
+                    if n_seen >= capacity:
+                        full = True
                         continue
                     n_seen += 1
                     qx, qy, qz, kind, local = closest_point_on_triangle(px, py, pz, tri, k)
@@ -371,7 +426,7 @@ def _find_candidates(px, py, pz, ri, tri, tri_edges, tri_vertices, dims, cell_st
                     order[pos] = n_cand
                     keep[n_cand] = 0
                     n_cand += 1
-    return n_cand
+    return -1 if full else n_cand
 
 
 @njit(cache=True, inline="always")
@@ -429,9 +484,9 @@ def _deduplicate(n_cand, cand_int, cand_float, tri_body, tri_edges, tri_vertices
 
 @njit(cache=True, inline="always")
 def _take_old_slots(i, old, slot_body, slot_normal, slot_hist):
-    """Copy particle i's slots into `old` (per slot: body, normal (3), history, flattened) and empty
-    them: this step's contacts refill them in their own order."""
-    for s in range(MESH_SLOTS):
+    """Copy particle i's slots into `old` (per slot: body, normal (3), history, flattened; room for
+    them: `scratch_candidates`) and empty them: this step's contacts refill them in their own order."""
+    for s in range(slot_body.shape[1]):
         base = s * (4 + HISTORY_SLOTS)
         old[base] = slot_body[i, s]
         for a in range(3):
@@ -442,14 +497,14 @@ def _take_old_slots(i, old, slot_body, slot_normal, slot_hist):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _match_slot(old, b, nx, ny, nz, used):
-    """The old slot (of the flattened `old`, see `_take_old_slots`) of body b whose normal is
-    closest to n, within 45 deg (SLOT_MATCH_COS), not in the bit mask `used`; -1 when none."""
+def _match_slot(old, b, nx, ny, nz, used, n_slots):
+    """The old slot (of the flattened `old`, see `_take_old_slots`, n_slots of them) of body b whose
+    normal is closest to n, within 45 deg (SLOT_MATCH_COS), not marked in `used`; -1 when none."""
     best = -1
     best_dot = SLOT_MATCH_COS
-    for s in range(MESH_SLOTS):
+    for s in range(n_slots):
         base = s * (4 + HISTORY_SLOTS)
-        if int(old[base]) == b and not (used >> s) & 1:
+        if int(old[base]) == b and not used[s]:
             dot = old[base + 1] * nx + old[base + 2] * ny + old[base + 3] * nz
             if dot > best_dot:
                 best_dot = dot
@@ -460,15 +515,17 @@ def _match_slot(old, b, nx, ny, nz, used):
 @njit(cache=True, inline="always", error_model="numpy")
 def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
                     body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
-                    slot_force, slot_point, slot_rolling, overflow):
+                    slot_force, slot_point, slot_rolling):
     """Contact law for the kept candidates of particle i, deepest first, each with the history of its
-    matched old slot (`_match_slot`, none: fresh); fills the slots in that order. Returns the summed
-    force [N] and torque [N m], the number of contacts and the largest overlap ratio:
-    (fx, fy, fz, tx, ty, tz, contacts, max_ratio). More than MESH_SLOTS contacts set overflow[0]."""
-    c_tri, order, keep = cand_int[1], cand_int[4], cand_int[5]
+    matched old slot (`_match_slot`, none: fresh); fills the slots in that order (the caller has
+    checked that they fit). Returns the summed force [N] and torque [N m], the number of contacts and
+    the largest overlap ratio: (fx, fy, fz, tx, ty, tz, contacts, max_ratio)."""
+    c_tri, order, keep, used = cand_int[1], cand_int[4], cand_int[5], cand_int[0]
     c_overlap, c_nx, c_ny, c_nz, old = cand_float[0], cand_float[1], cand_float[2], cand_float[3], cand_float[4]
     hist_row = cand_float[5:6, :HISTORY_SLOTS]
-    used = 0  # bit mask of old slots already matched
+    n_slots = slot_body.shape[1]
+    for s in range(n_slots):  # `used`: old slots already matched
+        used[s] = 0
     n_slot = 0
     fx_sum = 0.0
     fy_sum = 0.0
@@ -481,16 +538,13 @@ def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, c
         a = order[oo]
         if not keep[a]:
             continue
-        if n_slot >= MESH_SLOTS:
-            overflow[0] = 1
-            break
         b = tri_body[c_tri[a]]
         nx, ny, nz = c_nx[a], c_ny[a], c_nz[a]
-        best = _match_slot(old, b, nx, ny, nz, used)
+        best = _match_slot(old, b, nx, ny, nz, used, n_slots)
         for h in range(HISTORY_SLOTS):
             hist_row[0, h] = old[best * (4 + HISTORY_SLOTS) + 4 + h] if best >= 0 else 0.0
         if best >= 0:
-            used |= 1 << best
+            used[best] = 1
         overlap = c_overlap[a]
         c = surface_contact(
             x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,

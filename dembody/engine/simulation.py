@@ -285,20 +285,28 @@ class Simulation:
         if meshes:
             bm.ensure_grid(p)
             origin, cell, dims, start, items = bm.grid
-            ms = s.mesh_slots
-            overflow = np.zeros(1, np.int64)
-            mesh_contact.mesh_forces(
-                p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
-                bm.tri_world, tri.body, tri.edges, tri.vertices, tri.edge_vertices,
-                tri.body_material, bm.body_arrays[0], bm.body_arrays[1], bm.body_arrays[2],
-                origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point, ms.rolling,
-                m.table, m.dt, m.contact_model, p.force, p.torque, s.mesh_contacts,
-                s.mesh_max_overlap, overflow,
-                *bm.scratch)
-            if overflow[0]:
-                raise RuntimeError("a particle touches more mesh features than the engine holds "
-                                   f"({mesh_contact.MESH_SLOTS} contacts, {mesh_contact.MAX_CANDIDATES} "
-                                   "candidate triangles): coarsen the mesh near the particles")
+            if bm.candidates < mesh_contact.scratch_candidates(0, s.mesh_slots.slots):
+                self._grow_mesh_capacity(0, 0)  # slots grown elsewhere (a restored checkpoint)
+            overflow = np.zeros(2, np.int64)
+            overflow_rows = np.zeros(p.count, np.uint8)
+            retry = False
+            while True:
+                ms = s.mesh_slots
+                mesh_contact.mesh_forces(
+                    p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
+                    bm.tri_world, tri.body, tri.edges, tri.vertices, tri.edge_vertices,
+                    tri.body_material, bm.body_arrays[0], bm.body_arrays[1], bm.body_arrays[2],
+                    origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point,
+                    ms.rolling, m.table, m.dt, m.contact_model, p.force, p.torque, s.mesh_contacts,
+                    s.mesh_max_overlap, overflow, overflow_rows, retry, *bm.scratch)
+                if not overflow.any():
+                    break
+                # Rows that did not fit were left untouched: grow and evaluate only them again.
+                # (A particle tests each triangle once: more candidates than triangles are never needed.)
+                self._grow_mesh_capacity(min(2 * bm.candidates, len(bm.tri_world)) if overflow[0] else 0,
+                                         2 * ms.slots if overflow[1] else 0)
+                overflow[:] = 0
+                retry = True
             if finish != kernels.FINISH_NONE:
                 kernels.finish_step(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
                                     p.inertia, m.dt, finish, s.x_ref, s.displacement2)
@@ -308,6 +316,30 @@ class Simulation:
                                     s.mesh_contacts)
             bm.finish_loads(s, m.gravity)
         self._forces_valid = True
+
+    def _grow_mesh_capacity(self, candidates: int, slots: int) -> None:
+        """Grow the mesh-contact capacities to at least `candidates` triangles and `slots` contacts
+        per particle (0: keep); the candidate scratch always holds the copy of the slots."""
+        ms, bm = self.state.mesh_slots, self.meshes
+        ms.grow_slots(slots)
+        bm.grow_candidates(mesh_contact.scratch_candidates(max(candidates, bm.candidates), ms.slots))
+
+    def reserve_mesh_capacity(self, candidates: int = 0, slots: int = 0) -> None:
+        """Make room for `candidates` distinct triangles [-] tested and `slots` mesh contacts [-] held
+        per particle and step from now on (0: keep). The engine grows both itself when a load
+        evaluation needs more (that evaluation is then redone for the particles concerned, with the
+        same result); reserving them ahead saves those retries. `mesh_capacity` reports them."""
+        for name, value in (("candidates", candidates), ("slots", slots)):
+            if int(value) != value or value < 0:
+                raise ValueError(f"reserve_mesh_capacity: {name} = {value}; allowed: an integer >= 0")
+        if not self.state.mesh_slots.enabled:
+            return
+        self._grow_mesh_capacity(int(candidates), int(slots))
+
+    @property
+    def mesh_capacity(self) -> tuple[int, int]:
+        """(candidate triangles, contact slots) per particle the mesh kernel holds now."""
+        return self.meshes.candidates, self.state.mesh_slots.slots
 
     def prepare(self) -> None:
         """Build lists and loads for the current state (done by the first step if needed)."""

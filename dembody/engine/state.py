@@ -360,18 +360,23 @@ class SimulationState:
 def _component_dict(prefix: str, value, n: int) -> dict[str, np.ndarray]:
     if isinstance(value, ParticleState):
         return value.to_dict()
-    return {f"{prefix}{name}": arr[:n] for name, arr in value.arrays().items()}
+    # Copies: a dict taken now must not change with the steps that follow.
+    return {f"{prefix}{name}": arr[:n].copy() for name, arr in value.arrays().items()}
 
 
 def _component_from(prefix: str, d: dict, default, count: int):
     if isinstance(default, ParticleState):
         return ParticleState.from_dict(d)
     capacity = max(count, 1024)
-    slots = MeshContactState(capacity, enabled=default.enabled)
+    # Slots per particle: as many as the checkpoint holds (the engine grows them when a particle
+    # needs more; checkpoints before that hold 6), at least the fresh simulation's.
+    saved_slots = d[f"{prefix}body"].shape[1] if f"{prefix}body" in d and d[f"{prefix}body"].ndim == 2 else 0
+    slots = MeshContactState(capacity, enabled=default.enabled, slots=max(default.slots, saved_slots))
     if slots.enabled:
         for name, arr in slots.arrays().items():
             if f"{prefix}{name}" in d:  # checkpoints older than a slot array keep its fresh value
-                arr[:count] = d[f"{prefix}{name}"]
+                saved = d[f"{prefix}{name}"]
+                arr[:count, : saved.shape[1]] = saved
     return slots
 
 
