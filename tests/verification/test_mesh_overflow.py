@@ -161,3 +161,26 @@ def test_default_bucket_holds_grains_of_any_size(diameter, count):
     assert sim.particles.count == count and sim.lost_count == 0
     assert touching > 0  # the grains reached the bucket
     assert np.all(np.isfinite(sim.particles.position[:count]))
+
+
+@pytest.mark.parametrize("diameter, count", [(0.0025, 300), (0.020, 8)])
+def test_fine_bucket_of_20000_triangles_holds_grains_of_any_size(diameter, count):
+    """The parametric bucket meshed like a CAD export (3 mm elements, 24 segments per corner arc:
+    20,408 triangles) with 2.5 mm or 20 mm grains dropped into it: 400 steps without error, none
+    lost, grains in contact; the 20 mm grains need more than the starting 512 candidate triangles
+    and 6 slots (finely faceted corners), so the capacities grew."""
+    mesh = bucket_mesh(BucketGeometry(element_size_m=0.003, arc_segments=24))
+    assert mesh.triangle_count > 20000
+    sim = single_material_sim(dt=1e-5, gravity=(0, 0, -G), friction=0.5, restitution=0.5)
+    sim.set_bodies([RigidBody("bucket", [mesh], material="m")])
+    region = RegionBox((0.015, -0.05, -0.046 + 0.5 * diameter), (0.07, 0.05, 0.0))
+    sim.insert_packed(region, SizeFixed(diameter), "m", count=count, velocity=(0.0, 0.0, -0.5))
+    touching = 0
+    for _ in range(20):
+        sim.step(20)
+        touching = max(touching, int(np.count_nonzero(sim.state.mesh_contacts[:count])))
+    assert sim.particles.count == count and sim.lost_count == 0
+    assert touching > 0
+    candidates, slots = sim.mesh_capacity
+    if diameter > 0.01:
+        assert candidates > mesh_contact.MAX_CANDIDATES and slots > mesh_contact.MESH_SLOTS
