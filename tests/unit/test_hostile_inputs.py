@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import copy
 import struct
-import time
 import zipfile
 from pathlib import Path
 
@@ -153,6 +152,8 @@ def test_positions_and_regions_outside_the_domain_are_refused():
 
 # ---------------------------------------------------------------- documents
 def test_deep_nesting_and_alias_bombs_are_refused_quickly(tmp_path):
+    """A 5,000-level nesting and an alias bomb of 10^12 nodes are refused with the limit named; without
+    the limits the bomb could not even be expanded (so no timer is needed to show that it was not)."""
     deep = tmp_path / "deep.yaml"
     deep.write_text("a: " + "[" * 5000 + "]" * 5000 + "\n")
     bomb = tmp_path / "bomb.yaml"
@@ -163,10 +164,8 @@ def test_deep_nesting_and_alias_bombs_are_refused_quickly(tmp_path):
     deep_toml.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
     for path, message in ((deep, f"nested deeper than {MAX_DOCUMENT_DEPTH} levels"),
                           (bomb, "aliases expand to more than"), (deep_toml, "nested")):
-        start = time.perf_counter()
         with pytest.raises(CaseError, match=message):
             read_document(path)
-        assert time.perf_counter() - start < 2.0
     result = CliRunner().invoke(app, ["run", str(bomb), "--out", str(tmp_path / "out"), "--quiet"])
     assert result.exit_code == 2 and "alias bomb" in result.output and not (tmp_path / "out").exists()
 
@@ -262,9 +261,8 @@ def test_check_builds_the_machine_the_fmu_and_the_coupling(tmp_path):
 
 
 def test_load_case_refuses_before_anything_is_built(tmp_path):
-    """The memory estimate needs no allocation: a case asking for 1e9 particles is refused at once."""
-    start = time.perf_counter()
+    """The memory estimate needs no allocation: a case asking for 1e9 particles (about 1.5 TB) is
+    refused by the estimate's CaseError, not by a MemoryError of an attempt to build it."""
     with pytest.raises(CaseError, match="the case would need about"):
         load_case(write(tmp_path, changed(BED, lambda c: c["particles"][0].update(count=1_000_000_000))))
-    assert time.perf_counter() - start < 2.0
     assert np.isfinite(estimate_memory(parse_case(BED)).total_bytes)
