@@ -204,6 +204,10 @@ class MachineFmu(MachineArraysFromDicts):
     FMI 2.0 only; FMI 3.0 FMUs go to `dembody.fmi.machine3.MachineFmu3` (`open_fmu_machine` picks).
     """
 
+    # The API prefix and the derivatives call in the messages of the shared model-exchange step.
+    _API = "fmi2"
+    _DERIVATIVES = "GetDerivatives"
+
     fmi_version = "2"  # the FMI major version this class drives
 
     def __init__(self, fmu: Path | str, variables: FmuVariableMap | dict, interface: str = "co-simulation",
@@ -498,44 +502,44 @@ class MachineFmu(MachineArraysFromDicts):
         fast, comp = self._fast, self._comp
         st = fast.set_time(comp, t)
         if st:
-            self._check(st, f"fmi2SetTime({t:.9g})")
+            self._check(st, f"{self._API}SetTime({t:.9g})")
         self._x_np[:] = y
         st = fast.set_states(comp, self._x_buf, self._nx)
         if st:
-            self._check(st, "fmi2SetContinuousStates")
+            self._check(st, f"{self._API}SetContinuousStates")
         st = fast.get_derivatives(comp, self._dx_buf, self._nx)
         if st:
             self._failed = True
-            raise self._error(f"fmi2GetDerivatives at t = {t:.9g} s", st)
+            raise self._error(f"{self._API}{self._DERIVATIVES} at t = {t:.9g} s", st)
         return self._dx_np.copy()
 
     def _step_me(self, t: float, dt: float) -> None:
         fast, comp = self._fast, self._comp
         y = self.integrator.advance(self._rhs, t, self.x, dt) if self._nx else self.x
         t1 = t + dt
-        self._check(fast.set_time(comp, t1), f"fmi2SetTime({t1:.9g})")
+        self._check(fast.set_time(comp, t1), f"{self._API}SetTime({t1:.9g})")
         if self._nx:
             self._x_np[:] = y
-            self._check(fast.set_states(comp, self._x_buf, self._nx), "fmi2SetContinuousStates")
+            self._check(fast.set_states(comp, self._x_buf, self._nx), f"{self._API}SetContinuousStates")
         self.x = np.array(y, dtype=np.float64)
-        self._check(fast.completed(comp, 1, byref(self._enter), byref(self._term)), "fmi2CompletedIntegratorStep")
+        self._check(fast.completed(comp, 1, byref(self._enter), byref(self._term)), f"{self._API}CompletedIntegratorStep")
         if self._term.value:
             self._failed = True
-            raise self._error("fmi2CompletedIntegratorStep", None, f": the FMU asked to terminate at t = {t1:.9g} s")
+            raise self._error(f"{self._API}CompletedIntegratorStep", None, f": the FMU asked to terminate at t = {t1:.9g} s")
         event = bool(self._enter.value) or t1 >= self._next_event
         if self._nz:
-            self._check(fast.get_indicators(comp, self._z_buf, self._nz), "fmi2GetEventIndicators")
+            self._check(fast.get_indicators(comp, self._z_buf, self._nz), f"{self._API}GetEventIndicators")
             z0, z1 = self._z_prev, self._z_np
             event = event or bool(np.any((z0 < 0) & (z1 >= 0)) or np.any((z0 > 0) & (z1 <= 0)))
         if event:
             fmu = self._fmu
-            self._call("fmi2EnterEventMode", fmu.enterEventMode)
+            self._call(f"{self._API}EnterEventMode", fmu.enterEventMode)
             self._event_iteration()
-            self._call("fmi2EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
-            self._call("fmi2GetContinuousStates", fmu.getContinuousStates, self._x_buf, self._nx)
+            self._call(f"{self._API}EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
+            self._call(f"{self._API}GetContinuousStates", fmu.getContinuousStates, self._x_buf, self._nx)
             self.x = self._x_np.copy()
             if self._nz:
-                self._check(fast.get_indicators(comp, self._z_buf, self._nz), "fmi2GetEventIndicators")
+                self._check(fast.get_indicators(comp, self._z_buf, self._nz), f"{self._API}GetEventIndicators")
             if hasattr(self.integrator, "reset"):
                 self.integrator.reset()
         if self._nz:

@@ -24,8 +24,6 @@ import weakref
 from ctypes import POINTER, byref, c_bool, c_double, c_int, c_size_t, c_uint32, c_void_p
 from pathlib import Path
 
-import numpy as np
-
 from dembody.fmi.machine import (
     FmuError,
     MachineFmu,
@@ -79,6 +77,9 @@ class MachineFmu3(MachineFmu):
     interface "co-simulation" or "model-exchange", parameters checked against the model
     description, integrator for model exchange, tolerance passed to fmi3EnterInitializationMode,
     logging_on for the FMU's debug logging)."""
+
+    _API = "fmi3"
+    _DERIVATIVES = "GetContinuousStateDerivatives"
 
     fmi_version = "3"
 
@@ -212,53 +213,6 @@ class MachineFmu3(MachineFmu):
             if st:
                 self._check(st, "fmi3GetFloat64 (outputs)")
         self._dirty = True
-
-    def _rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        fast, comp = self._fast, self._comp
-        st = fast.set_time(comp, t)
-        if st:
-            self._check(st, f"fmi3SetTime({t:.9g})")
-        self._x_np[:] = y
-        st = fast.set_states(comp, self._x_buf, self._nx)
-        if st:
-            self._check(st, "fmi3SetContinuousStates")
-        st = fast.get_derivatives(comp, self._dx_buf, self._nx)
-        if st:
-            self._failed = True
-            raise self._error(f"fmi3GetContinuousStateDerivatives at t = {t:.9g} s", st)
-        return self._dx_np.copy()
-
-    def _step_me(self, t: float, dt: float) -> None:
-        fast, comp = self._fast, self._comp
-        y = self.integrator.advance(self._rhs, t, self.x, dt) if self._nx else self.x
-        t1 = t + dt
-        self._check(fast.set_time(comp, t1), f"fmi3SetTime({t1:.9g})")
-        if self._nx:
-            self._x_np[:] = y
-            self._check(fast.set_states(comp, self._x_buf, self._nx), "fmi3SetContinuousStates")
-        self.x = np.array(y, dtype=np.float64)
-        self._check(fast.completed(comp, True, byref(self._enter), byref(self._term)), "fmi3CompletedIntegratorStep")
-        if self._term.value:
-            self._failed = True
-            raise self._error("fmi3CompletedIntegratorStep", None, f": the FMU asked to terminate at t = {t1:.9g} s")
-        event = bool(self._enter.value) or t1 >= self._next_event
-        if self._nz:
-            self._check(fast.get_indicators(comp, self._z_buf, self._nz), "fmi3GetEventIndicators")
-            z0, z1 = self._z_prev, self._z_np
-            event = event or bool(np.any((z0 < 0) & (z1 >= 0)) or np.any((z0 > 0) & (z1 <= 0)))
-        if event:
-            fmu = self._fmu
-            self._call("fmi3EnterEventMode", fmu.enterEventMode)
-            self._event_iteration()
-            self._call("fmi3EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
-            self._call("fmi3GetContinuousStates", fmu.getContinuousStates, self._x_buf, self._nx)
-            self.x = self._x_np.copy()
-            if self._nz:
-                self._check(fast.get_indicators(comp, self._z_buf, self._nz), "fmi3GetEventIndicators")
-            if hasattr(self.integrator, "reset"):
-                self.integrator.reset()
-        if self._nz:
-            self._z_prev[:] = self._z_np
 
     def get_real(self, names: list[str]) -> list[float]:
         """Current values of any scalar Float64 FMU variables by name."""
