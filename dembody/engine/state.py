@@ -54,12 +54,15 @@ class Diagnostics:
 
 @dataclass
 class DeletionRegion:
-    """Particles whose centre enters `region` are removed and their mass [kg] and count counted."""
+    """Particles whose centre enters `region` are removed and their mass [kg] and count counted.
+    With `log` (a list) each deletion also appends (ids, positions [m] [k, 3], masses [kg] [k]) of
+    the removed particles, for studies that count where they went (the caller drains the list)."""
 
     region: Region
     name: str = "deletion"
     deleted_mass: float = 0.0
     deleted_count: int = 0
+    log: list | None = None
 
 
 # How a checkpointed field is stored: a scalar, an array, the live particle rows of a capacity-sized
@@ -162,6 +165,8 @@ class SimulationState:
             if hit.any():
                 region.deleted_mass += float(p.mass[hit].sum())
                 region.deleted_count += int(hit.sum())
+                if region.log is not None:
+                    region.log.append((p.ids[hit].copy(), x[hit].copy(), p.mass[hit].copy()))
                 keep &= ~hit
                 deleted = True
         if deleted and keep.any():

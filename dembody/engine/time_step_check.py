@@ -50,7 +50,8 @@ def default_impact_speed(model: SimulationModel, p: ParticleState, walls: WallAr
     v_part = float(np.sqrt(np.max(np.sum(p.velocity ** 2, axis=1), initial=0.0)))
     v_wall = 0.0
     for spec_motion, row in zip(walls.motions, walls.geometry0):
-        v_wall = max(v_wall, float(np.linalg.norm(spec_motion.velocity)))
+        v_wall = max(v_wall, float(np.linalg.norm(spec_motion.velocity)),
+                     float(np.linalg.norm(spec_motion.surface_velocity)))
         v_wall = max(v_wall, abs(spec_motion.angular_velocity) * row[11])
     return max(1.0, fall, v_part, v_wall)
 

@@ -2,7 +2,8 @@
 
 Each wall has a material and an optional prescribed motion: a constant translation velocity inside a
 time window, and for cylinders a spin about their own axis, for planes a spin about their normal through
-their point (a turntable; the surface moves, the shape does not).
+their point (a turntable; the surface moves, the shape does not), and for planes and rectangles a
+surface velocity in their plane (a conveyor belt: the surface moves, the shape does not).
 The kernels see walls as flat arrays (`WallArrays`); `wall_contact_geometry` gives the closest point
 of one wall to a sphere.
 """
@@ -43,12 +44,15 @@ def _unit(v, what: str) -> np.ndarray:
 @dataclass
 class WallMotion:
     """Constant translation `velocity` [m/s] between `start` and `end` [s]; `angular_velocity`
-    [rad/s] about the wall's own axis (cylinders) or normal through its point (planes)."""
+    [rad/s] about the wall's own axis (cylinders) or normal through its point (planes);
+    `surface_velocity` [m/s]: the velocity of the surface of a plane or rectangle in its own plane
+    while the wall stays where it is (a conveyor belt), in the same time window."""
 
     velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
     angular_velocity: float = 0.0
     start: float = 0.0
     end: float = math.inf
+    surface_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def displacement(self, t: float) -> np.ndarray:
         """Displacement [m] from the initial position at time t [s]."""
@@ -56,8 +60,16 @@ class WallMotion:
         return np.asarray(self.velocity, float) * moving
 
     def current_velocity(self, t: float) -> np.ndarray:
-        """Translation velocity [m/s] at time t [s]."""
-        return np.asarray(self.velocity, float) if self.start <= t < self.end else np.zeros(3)
+        """Velocity [m/s] of the wall's surface points at time t [s] from the translation and the
+        surface velocity (the spin comes on top)."""
+        if not self.start <= t < self.end:
+            return np.zeros(3)
+        return np.asarray(self.velocity, float) + np.asarray(self.surface_velocity, float)
+
+    def is_moving(self) -> bool:
+        """Whether the motion changes anything (position, spin or surface velocity)."""
+        return bool(np.any(np.asarray(self.velocity, float) != 0.0) or self.angular_velocity != 0.0
+                    or np.any(np.asarray(self.surface_velocity, float) != 0.0))
 
 
 @dataclass
@@ -137,8 +149,7 @@ class WallArrays:
 
     def moving(self) -> list[int]:
         """Rows of the walls with a motion (translation or spin); the others never change."""
-        return [k for k, m in enumerate(self.motions) if np.any(np.asarray(m.velocity, float) != 0.0)
-                or m.angular_velocity != 0.0]
+        return [k for k, m in enumerate(self.motions) if m.is_moving()]
 
     def translating(self) -> np.ndarray:
         """Per row, 1 where the wall's position changes with time (a translation), else 0 [W] uint8."""
@@ -157,6 +168,23 @@ class WallArrays:
             self.motion[k, 3:6] = spin * self.geometry0[k, G_NORMAL:G_NORMAL + 3]
 
 
+def _check_surface_velocity(w: Wall) -> None:
+    """A surface velocity only on planes and rectangles, and in their plane (1e-9 relative)."""
+    sv = np.asarray(w.motion.surface_velocity, float).reshape(3)
+    if not np.all(np.isfinite(sv)):
+        raise ValueError(f"wall '{w.name}': motion.surface_velocity = {sv.tolist()} is invalid; allowed: finite")
+    if not np.any(sv != 0.0):
+        return
+    if not isinstance(w, (WallPlane, WallRectangle)):
+        raise ValueError(f"wall '{w.name}': motion.surface_velocity = {sv.tolist()} is invalid for a "
+                         f"{type(w).__name__}; allowed: (0, 0, 0) (only planes and rectangles have one; a "
+                         "cylinder's surface moves with angular_velocity)")
+    n = _unit(w.normal, f"wall '{w.name}': normal")
+    if abs(float(sv @ n)) > 1e-9 * float(np.linalg.norm(sv)):
+        raise ValueError(f"wall '{w.name}': motion.surface_velocity = {sv.tolist()} has a component "
+                         f"{float(sv @ n):.6g} m/s along the normal; allowed: a velocity in the wall's plane")
+
+
 def build_wall_arrays(walls: list[Wall], material_index) -> WallArrays:
     """Flatten wall descriptions; `material_index(name)` maps a material name to its index."""
     kinds, rows, mats, motions, names = [], [], [], [], []
@@ -172,6 +200,7 @@ def build_wall_arrays(walls: list[Wall], material_index) -> WallArrays:
         if not isinstance(w, (WallCylinder, WallPlane)) and w.motion.angular_velocity != 0.0:
             raise ValueError(f"wall '{w.name}': motion.angular_velocity = {w.motion.angular_velocity} is "
                              "invalid; allowed: 0 (only cylinders and planes spin)")
+        _check_surface_velocity(w)
         row = np.zeros(GEOM_COLUMNS)
         if isinstance(w, WallPlane):
             row[G_POINT:G_POINT + 3] = w.point

@@ -211,12 +211,14 @@ class InsertionSpec(Strict):
 # ---------------------------------------------------------------- walls
 class MotionSpec(Strict):
     """Prescribed wall motion: translation velocity [m/s] from start to end [s]; spin [rad/s] about
-    a cylinder's axis."""
+    a cylinder's axis or a plane's normal; surface velocity [m/s] of a plane or rectangle in its own
+    plane while it stays in place (a conveyor belt)."""
 
     velocity: VelocityVector = (0.0, 0.0, 0.0)
     angular_velocity: AngularComponent = 0.0
     start: StartTime = 0.0
     end: EndTime = math.inf
+    surface_velocity: VelocityVector = (0.0, 0.0, 0.0)
 
     @model_validator(mode="after")
     def _ordered(self) -> "MotionSpec":
@@ -225,7 +227,7 @@ class MotionSpec(Strict):
         return self
 
     def build(self) -> WallMotion:
-        return WallMotion(self.velocity, self.angular_velocity, self.start, self.end)
+        return WallMotion(self.velocity, self.angular_velocity, self.start, self.end, self.surface_velocity)
 
 
 class PlaneSpec(Strict):

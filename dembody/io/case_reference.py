@@ -146,7 +146,8 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "RateInsertionSpec.seed": (NO_UNIT, "Random seed."),
     # walls
     "MotionSpec.velocity": ("m/s", "Translation velocity of the wall."),
-    "MotionSpec.angular_velocity": ("rad/s", "Spin about a cylinder wall's axis (surface velocity only)."),
+    "MotionSpec.angular_velocity": ("rad/s", "Spin about a cylinder wall's axis or a plane's normal (surface velocity only)."),
+    "MotionSpec.surface_velocity": ("m/s", "Velocity of a plane's or rectangle's surface in its own plane; the wall stays in place (a conveyor belt)."),
     "MotionSpec.start": ("s", "Time the motion starts."),
     "MotionSpec.end": ("s", "Time the motion stops."),
     "PlaneSpec.type": ("", "Selects this variant."),
