@@ -25,10 +25,9 @@ import numpy as np
 
 from dembody.calibration.common import PARAMETER_MAX, BulkParameters
 from dembody.io.files import atomic_write_text, ensure_writable_folder
+from dembody.studies.tasks import SchedulerError, TaskBar, connect
 
 STUDIES = ("aor", "drawdown", "synthetic")
-WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-              "OPENBLAS_NUM_THREADS": "1"}
 
 
 class SweepError(RuntimeError):
@@ -134,30 +133,6 @@ def synthetic_point(params: BulkParameters, counter_file: str | None = None, sec
             "parameters": params.to_dict()}
 
 
-def _connect(scheduler: str | None, workers: int, timeout: float):
-    from dask.distributed import Client, LocalCluster
-
-    if scheduler:
-        try:
-            return Client(scheduler, timeout=timeout), None
-        except (OSError, TimeoutError) as err:
-            raise SweepError(f"scheduler {scheduler!r} did not answer within {timeout:g} s ({err.__class__.__name__}); "
-                             "start one with `dask scheduler` and workers with `dask worker ADDRESS "
-                             "--nthreads 1`, or leave --scheduler out for a local cluster") from None
-    old = {k: os.environ.get(k) for k in WORKER_ENV}
-    os.environ.update(WORKER_ENV)  # inherited by the worker processes
-    try:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               env=dict(WORKER_ENV))
-    finally:
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-    return Client(cluster), cluster
-
-
 def _check_folder(folder: Path, spec: SweepSpec) -> None:
     path = folder / "sweep.json"
     if path.exists():
@@ -227,7 +202,7 @@ def run_sweep(spec: SweepSpec, folder: str | Path, scheduler: str | None = None,
             on_result(name, result)
 
     limit = len(todo) if max_runs is None else max(0, min(max_runs, len(todo)))
-    bar = _Bar(progress, len(todo) + len(skipped), len(skipped), f"{spec.study} sweep ({spec.mode})")
+    bar = TaskBar(progress, len(todo) + len(skipped), len(skipped), f"{spec.study} sweep ({spec.mode})")
     with bar:
         if serial:
             for name, mu, mur in todo[:limit]:
@@ -235,11 +210,14 @@ def run_sweep(spec: SweepSpec, folder: str | Path, scheduler: str | None = None,
                     store(name, mu, mur, run_point(spec.study, spec.mode, params_of(mu, mur), spec.config))
                 except Exception as err:  # noqa: BLE001 - a failed point is reported, the others go on
                     failed[name] = f"{type(err).__name__}: {err}"
-                bar.advance(name)
+                bar.advance(name[:-5])
         elif todo and limit:
             from dask.distributed import as_completed
 
-            client, cluster = _connect(scheduler, workers, timeout)
+            try:
+                client, cluster = connect(scheduler, workers, timeout)
+            except SchedulerError as err:
+                raise SweepError(str(err)) from None
             try:
                 futures = {}
                 for name, mu, mur in todo:
@@ -253,7 +231,7 @@ def run_sweep(spec: SweepSpec, folder: str | Path, scheduler: str | None = None,
                         store(name, mu, mur, fut.result())
                     except Exception as err:  # noqa: BLE001
                         failed[name] = f"{type(err).__name__}: {err}"
-                    bar.advance(name)
+                    bar.advance(name[:-5])
                     if len(ran) >= limit:
                         for other in futures:
                             other.cancel()
@@ -263,34 +241,6 @@ def run_sweep(spec: SweepSpec, folder: str | Path, scheduler: str | None = None,
                 if cluster is not None:
                     cluster.close()
     return SweepOutcome(ran=ran, skipped=[s for s, *_ in skipped], failed=failed, folder=folder)
-
-
-class _Bar:
-    """Rich progress bar (or nothing)."""
-
-    def __init__(self, show: bool, total: int, done: int, title: str) -> None:
-        self.show = show
-        self.total, self.done, self.title = total, done, title
-        self._progress = None
-
-    def __enter__(self):
-        if self.show:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self._progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                      TimeElapsedColumn(), TextColumn("{task.fields[last]}"))
-            self._progress.__enter__()
-            self._task = self._progress.add_task(self.title, total=self.total, completed=self.done, last="")
-        return self
-
-    def advance(self, name: str) -> None:
-        if self._progress is not None:
-            self._progress.update(self._task, advance=1, last=name[:-5])
-
-    def __exit__(self, *exc):
-        if self._progress is not None:
-            self._progress.__exit__(*exc)
-        return False
 
 
 def load_results(folder: str | Path) -> tuple[dict, dict[tuple[float, float], dict]]:

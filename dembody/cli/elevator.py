@@ -249,3 +249,94 @@ def belt(
                    f"head region); highest grain {summary['highest_grain_m']:.3f} m (head axis "
                    f"{summary['head_drum_axis_m']:g} m); {summary['steps']} steps in {summary['wall_seconds']:.1f} s")
     typer.echo(f"results in {out} (open particles.pvd and meshes.pvd in ParaView)", err=True)
+
+
+@app.command()
+def scoop(
+    out: Path = typer.Option(Path("runs/scoop"), "--out", "-o",
+                             help="output folder (result.json, case.yaml, plots, VTK, checkpoint.npz); with --all one "
+                                  "sub-folder per case"),
+    speed: float = typer.Option(4.22, "--speed", help="belt speed v [m/s] (Table 5-2: 0.53, 1.19, 2.12, 4.22)"),
+    feed: str = typer.Option("return", "--feed", help="feed side: return (down-going strand) | loaded (up-going)"),
+    cohesion: str = typer.Option("none", "--cohesion", help="none (calibrated PVC) | high (SJKR 150,000 J/m^3)"),
+    mass_flow: Optional[float] = typer.Option(None, "--mass-flow", help="feed [kg/s] (default: Table 5-2 at the speed)"),
+    coarse_grain: Optional[float] = typer.Option(None, "--coarse-grain",
+                                                 help="grain scale factor F, 1 ... 4 (default 2; --quick 2.5)"),
+    end_time: Optional[float] = typer.Option(None, "--end-time", help="simulated time at most [s] (default 6; --quick 0.9)"),
+    until_steady: bool = typer.Option(False, "--until-steady", help="stop once the steady-state test holds"),
+    dt: Optional[float] = typer.Option(None, "--dt", help="time step [s] (default 2.5e-5 s x F)"),
+    friction_convention: str = typer.Option("dembody", "--friction-convention", help="dembody | liggghts"),
+    bucket_mesh: str = typer.Option("coarse", "--bucket-mesh", help="coarse (512 triangles) | fine (2,372)"),
+    case_file: Optional[Path] = typer.Option(None, "--case", help="scoop case file (YAML with a 'scoop:' section); "
+                                                                   "options given on the line override it"),
+    quick: bool = typer.Option(False, "--quick", help="a first look: coarse grain 2.5, 0.9 s at 4.22 m/s (minutes)"),
+    all_cases: bool = typer.Option(False, "--all", help="the 16 cases of Table 5-2 as independent Dask tasks"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)"),
+    workers: int = typer.Option(2, "--workers", min=1, help="local cluster worker processes (--all)"),
+    threads: Optional[int] = typer.Option(None, "--threads", "-t", min=1, help="worker threads of one run"),
+    fresh: bool = typer.Option(False, "--fresh", help="ignore a checkpoint in --out and start again"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress lines"),
+    as_json: bool = typer.Option(False, "--json", help="print the result (summary) as JSON on stdout"),
+) -> None:
+    """Scooping resistance in the boot (Table 5-2 / 5-3): the coupled elevator fed with PVC.
+
+    Runs resume from out/checkpoint.npz when started again on the same folder (--fresh starts anew);
+    SIGINT / SIGTERM checkpoint and stop (exit 130 / 143)."""
+    import warnings
+
+    from dembody.cli.common import command_line
+    from dembody.elevator import scoop as sc
+    from dembody.io.schema import CaseError
+
+    given = {"speed_m_per_s": speed, "feed": feed, "cohesion": cohesion, "mass_flow_kg_per_s": mass_flow,
+             "coarse_grain": coarse_grain, "end_time_s": end_time, "until_steady": until_steady or None,
+             "time_step_s": dt, "friction_convention": friction_convention, "bucket_mesh": bucket_mesh,
+             "threads": threads}
+    defaults = {"speed_m_per_s": 4.22, "feed": "return", "cohesion": "none", "friction_convention": "dembody",
+                "bucket_mesh": "coarse"}
+    try:
+        base = sc.load_scoop_case(case_file) if case_file is not None else {}
+        fields = dict(base)
+        if quick:
+            fields.update(sc.QUICK)
+        for k, v in given.items():
+            if v is None or (k in defaults and v == defaults[k] and k in base):
+                continue
+            fields[k] = v
+        spec = sc.spec_from(fields)
+        if all_cases:
+            specs = sc.table_5_2_specs(spec)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("always", RuntimeWarning)
+                sc.check_spec(spec)
+    except (CaseError, ValueError) as err:
+        fail(str(err))
+    folder = output_folder(out)
+    command = command_line()
+    if all_cases:
+        outcome = sc.run_all(specs, folder, scheduler=scheduler, workers=workers, fresh=fresh, progress=not quiet,
+                             command=command)
+        if as_json:
+            echo_json(outcome)
+        else:
+            typer.echo(sc.format_table(outcome["cases"]))
+            typer.echo(f"table: {folder / 'table.md'}", err=True)
+        if outcome["failed"]:
+            raise typer.Exit(code=1)
+        return
+    from dembody.io.progress import print_compile_notice_if_cold
+
+    if not quiet:
+        print_compile_notice_if_cold(meshes=True)
+    result = sc.run_scoop(spec, folder, command=command, progress=None if quiet else sc.ProgressReport(spec),
+                          resume=not fresh)
+    summary = result.summary()
+    if as_json:
+        echo_json(summary)
+    else:
+        typer.echo(sc.format_table([summary]))
+        typer.echo(f"results: {folder}", err=True)
+    if result.signal is not None:
+        import signal as signal_module
+        raise typer.Exit(code=130 if result.signal == signal_module.SIGINT else 143)

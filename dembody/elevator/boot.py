@@ -539,6 +539,43 @@ class Boot:
         return [WallPlane((0.0, w, 0.0), (0.0, -1.0, 0.0), material, name="boot_side_plus_y"),
                 WallPlane((0.0, -w, 0.0), (0.0, 1.0, 0.0), material, name="boot_side_minus_y")]
 
+    def belt_band_walls(self, belt_speed_m_per_s: float, material: str = "steel", width_m: float | None = None) -> list:
+        """The belt's outer face over the boot as analytic walls that stay in place while their surface
+        moves at the belt speed: a rectangle on each strand (surface velocity along the strand) and an
+        outer cylinder of radius r_T about the tail drum axis spinning at v / r_T. `width_m` (default:
+        the housing's inner width, so no grain slips past the belt edges into the belt loop, where a
+        real boot has the drum). Needs the circular boot (straight strands at x = +-r_T, the arc about
+        the drum centre); another belt line (the clothoid) raises ValueError naming it."""
+        from dembody.engine.walls import WallCylinder, WallMotion, WallRectangle
+        v = float(belt_speed_m_per_s)
+        if not (math.isfinite(v) and v > 0.0):
+            raise _range_error("belt_speed_m_per_s", belt_speed_m_per_s, "> 0 m/s")
+        r = self.params.pitch_radius_m
+        s = self._samples(self.s_top[0], self.s_top[1], 0.01, 2.0)
+        pts = self.belt_point(s)
+        below = pts[:, 1] < 0.0
+        off_circle = np.abs(np.hypot(pts[below, 0], pts[below, 1]) - r).max(initial=0.0)
+        off_strand = np.abs(np.abs(pts[~below, 0]) - r).max(initial=0.0)
+        if max(off_circle, off_strand) > 1e-6:
+            raise _range_error("trajectory", "a belt line that is not straight strands on a circular drum "
+                               f"(off by {max(off_circle, off_strand):.3g} m)",
+                               "the circular boot for the analytic belt band (a clothoid boot needs a band "
+                               "that follows its belt line)")
+        w = 2.0 * self.inner_half_width_m if width_m is None else float(width_m)
+        top = self.wall_top_m
+        sign = self.loaded_sign  # x of the loaded (up-going) strand
+        walls = []
+        for x, up, name in ((sign * r, +1.0, "belt_loaded_strand"), (-sign * r, -1.0, "belt_return_strand")):
+            walls.append(WallRectangle((x, 0.0, 0.5 * top), (math.copysign(1.0, x), 0.0, 0.0), (0.0, 0.0, 1.0),
+                                       top, w, material, motion=WallMotion(surface_velocity=(0.0, 0.0, up * v)),
+                                       name=name))
+        # the loaded strand at x = -r rises: the belt turns about +y (v = omega x r at the bottom is -x)
+        spin = -sign * v / r
+        walls.append(WallCylinder((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), r, material, side="outer",
+                                  axial_min=-0.5 * w, axial_max=0.5 * w, motion=WallMotion(angular_velocity=spin),
+                                  name="belt_drum"))
+        return walls
+
     def belt_surface_velocity(self, points_xz: np.ndarray, belt_speed_m_per_s: float) -> np.ndarray:
         """Velocity (x, z) [m/s] of the belt's surface nearest to each point: v times the tangent."""
         s = self.project(points_xz)

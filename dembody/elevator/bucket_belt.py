@@ -56,7 +56,14 @@ from dembody.elevator.description import ElevatorDescription
 from dembody.elevator.trajectory import Trajectory, elevator_trajectory
 from dembody.geometry.bucket import BucketGeometry, bucket_mesh
 from dembody.geometry.mesh import TriangleMesh
-from dembody.mbs.protocol import BodyLoad, BodyState, check_load_names
+from dembody.mbs.protocol import (
+    BodyLoad,
+    BodyState,
+    MachineStateError,
+    check_load_names,
+    check_state_text,
+    state_scalar,
+)
 
 _DEFAULT_DESCRIPTION = ElevatorDescription()
 DEFAULT_BUCKET_MASS_KG = _DEFAULT_DESCRIPTION.bucket_mass                  # 0.361 kg, see module docstring
@@ -430,6 +437,30 @@ class MachineBucketBelt:
         positions [n, 3] (m), quaternions [n, 4], velocities [n, 3] (m/s), angular velocities [n, 3]
         (rad/s); live arrays, reused by the next step (the coupling's array path)."""
         return self._pos, self._quat, self._vel, self._angvel
+
+    def machine_state(self) -> dict[str, np.ndarray]:
+        """`MachineCheckpoint.machine_state`: time t [s], deviation angles theta [rad] and rates
+        omega [rad/s] per bucket, the segment index of each belt point and the held loads (torque
+        about the joints [N m], force at the centres of mass (x, z) [N])."""
+        return {"kind": np.array("MachineBucketBelt"), "time": np.array(self.t), "theta": self.theta.copy(),
+                "omega": self.omega.copy(), "segment": np.asarray(self._seg, np.int64).copy(),
+                "loads/torque_y": self._torque_y.copy(), "loads/force_com": self._force_com.copy()}
+
+    def restore_machine_state(self, state: dict[str, np.ndarray]) -> None:
+        """`MachineCheckpoint.restore_machine_state`: the saved time, angles, rates, segments and loads
+        (the same parameters and trajectory are assumed: the bucket count is checked)."""
+        who = "MachineBucketBelt"
+        check_state_text(state, "kind", who, who)
+        theta = np.asarray(state_scalar(state, "theta", who), np.float64)
+        if theta.shape != (self.n,):
+            raise MachineStateError(f"{who}: the saved state has {theta.size} buckets; this machine has {self.n}")
+        self.t = float(state_scalar(state, "time", who))
+        self.theta = theta.copy()
+        self.omega = np.asarray(state_scalar(state, "omega", who), np.float64).copy()
+        self._seg = np.asarray(state_scalar(state, "segment", who), np.int64).copy()
+        self._torque_y[:] = state_scalar(state, "loads/torque_y", who)
+        self._force_com[:] = state_scalar(state, "loads/force_com", who)
+        self._update_states()
 
     def signals(self) -> dict[str, float]:
         return {"time_s": self.t,

@@ -65,6 +65,12 @@ class TimeStepWarning(UserWarning):
     """The time step is above a safe fraction of an estimate."""
 
 
+def suggested_time_step(rayleigh: float, contact: float, sticking: float = math.inf) -> float:
+    """The largest step [s] `assess_time_step` calls ok: the smallest of RAYLEIGH_SAFE_FRACTION x the
+    Rayleigh time, CONTACT_SAFE_FRACTION x the shortest contact and the sticking mode's limit [s]."""
+    return min(RAYLEIGH_SAFE_FRACTION * rayleigh, CONTACT_SAFE_FRACTION * contact, sticking)
+
+
 def assess_time_step(dt: float, rayleigh: float, contact: float, sticking: float = math.inf) -> tuple[str, str]:
     """Classify dt [s] against the Rayleigh time, the shortest contact duration and the critical step
     of the sticking tangential mode [s] (`sticking_mode_critical_step`; inf: not assessed).
@@ -72,7 +78,7 @@ def assess_time_step(dt: float, rayleigh: float, contact: float, sticking: float
     Returns (level, message) with level 'ok', 'warn' or 'refuse'; the message names the estimates
     and a suggested step. Above the sticking limit is a warning, not a refusal: only contacts that
     stick carry that mode, so whether it grows depends on the friction."""
-    suggested = min(RAYLEIGH_SAFE_FRACTION * rayleigh, CONTACT_SAFE_FRACTION * contact, sticking)
+    suggested = suggested_time_step(rayleigh, contact, sticking)
     text = (f"time step dt = {dt:.3g} s: Rayleigh time {rayleigh:.3g} s (dt is {dt / rayleigh:.0%} of it), "
             f"shortest contact {contact:.3g} s ({contact / dt:.1f} steps per contact)")
     if math.isfinite(sticking):
