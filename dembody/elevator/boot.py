@@ -341,11 +341,16 @@ class Boot:
         p = self.params
         return p.wall_clearance_m + (p.floor_clearance_m - p.wall_clearance_m) * np.maximum(0.0, -nz)
 
+    def wall_offset(self, s_boot) -> np.ndarray:
+        """Distance [m] from the belt line to the housing wall along the outward normal at s_boot:
+        E + clearance."""
+        return self.envelope_offset_m + self._clearance(np.asarray(s_boot, float))
+
     def wall_point(self, s_boot) -> np.ndarray:
         """Housing wall point (x, z) [m] opposite s_boot: belt point + (E + clearance) n."""
         s = np.asarray(s_boot, float)
         n = self.trajectory.normal(self.belt_s(s))
-        return self.belt_point(s) + (self.envelope_offset_m + self._clearance(s))[..., None] * n
+        return self.belt_point(s) + self.wall_offset(s)[..., None] * n
 
     def _envelope_offset(self, s_env: np.ndarray, swept: np.ndarray, reach: float = 0.12,
                          spacing: float = 0.002) -> float:

@@ -77,7 +77,8 @@ class ScoopSpec(Strict):
     speed_m_per_s: float = Field(4.22, gt=0, le=10.0, description="belt speed [m/s]")
     feed: Literal["return", "loaded"] = "return"
     cohesion: Literal["none", "high"] = "none"
-    mass_flow_kg_per_s: float | None = Field(None, gt=0, le=100.0, description="None: Table 5-2 at the speed")
+    mass_flow_kg_per_s: float | None = Field(None, ge=0, le=100.0, description="None: Table 5-2 at the speed; 0: no feed")
+    initial_bed_kg: float = Field(0.0, ge=0, le=200.0, description="grains packed loosely in the boot's floor at t = 0 [kg]")
     coarse_grain: float = Field(2.0, ge=1.0, le=MAX_FACTOR, description="grain scale factor F")
     time_step_s: float | None = Field(None, gt=0, le=1e-3, description="None: what the engine's check suggests")
     end_time_s: float = Field(6.0, gt=0, le=600.0, description="simulated time at most [s]")
@@ -91,6 +92,7 @@ class ScoopSpec(Strict):
     seed: int = Field(1, ge=0, le=2**31 - 1)
     threads: int | None = Field(None, ge=1, le=4096)
     allow_unsafe_time_step: bool = False
+    boot: dict[str, float] = Field(default_factory=dict, description="BootParams fields to change (SI)")
 
     @model_validator(mode="after")
     def _sample_fits_step(self) -> "ScoopSpec":
@@ -147,7 +149,9 @@ def default_time_step(spec: ScoopSpec) -> float:
     return math.floor(suggested / 10.0 ** exponent) / 10.0 ** -exponent
 
 
-QUICK = {"coarse_grain": 2.5, "end_time_s": 0.9, "speed_m_per_s": 4.22}
+#: --quick: coarse parcels (F = 2.5), a 6 kg bed in the boot at the start so the first buckets scoop
+#: at once, 0.9 s at 4.22 m/s (about 4 buckets measured): a first look in a few minutes, not a result.
+QUICK = {"coarse_grain": 2.5, "end_time_s": 0.9, "speed_m_per_s": 4.22, "initial_bed_kg": 6.0}
 
 
 FEED_BOX_LENGTH_M, FEED_BOX_HEIGHT_M = 0.08, 0.15   # holds a 9.15 kg/s batch at 17 % solid fraction
@@ -161,16 +165,22 @@ def boot_params_for(spec: ScoopSpec) -> BootParams:
     the chute: a slot of 0.1 m passes about 9 kg/s by Beverloo, less through a side wall); clearances
     and gaps raised to keep 5 (walls) and 2 (chute gap) of the largest parcels, as for the real 6 mm
     grains."""
+    from dataclasses import fields, replace
+
     d_max = spec.grain_diameters()[1]
+    known = {f.name for f in fields(BootParams)} - {"feed_side", "bucket"}
+    unknown = sorted(set(spec.boot) - known)
+    if unknown:
+        raise ValueError(f"scoop.boot: {', '.join(unknown)} is not a boot dimension; allowed: {', '.join(sorted(known))}")
     base = BootParams(feed_side=spec.feed)
-    from dataclasses import replace
-    return replace(base, wall_clearance_m=max(base.wall_clearance_m, 5 * d_max),
+    params = replace(base, wall_clearance_m=max(base.wall_clearance_m, 5 * d_max),
                    floor_clearance_m=max(base.floor_clearance_m, 5 * d_max),
                    min_chute_gap_m=max(base.min_chute_gap_m, 2 * d_max),
                    feed_box_gap_m=max(base.feed_box_gap_m, d_max),
                    feed_box_length_m=max(FEED_BOX_LENGTH_M, 4 * d_max),
                    feed_box_height_m=max(FEED_BOX_HEIGHT_M, 4 * d_max),
                    chute_opening_m=max(base.chute_opening_m, CHUTE_OPENING_M))
+    return replace(params, **spec.boot)
 
 
 @dataclass
@@ -230,7 +240,8 @@ def scoop_case(spec: ScoopSpec, boot: Boot, machine: MachineBucketBelt):
         "insertions": [{"name": "feed", "material": "pvc",
                         "size": {"distribution": "uniform", "min_diameter": d_min, "max_diameter": d_max},
                         "region": {"type": "box", "min": list(feed.lower), "max": list(feed.upper)},
-                        "mass_flow": feed.mass_flow_kg_per_s, "velocity": list(feed.velocity), "seed": spec.seed}],
+                        "mass_flow": feed.mass_flow_kg_per_s, "velocity": list(feed.velocity), "seed": spec.seed}]
+                      if feed.mass_flow_kg_per_s > 0 else [],
         "deletion": [{"name": "lifted", "region": {"type": "box", "min": lifted_lo.tolist(), "max": lifted_hi.tolist()}}],
         "time": {"step": spec.time_step(), "end": spec.end_time_s, "max_impact_speed": spec.max_impact_speed(),
                  "allow_unsafe_step": spec.allow_unsafe_time_step},
@@ -283,6 +294,7 @@ class ScoopRun:
         self.boot = self.setup.boot
         self.machine = self.setup.machine
         dt = self.sim.dt
+        self.density = self.sim.materials.materials[self.sim.materials.index("pvc")].density
         self.sample_steps = max(1, int(round(spec.sample_interval_s / dt)))
         self.open_passes: dict[int, PassRecord] = {}
         self.finished: list[scooping.BucketMeasures] = []
@@ -294,6 +306,7 @@ class ScoopRun:
         self.wall_seconds = 0.0
         self.boundaries = scooping.quadrant_boundaries(self.machine.trajectory, self.boot.s0)
         self.coupled.initialize()
+        self.initial_kg = place_initial_bed(self) if spec.initial_bed_kg > 0 else 0.0
         self.sim.take_mean_body_loads()
         self.time_step_report = ""
 
@@ -307,20 +320,26 @@ class ScoopRun:
         return self.boot.boot_s(self.machine.belt_position())
 
     def _drain_removed(self) -> None:
+        """Count the grains removed above the removal height: to the bucket whose outline (at its
+        pose now, grown by the grain's radius and one largest grain for a heap above the rim) holds
+        the grain's centre, else as lifted outside the buckets (thrown up along the wall)."""
         region = self.sim.deletion_regions[0]
         if not region.log:
             return
         s_b = self.bucket_s()
         near = np.flatnonzero((s_b > 0.5) & (s_b < scooping.MEASURE_RANGE_M[1] + FINISH_AFTER_M + 0.5))
+        outlines = [self.boot.bucket_points(np.array(s_b[k]), deviation=float(self.machine.theta[k])) for k in near]
+        d_max = self.spec.grain_diameters()[1]
         for ids, pos, mass in region.log:
             self.carried_out_kg += float(mass.sum())
-            if len(near) == 0:
-                self.carried_unassigned_kg += float(mass.sum())
-                continue
-            g_s = self.boot.project(pos[:, [0, 2]])
-            owner = near[scooping.assign_to_buckets(g_s, s_b[near])]
+            owner = np.full(len(mass), -1)
+            radius = np.cbrt(mass / (self.density * np.pi / 6.0)) * 0.5
+            xz = pos[:, [0, 2]]
+            for k, poly in zip(near, outlines):
+                inside = ~_outside_convex(xz, poly, radius + d_max) & (owner < 0)
+                owner[inside] = k
             for b, m in zip(owner, mass):
-                rec = self.open_passes.get(int(b))
+                rec = self.open_passes.get(int(b)) if b >= 0 else None
                 if rec is None:
                     self.carried_unassigned_kg += float(m)
                 else:
@@ -373,13 +392,22 @@ class ScoopRun:
                                     "carried_kg": float(carried_kg)})
 
     def masses(self) -> dict:
-        """Mass bookkeeping now [kg]: fed, resting in the boot, carried out, removed elsewhere."""
+        """Mass bookkeeping now [kg]: fed (the initial bed included), resting in the boot, carried out,
+        removed elsewhere."""
         sim = self.sim
-        fed = sum(i.inserted_mass for i in sim.insertions)
+        fed = self.initial_kg + sum(i.inserted_mass for i in sim.insertions)
         resting = float(sim.particles.mass.sum())
         carried = self.sim.deletion_regions[0].deleted_mass
         elsewhere = float(sim.lost_mass)
         return {"fed_kg": fed, "resting_kg": resting, "carried_out_kg": carried, "removed_elsewhere_kg": elsewhere}
+
+    def open_pass_resistance(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        """{bucket: (s [m], F_S [N])} of the passes not finished yet (Eq. 134 on their samples)."""
+        out = {}
+        for b, rec in self.open_passes.items():
+            if rec.s:
+                out[b] = (np.asarray(rec.s), scooping.scooping_resistance(np.asarray(rec.force), np.asarray(rec.velocity)))
+        return out
 
     def steady(self) -> scooping.SteadyState:
         return scooping.steady_state([m.work_j for m in self.finished], [m.carried_mass_kg for m in self.finished],
@@ -424,7 +452,7 @@ class ScoopRun:
                                 for b, r in self.open_passes.items()},
                 "finished_passes": self.finished_passes, "carried_out_kg": self.carried_out_kg,
                 "carried_unassigned_kg": self.carried_unassigned_kg, "timeseries": self.timeseries,
-                "wall_seconds": self.wall_seconds, "measure_inputs": self.measure_inputs,
+                "wall_seconds": self.wall_seconds, "measure_inputs": self.measure_inputs, "initial_kg": self.initial_kg,
                 "time_step_report": self.time_step_report}
         d["scoop/book"] = np.array(json.dumps(book))
         return d
@@ -433,8 +461,9 @@ class ScoopRun:
         """Restore a `state_dict` of the same spec (refused otherwise, naming what differs)."""
         book = json.loads(str(d["scoop/book"][()]))
         mine = self.spec.model_dump(mode="json")
+        saved = ScoopSpec(**book["spec"]).model_dump(mode="json")  # fields added since take their defaults
         differs = [k for k in mine if k not in ("end_time_s", "until_steady", "threads", "checkpoint_every_s")
-                   and book["spec"].get(k) != mine[k]]
+                   and saved[k] != mine[k]]
         if differs:
             raise ValueError(f"checkpoint: written by another scoop case (differs in {', '.join(differs)}); "
                              "allowed: the same case, or a new --out folder")
@@ -452,6 +481,7 @@ class ScoopRun:
         self.timeseries = [tuple(r) for r in book["timeseries"]]
         self.wall_seconds = book["wall_seconds"]
         self.time_step_report = book["time_step_report"]
+        self.initial_kg = book.get("initial_kg", 0.0)
         self.finished, self.measure_inputs = [], []
         for entry in book["measure_inputs"]:  # the measures are recomputed from their inputs, bit for bit
             self._add_measures(np.array(entry["s"]), np.array(entry["force"]), np.array(entry["velocity"]),
@@ -463,6 +493,67 @@ class ScoopRun:
         buf = io.BytesIO()
         np.savez(buf, **self.state_dict())
         atomic_write_bytes(path, buf.getvalue())
+
+
+def _outside_convex(points: np.ndarray, polygon: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    """Mask of points (x, z) farther than `margin` [m] (per point) outside the convex polygon [k, 2]."""
+    poly = np.asarray(polygon, float)
+    centre = poly.mean(axis=0)
+    edge = np.roll(poly, -1, axis=0) - poly
+    normal = np.c_[edge[:, 1], -edge[:, 0]]
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    normal *= np.sign(np.sum(normal * (poly - centre), axis=1))[:, None]    # outwards
+    dist = (points[:, None, :] - poly[None, :, :]) @ np.eye(2)
+    signed = np.max(np.sum(dist * normal[None], axis=2), axis=1)
+    return signed > margin
+
+
+def place_initial_bed(run: "ScoopRun") -> float:
+    """Pack `spec.initial_bed_kg` of grains loosely (random packing, about 0.3 solid fraction; it
+    settles to about 0.6) into the boot's floor, between the belt band and the housing wall, clear
+    of the buckets at their current poses; returns the mass placed [kg]. Slabs of 10 mm are filled
+    upwards from the floor's lowest point until the mass is reached."""
+    from dembody.particles.distributions import SizeUniform
+    from dembody.particles.insertion import RegionBox, pack_region
+
+    spec, boot, sim = run.spec, run.boot, run.sim
+    d_min, d_max = spec.grain_diameters()
+    rho = sim.materials.materials[sim.materials.index("pvc")].density
+    lo, hi = boot.bounds(margin=0.0)
+    w = boot.inner_half_width_m
+    rng = np.random.default_rng([spec.seed, 7])
+    s_b = run.bucket_s()
+    near = np.flatnonzero((s_b > boot.s_top[0]) & (s_b < boot.s_top[1]))
+    outlines = [boot.bucket_points(np.array(s_b[k]), deviation=float(run.machine.theta[k])) for k in near]
+    target, placed = spec.initial_bed_kg, 0.0
+    z = lo[2]
+    seed = 0
+    while placed < target and z < boot.params.chute_outlet_height_m:
+        z_top = z + max(0.01, 1.5 * d_max)
+        region = RegionBox((lo[0], -w, z), (hi[0], w, z_top))
+        volume = (hi[0] - lo[0]) * 2 * w * (z_top - z)
+        d = SizeUniform(d_min, d_max).sample(rng, int(0.35 * volume / (np.pi / 6 * d_max ** 3)) + 64)
+        seed += 1
+        x, ok = pack_region(region, d, seed, sim.particles.position, sim.particles.radius, max_attempts=200,
+                            allow_partial=True)
+        d = d[ok]
+        r = 0.5 * d
+        s = boot.project(x[:, [0, 2]])
+        base = boot.belt_point(s)
+        n = boot.trajectory.normal(boot.belt_s(s))
+        off = np.sum((x[:, [0, 2]] - base) * n, axis=1)
+        keep = (off > r) & (off < boot.wall_offset(s) - r) & (np.abs(x[:, 1]) < w - r)
+        for poly in outlines:
+            keep &= _outside_convex(x[:, [0, 2]], poly, r) | (np.abs(x[:, 1]) > 0.5 * boot.params.bucket.width_m + r)
+        mass = rho * np.pi / 6.0 * d[keep] ** 3
+        cum = np.cumsum(mass)
+        take = int(np.searchsorted(cum, target - placed)) + 1
+        idx = np.flatnonzero(keep)[:take]
+        if len(idx):
+            sim.insert_spheres(x[idx], d[idx], "pvc")
+            placed += float(mass[:take].sum())
+        z = z_top
+    return placed
 
 
 # ------------------------------------------------------------------------------ the whole run
@@ -602,8 +693,33 @@ def run_scoop(spec: ScoopSpec, out: str | Path | None = None, command: str | Non
     if folder is not None:
         write_scene(run, folder)
         result.save(folder, command)
+        write_wss_file(result, folder / WSS_FILE)
     result.signal = stop.signal
     return result
+
+
+WSS_FILE = "wss.json"
+
+
+def write_wss_file(result, path: Path) -> Path | None:
+    """The run's W_SS,mean as a `dembody.elevator.simulated` file for `dembody elevator design
+    --simulated-wss` (None and nothing written when no bucket was measured)."""
+    from dembody.elevator.simulated import SimulatedScoopingWork
+    from dembody.io.files import atomic_write_text
+
+    sc = result.scooping
+    if not sc or not sc["buckets"]:
+        return None
+    steady = sc["steady_state"]["steady"]
+    wss = SimulatedScoopingWork(specific_scooping_work_J_per_kg=max(sc["wss_mean_of_means_j_per_kg"], 0.0),
+                                belt_speed_m_per_s=result.spec["speed_m_per_s"], scooping_work_J=max(sc["work_mean_j"], 0.0),
+                                fill_mass_kg=sc["carried_mass_mean_kg"], fill_grade=min(sc["fill_grade_mean"], 1.5),
+                                feed=result.spec["feed"], cohesion=result.spec["cohesion"],
+                                source=f"dembody elevator scoop, {result.label}, {sc['mean_over']}",
+                                metadata={"steady": steady, "coarse_grain": result.coarse_grain["factor"],
+                                          "simulated_time_s": result.simulated_time_s})
+    atomic_write_text(path, wss.to_json() + "\n")
+    return path
 
 
 # ------------------------------------------------------------------------------ front door

@@ -179,11 +179,27 @@ def closest_point_on_triangle(px, py, pz, tri, k):
     return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w, FACE, 0
 
 
+@njit(cache=True)
+def triangle_bounds(tri):
+    """(lo [3], hi [3]) of all vertices of tri [T, 3, 3] (m) in one pass (numpy's min and max over
+    the vertex axes took 2.6 ms per step for the elevator's 45,000 moving triangles). T > 0."""
+    lo = tri[0, 0].copy()
+    hi = tri[0, 0].copy()
+    for t in range(tri.shape[0]):
+        for k in range(3):
+            for a in range(3):
+                v = tri[t, k, a]
+                if v < lo[a]:
+                    lo[a] = v
+                if v > hi[a]:
+                    hi[a] = v
+    return lo, hi
+
+
 def grid_for_triangles(tri: np.ndarray, cell_size: float) -> tuple[np.ndarray, float, np.ndarray]:
     """(origin, cell size, dims) of a grid over the triangles' bounds; cells grow beyond `cell_size`
     when the grid would exceed MAX_GRID_CELLS."""
-    lo = tri.reshape(-1, 3).min(axis=0)
-    hi = tri.reshape(-1, 3).max(axis=0)
+    lo, hi = triangle_bounds(tri)
     size = cell_size
     while True:
         dims = np.maximum(1, np.floor((hi - lo) / size).astype(np.int64) + 1)

@@ -1,0 +1,111 @@
+"""The coupled boot run of issue 18 (dembody/elevator/scoop.py), small and coarse: parcels of
+F = 3 (7.5-18 mm), a loose bed packed into the boot at t = 0, fractions of a second.
+
+What is checked against what:
+- a bucket digging through a resting bed meets resistance: F_S = -F_B . v/|v| (Eq. 134) > 0 on
+  the drum's bottom (s = -0.15 ... 0.25 m), and more bed gives more work there (a bucket that
+  passes over an almost empty floor meets almost nothing);
+- mass: initial bed + fed = resting + carried out + removed elsewhere (an exact balance of the
+  engine's own counts: nothing may vanish), and the feed keeps up with its mass flow;
+- a run stopped at a checkpoint and resumed continues bit for bit.
+"""
+
+import numpy as np
+import pytest
+
+from dembody.elevator import scooping
+from dembody.elevator.scoop import ScoopRun, ScoopSpec
+
+DIG = (-0.15, 0.25)    # s range on the drum's bottom where the buckets cut through the bed [m]
+
+
+def _dig_work(run: ScoopRun) -> tuple[float, float]:
+    """(largest work [J] over DIG of an open pass that covers DIG, that pass's mean F_S there [N])."""
+    best = (-np.inf, 0.0)
+    for s, f_s in run.open_pass_resistance().values():
+        if s.min() <= DIG[0] and s.max() >= DIG[1]:
+            w = scooping.scooping_work(s, f_s, DIG)
+            inside = (s >= DIG[0]) & (s <= DIG[1])
+            best = max(best, (w, float(f_s[inside].mean())))
+    return best
+
+
+def _bed_run(bed_kg: float, seconds: float = 0.42) -> ScoopRun:
+    run = ScoopRun(ScoopSpec(coarse_grain=3.0, speed_m_per_s=2.12, mass_flow_kg_per_s=0.0, initial_bed_kg=bed_kg,
+                             end_time_s=1.0))
+    run.advance(seconds)
+    return run
+
+
+@pytest.fixture(scope="module")
+def beds():
+    return {kg: _bed_run(kg) for kg in (2.0, 8.0)}
+
+
+def test_a_bucket_digging_through_a_resting_bed_meets_resistance(beds):
+    """8 kg of loose PVC parcels (settled some 90 mm deep at the drum's bottom): the bucket that cuts
+    through it pushes against the bulk, mean F_S > 0.2 N over the dig (the bucket's own weight is
+    carried by the belt, so F_S is the bulk's alone; an empty bucket sees 0)."""
+    work, mean_f = _dig_work(beds[8.0])
+    assert np.isfinite(work)
+    assert mean_f > 0.2
+    assert work > 0.0
+
+
+def test_more_bed_means_more_scooping_work(beds):
+    """The same bucket path through 8 kg against 2 kg of bed: at least twice the work over the dig."""
+    w_low, _ = _dig_work(beds[2.0])
+    w_high, _ = _dig_work(beds[8.0])
+    assert w_high > 2.0 * max(w_low, 0.0) + 0.05
+
+
+@pytest.mark.parametrize("kg", [2.0, 8.0])
+def test_the_bed_run_keeps_its_mass(beds, kg):
+    """No feed: the initial bed = resting + carried out + removed elsewhere, to rounding."""
+    m = beds[kg].masses()
+    assert m["fed_kg"] == pytest.approx(kg, rel=2e-3)
+    balance = scooping.mass_balance(m["fed_kg"], m["resting_kg"], m["carried_out_kg"], m["removed_elsewhere_kg"])
+    assert balance["relative_error"] < 1e-12
+
+
+def _fingerprint(run: ScoopRun) -> tuple:
+    p = run.sim.particles
+    order = np.argsort(p.ids)
+    return (p.position[order].tobytes(), p.velocity[order].tobytes(), run.machine.theta.tobytes(),
+            run.sim.time, len(run.finished_passes), run.carried_out_kg)
+
+
+def test_fed_run_balances_its_mass_and_resumes_exactly(tmp_path):
+    """4.22 m/s, 9.15 kg/s fed on the return strand onto a 3 kg bed: after 0.16 s the feed has
+    delivered its mass flow (within 5 %: batches run ahead by at most one interval), the balance
+    closes, and a run checkpointed at 0.08 s and resumed in a new process object ends bit for bit
+    where the uninterrupted run ends."""
+    spec = ScoopSpec(coarse_grain=3.0, initial_bed_kg=3.0, end_time_s=1.0)
+    straight = ScoopRun(spec)
+    straight.advance(0.16)
+    m = straight.masses()
+    fed = m["fed_kg"] - straight.initial_kg
+    interval = straight.sim.insertions[0].interval
+    assert 9.15 * straight.time * 0.95 < fed < 9.15 * (straight.time + interval) * 1.05
+    balance = scooping.mass_balance(m["fed_kg"], m["resting_kg"], m["carried_out_kg"], m["removed_elsewhere_kg"])
+    assert balance["relative_error"] < 1e-12
+
+    first = ScoopRun(spec)
+    first.advance(0.08)
+    path = tmp_path / "checkpoint.npz"
+    first.save_checkpoint(path)
+    from dembody.io.output import read_checkpoint
+    resumed = ScoopRun(spec)
+    resumed.load_state_dict(read_checkpoint(path))
+    resumed.advance(0.08)
+    assert _fingerprint(resumed) == _fingerprint(straight)
+
+
+def test_a_checkpoint_of_another_case_is_refused(tmp_path):
+    run = ScoopRun(ScoopSpec(coarse_grain=3.0, end_time_s=1.0))
+    run.advance(0.002)
+    run.save_checkpoint(tmp_path / "c.npz")
+    from dembody.io.output import read_checkpoint
+    other = ScoopRun(ScoopSpec(coarse_grain=3.0, end_time_s=1.0, feed="loaded"))
+    with pytest.raises(ValueError, match="another scoop case .*feed"):
+        other.load_state_dict(read_checkpoint(tmp_path / "c.npz"))

@@ -1,0 +1,67 @@
+"""Bad input to the scooping study is refused before any simulation runs, naming the field, the
+value and what is allowed (issue 18); the Table 5-2 cases and the time step follow their rules."""
+
+import pytest
+from typer.testing import CliRunner
+
+from dembody.cli.main import app
+from dembody.elevator import scoop as sc
+
+runner = CliRunner()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--speed", "0"], ["speed_m_per_s", "0", "greater than 0"]),
+    (["--speed", "-1"], ["speed_m_per_s", "-1"]),
+    (["--feed", "sideways"], ["feed", "sideways", "return", "loaded"]),
+    (["--cohesion", "some"], ["cohesion", "some", "none", "high"]),
+    (["--coarse-grain", "5"], ["coarse_grain", "5", "4"]),
+])
+def test_bad_options_end_with_a_clear_error(tmp_path, args, words):
+    result = runner.invoke(app, ["elevator", "scoop", "--out", str(tmp_path / "o"), *args])
+    assert result.exit_code == 2, result.output
+    text = result.output
+    for w in words:
+        assert w in text, text
+    assert not (tmp_path / "o" / "checkpoint.npz").exists()
+
+
+def test_a_chute_into_the_bucket_path_is_refused():
+    spec = sc.ScoopSpec(boot={"chute_lip_protrusion_m": 0.12})
+    with pytest.raises(ValueError, match="chute_lip_protrusion_m.*0.12"):
+        sc.check_spec(spec)
+
+
+def test_an_unknown_boot_dimension_is_named():
+    with pytest.raises(ValueError, match="scoop.boot: chute_colour is not a boot dimension"):
+        sc.check_spec(sc.ScoopSpec(boot={"chute_colour": 1.0}))
+
+
+def test_a_feed_above_the_bucket_capacity_warns_with_the_numbers():
+    """0.53 m/s carries at most 0.53 / 0.138 * 0.9033 dm^3 * 675 kg/m^3 = 2.34 kg/s."""
+    with pytest.warns(RuntimeWarning, match=r"5 kg/s is above what the buckets can carry at 0.53 m/s: 2.342 kg/s"):
+        sc.check_spec(sc.ScoopSpec(speed_m_per_s=0.53, mass_flow_kg_per_s=5.0))
+
+
+def test_a_case_file_with_an_unknown_key_is_refused(tmp_path):
+    path = tmp_path / "scoop.yaml"
+    path.write_text("scoop:\n  speed_m_per_s: 4.22\n  colour: red\n")
+    result = runner.invoke(app, ["elevator", "scoop", "--case", str(path), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert "colour" in result.output
+
+
+def test_table_5_2_has_sixteen_cases_with_its_mass_flows():
+    specs = sc.table_5_2_specs(sc.ScoopSpec())
+    assert len(specs) == 16 and len({s.label() for s in specs}) == 16
+    flows = {(s.speed_m_per_s, s.mass_flow()) for s in specs}
+    assert flows == {(0.53, 1.15), (1.19, 2.59), (2.12, 4.6), (4.22, 9.15)}
+
+
+def test_the_default_time_step_grows_with_the_parcel_size():
+    """Rayleigh time, contact time and the sticking limit all scale with the grain size at a fixed
+    impact speed (Hertz), so the suggested step doubles from F = 1 to F = 2 (to its two digits)."""
+    dt1 = sc.default_time_step(sc.ScoopSpec(coarse_grain=1.0))
+    dt2 = sc.default_time_step(sc.ScoopSpec(coarse_grain=2.0))
+    assert dt2 / dt1 == pytest.approx(2.0, rel=0.06)
+    assert dt1 <= 2.5e-5   # below the step at which the 3.5-4.5 mm hopper bed would not come to rest
