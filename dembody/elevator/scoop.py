@@ -149,11 +149,9 @@ def default_time_step(spec: ScoopSpec) -> float:
     return math.floor(suggested / 10.0 ** exponent) / 10.0 ** -exponent
 
 
-#: --quick: coarse parcels (F = 2.5), a 6 kg bed in the boot at the start so the first buckets scoop
-#: at once, 0.9 s at 4.22 m/s (about 4 buckets measured): a first look in a few minutes, not a result.
-QUICK = {"coarse_grain": 2.5, "end_time_s": 0.9, "speed_m_per_s": 4.22, "initial_bed_kg": 6.0}
-
-
+#: --quick: coarse parcels (F = 3: 7.5-18 mm), a 4 kg bed in the boot at the start so the first
+#: buckets scoop at once, 0.8 s at 4.22 m/s (a few buckets measured): a first look in minutes, not a result.
+QUICK = {"coarse_grain": 3.0, "end_time_s": 0.8, "speed_m_per_s": 4.22, "initial_bed_kg": 4.0}
 FEED_BOX_LENGTH_M, FEED_BOX_HEIGHT_M = 0.08, 0.15   # holds a 9.15 kg/s batch at 17 % solid fraction
 CHUTE_OPENING_M = 0.20    # the default 0.1 m outlet let through about 5 kg/s of F = 2 parcels; the stream piled up
 
@@ -607,7 +605,7 @@ def scoop_result(run: ScoopRun, stopped: str, command: str | None = None):
     steps = sim.step_count
     peak = int(max([r[5] for r in run.timeseries], default=sim.particles.count))
     mean_particles = float(np.mean([r[5] for r in run.timeseries])) if run.timeseries else 0.0
-    fed_rate = m["fed_kg"] / sim.time if sim.time > 0 else 0.0
+    fed_rate = (m["fed_kg"] - run.initial_kg) / sim.time if sim.time > 0 else 0.0
     return ScoopResult(
         label=spec.label(), spec=spec.model_dump(mode="json"), boot=run.boot.to_dict(),
         coarse_grain=CoarseGrain(spec.coarse_grain).to_dict() | {"diameters_m": list(spec.grain_diameters())},
@@ -617,7 +615,8 @@ def scoop_result(run: ScoopRun, stopped: str, command: str | None = None):
         stopped=stopped, completed=stopped in ("steady", "end time"),
         scooping=sc.to_dict() if sc else None, passes=run.finished_passes, mass_balance=balance,
         carried_rate=carried_rate,
-        feed={"target_kg_per_s": target, "fed_kg": m["fed_kg"], "achieved_kg_per_s": fed_rate,
+        feed={"target_kg_per_s": target, "fed_kg": m["fed_kg"] - run.initial_kg, "initial_bed_kg": run.initial_kg,
+              "achieved_kg_per_s": fed_rate,
               "region": run.boot.feed_region(target).to_dict()},
         table_5_3=table, timeseries=timeseries, boundaries_m=list(run.boundaries), case=run.setup.case,
         curve_offsets=offsets, curve_s_m=cat(0), curve_resistance_n=cat(1), work_offsets=w_offsets,

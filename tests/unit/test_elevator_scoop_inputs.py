@@ -65,3 +65,12 @@ def test_the_default_time_step_grows_with_the_parcel_size():
     dt2 = sc.default_time_step(sc.ScoopSpec(coarse_grain=2.0))
     assert dt2 / dt1 == pytest.approx(2.0, rel=0.06)
     assert dt1 <= 2.5e-5   # below the step at which the 3.5-4.5 mm hopper bed would not come to rest
+
+
+def test_the_example_case_file_is_the_documented_run():
+    """cases/elevator/scoop_v4.22_return_none.yaml reads as the command it documents."""
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "cases" / "elevator" / "scoop_v4.22_return_none.yaml"
+    spec = sc.spec_from(sc.load_scoop_case(path))
+    assert spec == sc.ScoopSpec(speed_m_per_s=4.22, feed="return", cohesion="none", mass_flow_kg_per_s=9.15,
+                                coarse_grain=2.0, end_time_s=6.0, until_steady=True)
