@@ -275,6 +275,8 @@ def scoop(
     workers: int = typer.Option(2, "--workers", min=1, help="local cluster worker processes (--all)"),
     threads: Optional[int] = typer.Option(None, "--threads", "-t", min=1, help="worker threads of one run"),
     fresh: bool = typer.Option(False, "--fresh", help="ignore a checkpoint in --out and start again"),
+    report: bool = typer.Option(False, "--report", help="write the result of the checkpoint in --out as it stands "
+                                                        "(a run going on elsewhere), without stepping"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress lines"),
     as_json: bool = typer.Option(False, "--json", help="print the result (summary) as JSON on stdout"),
 ) -> None:
@@ -329,8 +331,11 @@ def scoop(
 
     if not quiet:
         print_compile_notice_if_cold(meshes=True)
-    result = sc.run_scoop(spec, folder, command=command, progress=None if quiet else sc.ProgressReport(spec),
-                          resume=not fresh)
+    try:
+        result = sc.run_scoop(spec, folder, command=command, progress=None if quiet else sc.ProgressReport(spec),
+                              resume=not fresh, report_only=report)
+    except ValueError as err:
+        fail(str(err))
     summary = result.summary()
     if as_json:
         echo_json(summary)

@@ -573,7 +573,8 @@ def _bucket_outlines(run: ScoopRun) -> np.ndarray:
 
 
 def scoop_result(run: ScoopRun, stopped: str, command: str | None = None):
-    """The `ScoopResult` of `run` now (`stopped`: why it stopped: 'steady', 'end time', 'signal')."""
+    """The `ScoopResult` of `run` now (`stopped`: why it stopped: 'steady', 'end time', 'signal',
+    'checkpoint' for a report of a run still going)."""
     from dembody.elevator.scoop_result import TIMESERIES_COLUMNS, ScoopResult
 
     spec, sim = run.spec, run.sim
@@ -640,12 +641,13 @@ def write_scene(run: ScoopRun, folder: Path) -> list[str]:
 
 def run_scoop(spec: ScoopSpec, out: str | Path | None = None, command: str | None = None,
               progress: Callable[[ScoopRun], None] | None = None, resume: bool = True,
-              handle_signals: bool = True):
+              handle_signals: bool = True, report_only: bool = False):
     """Run one scooping case to its end time, or to steady state with `until_steady`, and return
     its `ScoopResult`. With `out`: checkpoints every `checkpoint_every_s` of simulated time into
     out/checkpoint.npz (a run started again on the folder resumes from it when `resume`), and at the
     end result.json, case.yaml, scooping.png, curves.npz, section.png and VTK files. SIGINT/SIGTERM
-    checkpoint and stop with `stopped = 'signal'`."""
+    checkpoint and stop with `stopped = 'signal'`. `report_only`: write the result of the folder's
+    checkpoint as it stands (a run still going elsewhere), without stepping: `stopped = 'checkpoint'`."""
     import signal as signal_module
 
     from dembody.io.files import ensure_writable_folder
@@ -656,6 +658,15 @@ def run_scoop(spec: ScoopSpec, out: str | Path | None = None, command: str | Non
     checkpoint = folder / CHECKPOINT_FILE if folder is not None else None
     if checkpoint is not None and resume and checkpoint.exists():
         run.load_state_dict(read_checkpoint(checkpoint))
+    if report_only:
+        if checkpoint is None or not checkpoint.exists():
+            raise ValueError(f"--report: no {CHECKPOINT_FILE} in {str(folder)!r}; allowed: the folder of a run")
+        result = scoop_result(run, "checkpoint", command)
+        write_scene(run, folder)
+        result.save(folder, command)
+        write_wss_file(result, folder / WSS_FILE)
+        result.signal = None
+        return result
     stop = StopRequest()
     old = {}
     if handle_signals:

@@ -116,7 +116,7 @@ class ScoopResult(StudyResult):
         ts = self.timeseries
         t = np.asarray(ts["time_s"])
         for key, label in (("fed_kg", "fed"), ("resting_kg", "resting in the boot"),
-                           ("carried_out_kg", "carried out by the buckets"), ("removed_elsewhere_kg", "removed elsewhere")):
+                           ("carried_out_kg", "lifted out above the removal height"), ("removed_elsewhere_kg", "removed elsewhere")):
             ax_m.plot(t, ts[key], label=label)
         ax_m.set_xlabel("time [s]")
         ax_m.set_ylabel("mass [kg]")

@@ -74,3 +74,23 @@ def test_the_example_case_file_is_the_documented_run():
     spec = sc.spec_from(sc.load_scoop_case(path))
     assert spec == sc.ScoopSpec(speed_m_per_s=4.22, feed="return", cohesion="none", mass_flow_kg_per_s=9.15,
                                 coarse_grain=2.0, end_time_s=6.0, until_steady=True)
+
+
+def test_the_wss_file_goes_into_the_design_command(tmp_path):
+    """A run's wss.json is a `dembody.elevator.simulated` file that `elevator design --simulated-wss`
+    reads: W_SS,mean = mean(W_S) / mean(m0), the speed and feed of the run."""
+    from types import SimpleNamespace
+
+    from dembody.elevator.simulated import load_simulated_wss
+    result = SimpleNamespace(
+        label="v4.22_return_none", spec={"speed_m_per_s": 4.22, "feed": "return", "cohesion": "none"},
+        coarse_grain={"factor": 2.0}, simulated_time_s=3.0,
+        scooping={"buckets": [{}], "steady_state": {"steady": True}, "wss_mean_of_means_j_per_kg": 51.96,
+                  "work_mean_j": 18.19, "carried_mass_mean_kg": 0.35, "fill_grade_mean": 0.57,
+                  "mean_over": "last 10 buckets"})
+    path = sc.write_wss_file(result, tmp_path / "wss.json")
+    wss = load_simulated_wss(path)
+    assert wss.specific_scooping_work_J_per_kg == 51.96 and wss.belt_speed_m_per_s == 4.22
+    assert wss.feed == "return" and wss.metadata["steady"] is True
+    result.scooping["buckets"] = []
+    assert sc.write_wss_file(result, tmp_path / "none.json") is None
