@@ -247,8 +247,10 @@ def scoop_case(spec: ScoopSpec, boot: Boot, machine: MachineBucketBelt):
     }, "scoop case")
 
 
-def build_scoop(spec: ScoopSpec) -> ScoopSetup:
-    """Boot, machine, case and coupled simulation of `spec` (checked before anything runs)."""
+def build_scoop(spec: ScoopSpec, cull_far_bodies: bool = True) -> ScoopSetup:
+    """Boot, machine, case and coupled simulation of `spec` (checked before anything runs);
+    `cull_far_bodies`: buckets out of the particles' reach are neither posed nor binned each step
+    (`BodyMeshes.cull_far_bodies`; the same results, bit for bit)."""
     from dembody.coupling import CoupledSimulation
     from dembody.io.build import build_simulation
 
@@ -260,6 +262,7 @@ def build_scoop(spec: ScoopSpec) -> ScoopSetup:
         sim = build_simulation(case)
     for region in sim.deletion_regions:
         region.log = []
+    sim.meshes.cull_far_bodies = cull_far_bodies   # most buckets are far from the boot: not posed or binned
     coupled = CoupledSimulation(sim, machine)
     names = [b.name for b in sim.bodies]
     rows = np.array([names.index(n) for n in machine.body_names()], np.int64)
@@ -284,9 +287,9 @@ class ScoopRun:
     """A scooping run in steps: `advance(seconds)`, `state_dict` / `load_state_dict` for
     checkpoints, `measures()` for the finished passes, `timeseries` of the boot's masses."""
 
-    def __init__(self, spec: ScoopSpec) -> None:
+    def __init__(self, spec: ScoopSpec, cull_far_bodies: bool = True) -> None:
         self.spec = spec
-        self.setup = build_scoop(spec)
+        self.setup = build_scoop(spec, cull_far_bodies)
         self.coupled = self.setup.coupled
         self.sim = self.coupled.sim
         self.boot = self.setup.boot
@@ -654,8 +657,11 @@ def run_scoop(spec: ScoopSpec, out: str | Path | None = None, command: str | Non
     from dembody.io.output import read_checkpoint
 
     folder = ensure_writable_folder(out) if out is not None else None
-    run = ScoopRun(spec)
     checkpoint = folder / CHECKPOINT_FILE if folder is not None else None
+    if report_only and checkpoint is not None and checkpoint.exists():  # the case as the checkpoint holds it
+        saved = read_checkpoint(checkpoint)
+        spec = ScoopSpec(**json.loads(str(saved["scoop/book"][()]))["spec"])
+    run = ScoopRun(spec)
     if checkpoint is not None and resume and checkpoint.exists():
         run.load_state_dict(read_checkpoint(checkpoint))
     if report_only:

@@ -50,6 +50,15 @@ class BodyMeshes:
         self._pending = None         # (indices, positions, quaternions, velocities, omegas, rotations)
         self._attached_rows_key = None
         self._attached_rows_cache = np.zeros(0, np.int64)
+        # Far-body culling (opt-in, `cull_far_bodies`): bodies whose bounding sphere cannot reach the
+        # particles are neither posed nor binned; their world triangles are stale until `pose_all`.
+        self.cull_far_bodies = False
+        self._stale = np.zeros(nb, np.bool_)
+        self._rot_all = np.zeros((nb, 3, 3))
+        self._reach = np.zeros(nb)
+        for k, rows in enumerate(self.body_rows):
+            if rows.stop > rows.start:
+                self._reach[k] = float(np.sqrt(np.max(np.sum(triangles.local[rows] ** 2, axis=2))))
 
     @property
     def candidates(self) -> int:
@@ -136,6 +145,15 @@ class BodyMeshes:
         self._posed = None
         self._pending = None
         self._attached_rows_key = None
+        self._stale[:] = False
+
+    def pose_all(self) -> None:
+        """Bring the world triangles of bodies skipped by `cull_far_bodies` up to date (for output)."""
+        if self._stale.any():
+            posed = self._posed
+            body_poses.pose_triangles(self.triangles.local, self.tri_body, self._stale, self._rot_all,
+                                      posed[:, :3], self.tri_world)
+            self._stale[:] = False
 
     def update(self) -> None:
         """World triangles and body arrays from the bodies' current poses; regrid when any moved."""
@@ -184,7 +202,10 @@ class BodyMeshes:
         moved = np.ones(nb, np.bool_) if self._posed is None else np.any(poses != self._posed, axis=1)
         if not moved.any() and self.grid is not None:
             return
-        if self.has_triangles:
+        self._rot_all = rot_all
+        if self.cull_far_bodies:
+            self._stale |= moved      # posed by ensure_grid when near the particles, else by pose_all
+        elif self.has_triangles:
             body_poses.pose_triangles(self.triangles.local, self.tri_body, moved, rot_all, poses[:, :3],
                                       self.tri_world)
         self._posed = poses
@@ -217,9 +238,16 @@ class BodyMeshes:
         if p.count:
             margin = 2.0 * cell_size
             lo, hi = x_lo - margin, x_hi + margin
+            if self._stale.any():
+                self._pose_near(lo - r_max, hi + r_max)
             near = body_poses.triangles_near_box(tri, lo - r_max, hi + r_max)
-            if near.sum() < SUBSET_GRID_FRACTION * len(tri):
+            if self._stale.any():
+                near &= ~self._stale[self.tri_body]     # far bodies: their triangles are not where they are
                 subset, box = np.flatnonzero(near), (lo, hi)
+            elif near.sum() < SUBSET_GRID_FRACTION * len(tri):
+                subset, box = np.flatnonzero(near), (lo, hi)
+        elif self._stale.any():
+            self.pose_all()
         if subset is None:
             origin, cell, dims = mesh_contact.grid_for_triangles(tri, cell_size)
             start, items = mesh_contact.bin_triangles(tri, origin, cell, dims)
@@ -233,6 +261,18 @@ class BodyMeshes:
             start, items = np.zeros(2, np.int64), np.zeros(0, np.int64)
         self.grid = (origin, cell, dims, start, items)
         self.grid_box = box
+
+    def _pose_near(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Pose the stale bodies whose bounding sphere (origin, largest vertex distance) reaches the
+        box lo ... hi [m]; the others stay stale (they cannot touch a particle in the box)."""
+        centre = self._posed[:, :3]
+        gap = np.maximum(lo - centre, 0.0) + np.maximum(centre - hi, 0.0)
+        reach = np.sqrt(np.sum(gap * gap, axis=1)) <= self._reach
+        pose = self._stale & reach
+        if pose.any():
+            body_poses.pose_triangles(self.triangles.local, self.tri_body, pose, self._rot_all, centre,
+                                      self.tri_world)
+            self._stale &= ~pose
 
     # ------------------------------------------------------------------ carried particles
     def attach(self, state: SimulationState, ids, k: int) -> None:

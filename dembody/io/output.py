@@ -123,6 +123,7 @@ def read_collection(path: str | Path) -> list[tuple[float, str]]:
 def write_meshes_vtk(sim: Simulation, path: str | Path) -> None:
     """All body meshes in their current world position as one VTK grid of triangles (.vtu), with the
     body index as cell data."""
+    sim.meshes.pose_all()  # bodies far from the particles may not be posed yet (cull_far_bodies)
     tri = sim.meshes.tri_world
     n = len(tri)
     mesh = meshio.Mesh(points=tri.reshape(-1, 3), cells=[("triangle", np.arange(3 * n, dtype=np.int64).reshape(-1, 3))],

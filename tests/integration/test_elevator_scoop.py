@@ -109,3 +109,17 @@ def test_a_checkpoint_of_another_case_is_refused(tmp_path):
     other = ScoopRun(ScoopSpec(coarse_grain=3.0, end_time_s=1.0, feed="loaded"))
     with pytest.raises(ValueError, match="another scoop case .*feed"):
         other.load_state_dict(read_checkpoint(tmp_path / "c.npz"))
+
+
+def test_culling_far_buckets_changes_nothing():
+    """Buckets out of the grains' reach are neither posed nor binned (`BodyMeshes.cull_far_bodies`):
+    the run is the same bit for bit as with every bucket posed every step, and the meshes written for
+    ParaView are posed where the machine says."""
+    spec = ScoopSpec(coarse_grain=3.0, initial_bed_kg=2.0, end_time_s=1.0)
+    culled, full = ScoopRun(spec), ScoopRun(spec, cull_far_bodies=False)
+    for run in (culled, full):
+        run.advance(0.06)
+    assert _fingerprint(culled) == _fingerprint(full)
+    assert culled.sim.body_load_arrays()[0].tobytes() == full.sim.body_load_arrays()[0].tobytes()
+    culled.sim.meshes.pose_all()
+    assert np.array_equal(culled.sim.meshes.tri_world, full.sim.meshes.tri_world)
