@@ -30,9 +30,9 @@ def _dig_work(run: ScoopRun) -> tuple[float, float]:
     return best
 
 
-def _bed_run(bed_kg: float, seconds: float = 0.42) -> ScoopRun:
+def _bed_run(bed_kg: float, seconds: float = 0.42, bucket_mesh: str = "coarse") -> ScoopRun:
     run = ScoopRun(ScoopSpec(coarse_grain=3.0, speed_m_per_s=2.12, mass_flow_kg_per_s=0.0, initial_bed_kg=bed_kg,
-                             end_time_s=1.0))
+                             end_time_s=1.0, bucket_mesh=bucket_mesh))
     run.advance(seconds)
     return run
 
@@ -57,6 +57,25 @@ def test_more_bed_means_more_scooping_work(beds):
     w_low, _ = _dig_work(beds[2.0])
     w_high, _ = _dig_work(beds[8.0])
     assert w_high > 2.0 * max(w_low, 0.0) + 0.05
+
+
+#: Seed-to-seed scatter of the dig work on the 8 kg bed, measured here over seeds 1-3: 512-triangle
+#: bucket 0.659, 0.513, 0.497 J (mean 0.556, standard deviation 0.089 J); 2,372-triangle bucket
+#: 0.530, 0.814, 0.435 J (mean 0.593, standard deviation 0.197 J): the means agree (0.037 J apart,
+#: 0.125 J standard error). Pooled standard deviation of one run:
+DIG_WORK_SCATTER_J = 0.153
+
+
+def test_the_fine_and_the_coarse_bucket_mesh_scoop_alike(beds):
+    """The 2,372-triangle bucket against the 512-triangle one on the same bed (seed 1): the dig work
+    agrees within three standard deviations of the difference of two single runs,
+    3 sqrt(2) x 0.153 J = 0.65 J. One run each cannot tell more (the seed scatter is 16-33 % of the
+    mean); the three-seed means above agree within 7 %. What this guards: the fine mesh runs (its
+    contact storage grows) and meets the bulk as the coarse one does, not twice or not at all."""
+    w_coarse, _ = _dig_work(beds[8.0])
+    w_fine, _ = _dig_work(_bed_run(8.0, bucket_mesh="fine"))
+    assert np.isfinite(w_fine) and w_fine > 0.0
+    assert abs(w_fine - w_coarse) < 3.0 * np.sqrt(2.0) * DIG_WORK_SCATTER_J
 
 
 @pytest.mark.parametrize("kg", [2.0, 8.0])
