@@ -220,3 +220,74 @@ def report(folders: list[Path] = typer.Argument(..., help="Sweep folders (aor an
     except (ValueError, SweepError) as err:
         fail(str(err))
     typer.echo((Path(out) / "report.md").read_text())
+
+
+class _RunsProgress(_Progress):
+    """Progress lines of a study of several runs: the simulated time starts again with each run."""
+
+    def __call__(self, phase: str, t: float) -> None:
+        if t < self.last:
+            self.last = -1.0
+        super().__call__(phase, t)
+
+
+@app.command("coarse-grain")
+def coarse_grain(quick: bool = typer.Option(False, "--quick", help="Quick mode (seconds per factor; for tests)."),
+                 factors: str = typer.Option("1,1.5,2", "--factors", help="Comma-separated grain scale factors, 1 among them."),
+                 seed: int = typer.Option(1, "--seed", help="Packing seed."),
+                 friction: float = FRICTION, rolling_friction: float = ROLLING, youngs_modulus: float = YOUNG,
+                 restitution: float = RESTITUTION, wall_friction: float = WALL, dt_halvings: int = HALVINGS,
+                 friction_convention: str = CONVENTION, out: Optional[Path] = OUT,
+                 as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+                 quiet: bool = QUIET) -> None:
+    """Coarse-graining validation: cylinder-lift angle and slot-discharge mass flow at each factor (docs/coarse_graining.md)."""
+    from dembody.calibration.coarse_grain import check_factors, run_coarse_grain_validation
+    from dembody.cli.common import echo_json, output_folder
+
+    warnings.simplefilter("ignore")
+    mode = "quick" if quick else "full"
+    try:
+        try:
+            values = tuple(float(f) for f in factors.split(","))
+        except ValueError:
+            raise ValueError(f"--factors = {factors!r} is invalid; allowed: comma-separated numbers 1 ... 4, "
+                             "1 among them") from None
+        values = check_factors(values)
+        if dt_halvings < 0:
+            raise ValueError(f"--dt-halvings = {dt_halvings} is invalid; allowed: 0, 1, 2, ...")
+        params = _params(friction, rolling_friction, youngs_modulus, restitution, wall_friction, friction_convention)
+    except ValueError as err:
+        fail(str(err))
+    folder = output_folder(out) if out is not None else None
+    command = command_line()
+    done: set = set()
+
+    def on_run_done(result) -> None:
+        for r in result.runs:
+            for test, value in (("cylinder", r.cylinder_angle), ("drawdown", r.mass_flow)):
+                if value is None or (r.factor, test) in done:
+                    continue
+                done.add((r.factor, test))
+                text = (f"heap angle {r.cylinder_angle:.2f} deg, {r.cylinder_particles} spheres, "
+                        f"{r.cylinder_wall_seconds:.0f} s" if test == "cylinder" else
+                        f"mass flow {r.mass_flow:.4g} kg/s, lower heap {r.drawdown_lower_angle:.2f} deg, "
+                        f"{r.drawdown_particles} spheres, {r.drawdown_wall_seconds:.0f} s")
+                print(f"factor {r.factor:g} {test}: {text}", file=sys.stderr, flush=True)
+        if folder is not None:  # partial results survive an interrupted run
+            result.save(folder, command=command)
+
+    try:
+        result = run_coarse_grain_validation(values, mode=mode, params=params, seed=seed,
+                                             progress=_RunsProgress(quiet), on_run_done=on_run_done,
+                                             dt_halvings=dt_halvings)
+    except ValueError as err:
+        fail(str(err))
+    if folder is not None:
+        result.save(folder, command=command)
+    if as_json:
+        echo_json(result.to_dict())
+        return
+    typer.echo(f"coarse-graining validation ({mode}), {result.wall_seconds:.0f} s:")
+    typer.echo(result.table())
+    if folder is not None:
+        typer.echo(f"results in {folder}")
