@@ -28,7 +28,12 @@ from typing import Callable
 import numpy as np
 
 from dembody.calibration.common import DT_HALVINGS, BulkParameters
-from dembody.calibration.cylinder_lift import CylinderLiftConfig, CylinderLiftResult, cylinder_lift_case, run_cylinder_lift
+from dembody.calibration.cylinder_lift import (
+    CylinderLiftConfig,
+    CylinderLiftResult,
+    cylinder_lift_case,
+    run_cylinder_lift,
+)
 from dembody.calibration.drawdown import DrawdownConfig, DrawdownResult, drawdown_case, run_drawdown
 from dembody.particles.coarse_grain import CoarseGrain
 from dembody.studies.result import StudyResult
@@ -124,7 +129,8 @@ def engine_time_step_check(case) -> dict:
         try:
             sim = build_simulation(strict)
         except TimeStepError as err:
-            raise ValueError(f"time.step = {case.time.step:g} s is refused by the engine's time-step check: {err}") from None
+            raise ValueError(f"time.step = {case.time.step:g} s is refused by the engine's time-step check: "
+                             f"{err}") from None
         text = sim.check_time_step()
     level = "warn" if any("time step" in str(w.message) for w in caught) else "ok"
     return {"level": level, "text": text}
@@ -392,7 +398,8 @@ def run_coarse_grain_validation(factors=(1, 1.5, 2), mode: str = "full", params:
     unknown = set(tests) - {"cylinder", "drawdown"}
     if not tests or unknown:
         raise ValueError(f"tests = {tests!r} is invalid; allowed: 'cylinder' and/or 'drawdown'")
-    configs = {f: tuple(replace(c, seed=seed) for c in config.at_factor(f)) for f in factors}  # refuses bad geometry first
+    # Every factor's geometry is checked against its grains before the first run.
+    configs = {f: tuple(replace(c, seed=seed) for c in config.at_factor(f)) for f in factors}
     checks = {}
     for f in factors:
         cyl, dd = configs[f]

@@ -233,14 +233,15 @@ class _RunsProgress(_Progress):
 
 @app.command("coarse-grain")
 def coarse_grain(quick: bool = typer.Option(False, "--quick", help="Quick mode (seconds per factor; for tests)."),
-                 factors: str = typer.Option("1,1.5,2", "--factors", help="Comma-separated grain scale factors, 1 among them."),
+                 factors: str = typer.Option("1,1.5,2", "--factors",
+                                             help="Comma-separated grain scale factors, 1 among them."),
                  seed: int = typer.Option(1, "--seed", help="Packing seed."),
                  friction: float = FRICTION, rolling_friction: float = ROLLING, youngs_modulus: float = YOUNG,
                  restitution: float = RESTITUTION, wall_friction: float = WALL, dt_halvings: int = HALVINGS,
                  friction_convention: str = CONVENTION, out: Optional[Path] = OUT,
                  as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
                  quiet: bool = QUIET) -> None:
-    """Coarse-graining validation: cylinder-lift angle and slot-discharge mass flow at each factor (docs/coarse_graining.md)."""
+    """Coarse-graining validation: cylinder-lift angle and slot-discharge mass flow per factor (docs/coarse_graining.md)."""
     from dembody.calibration.coarse_grain import check_factors, run_coarse_grain_validation
     from dembody.cli.common import echo_json, output_folder
 
