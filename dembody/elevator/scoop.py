@@ -411,8 +411,23 @@ class ScoopRun:
         return out
 
     def steady(self) -> scooping.SteadyState:
-        return scooping.steady_state([m.work_j for m in self.finished], [m.carried_mass_kg for m in self.finished],
-                                     self.spec.steady_window, self.spec.steady_rel_tol)
+        """`scooping.steady_state` over the measured passes, and with a feed also the boot in balance:
+        the last window's m0,mean v / pitch within `steady_rel_tol` of the feed (an early plateau of
+        nearly empty buckets while the bed still fills is not steady)."""
+        from dataclasses import replace
+
+        st = scooping.steady_state([m.work_j for m in self.finished], [m.carried_mass_kg for m in self.finished],
+                                   self.spec.steady_window, self.spec.steady_rel_tol)
+        feed = self.spec.mass_flow()
+        if feed <= 0.0 or not self.finished:
+            return st
+        last = self.finished[-self.spec.steady_window:]
+        rate = scooping.carried_rate_check(float(np.mean([m.carried_mass_kg for m in last])), self.spec.speed_m_per_s,
+                                           feed, self.machine.params.pitch_m, self.spec.steady_rel_tol)
+        return replace(st, steady=bool(st.steady and rate["ok"]),
+                       criterion=st.criterion + f"; and the boot in balance: the last {len(last)} buckets carry "
+                                 f"m0,mean v / pitch within {self.spec.steady_rel_tol:g} of the feed "
+                                 f"(now {rate['carried_rate_kg_per_s']:.3g} of {feed:.3g} kg/s)")
 
     def check_time_step(self) -> str:
         """The engine's time-step check once grains are present (kept as `time_step_report`)."""
@@ -582,6 +597,10 @@ def scoop_result(run: ScoopRun, stopped: str, command: str | None = None):
 
     spec, sim = run.spec, run.sim
     sc = scooping.scooping_result(run.finished, spec.steady_window, spec.steady_rel_tol) if run.finished else None
+    if sc is not None:
+        from dataclasses import replace
+        st = run.steady()   # with the boot's balance
+        sc = replace(sc, steady=st, mean_over=sc.mean_over.replace(" (NOT steady)", "") + ("" if st.steady else " (NOT steady)"))
     m = run.masses()
     balance = scooping.mass_balance(m["fed_kg"], m["resting_kg"], m["carried_out_kg"], m["removed_elsewhere_kg"])
     balance["carried_unassigned_kg"] = run.carried_unassigned_kg
