@@ -94,3 +94,27 @@ def test_the_wss_file_goes_into_the_design_command(tmp_path):
     assert wss.feed == "return" and wss.metadata["steady"] is True
     result.scooping["buckets"] = []
     assert sc.write_wss_file(result, tmp_path / "none.json") is None
+
+
+def _run_with_passes(masses, works, spec):
+    """A ScoopRun shell holding finished passes (no simulation), for the steady-state rule."""
+    from types import SimpleNamespace
+
+    from dembody.elevator.bucket_belt import BucketBeltParams
+    run = object.__new__(sc.ScoopRun)
+    run.spec = spec
+    run.machine = SimpleNamespace(params=BucketBeltParams())
+    run.finished = [SimpleNamespace(work_j=w, carried_mass_kg=m) for w, m in zip(works, masses)]
+    return run
+
+
+def test_an_early_plateau_of_empty_buckets_is_not_steady():
+    """20 passes of W_S = 3 J and m0 = 0.067 kg are flat, but at 4.22 m/s they carry 2.05 kg/s of the
+    9.15 kg/s fed: the boot is filling, so not steady; at m0 = 0.295 kg (9.02 kg/s, 1.4 % short) it is."""
+    spec = sc.ScoopSpec()
+    early = _run_with_passes([0.067] * 20, [3.0] * 20, spec).steady()
+    assert not early.steady and "2.05 of 9.15 kg/s" in early.criterion
+    late = _run_with_passes([0.295] * 20, [17.0] * 20, spec).steady()
+    assert late.steady
+    no_feed = _run_with_passes([0.067] * 20, [3.0] * 20, sc.ScoopSpec(mass_flow_kg_per_s=0.0)).steady()
+    assert no_feed.steady
