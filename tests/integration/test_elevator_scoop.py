@@ -142,3 +142,17 @@ def test_culling_far_buckets_changes_nothing():
     assert culled.sim.body_load_arrays()[0].tobytes() == full.sim.body_load_arrays()[0].tobytes()
     culled.sim.meshes.pose_all()
     assert np.array_equal(culled.sim.meshes.tri_world, full.sim.meshes.tri_world)
+
+
+def test_cases_run_as_dask_tasks_and_are_skipped_once_done(tmp_path):
+    """`run_all` (what `--all` runs) on a local Dask cluster of one worker process: two short cases
+    each write their folder and the table; started again, both are found done and skipped."""
+    from dembody.elevator.scoop import run_all
+    specs = [ScoopSpec(coarse_grain=3.0, end_time_s=0.003, feed=feed) for feed in ("return", "loaded")]
+    first = run_all(specs, tmp_path, workers=1, progress=False, command="test")
+    assert not first["failed"] and len(first["cases"]) == 2 and first["skipped"] == []
+    for s in specs:
+        assert (tmp_path / s.label() / "result.json").exists()
+    assert "v4.22_loaded_none" in (tmp_path / "table.md").read_text()
+    again = run_all(specs, tmp_path, workers=1, progress=False, command="test")
+    assert sorted(again["skipped"]) == sorted(s.label() for s in specs)
