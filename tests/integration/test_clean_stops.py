@@ -262,7 +262,7 @@ def test_sigint_during_a_coupled_run_stops_it_cleanly(tmp_path, monkeypatch):
 
 
 def pendulum_case() -> dict:
-    """The README's main job (cases/pendulum_impact.yaml, coupled with the built-in machine) without VTK."""
+    """The pendulum impact case (cases/pendulum_impact.yaml, the README's second run, coupled with the built-in machine) without VTK."""
     case = yaml.safe_load((Path(__file__).resolve().parents[2] / "cases" / "pendulum_impact.yaml").read_text())
     case["output"] = {"interval": 0.01, "vtk": False, "checkpoint_interval": 0.1}
     return case

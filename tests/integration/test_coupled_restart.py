@@ -1,4 +1,4 @@
-"""Coupled checkpoints: the README's main job (cases/pendulum_impact.yaml) stopped half-way, before the
+"""Coupled checkpoints: the pendulum impact case (cases/pendulum_impact.yaml) stopped half-way, before the
 impact at 0.59 s, and resumed with `dembody run --restart` in a new process ends in the same state as
 the uninterrupted run, bit for bit, with the built-in machine, the co-simulation FMU and the
 model-exchange FMU, FMI 2.0 and 3.0; a checkpoint without a machine state is refused with the reason."""
