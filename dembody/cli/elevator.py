@@ -253,6 +253,7 @@ def belt(
 
 @app.command()
 def scoop(
+    ctx: typer.Context,
     out: Path = typer.Option(Path("runs/scoop"), "--out", "-o",
                              help="output folder (result.json, case.yaml, plots, VTK, checkpoint.npz); with --all one "
                                   "sub-folder per case"),
@@ -294,15 +295,17 @@ def scoop(
              "coarse_grain": coarse_grain, "end_time_s": end_time, "until_steady": until_steady or None,
              "time_step_s": dt, "friction_convention": friction_convention, "bucket_mesh": bucket_mesh,
              "threads": threads}
-    defaults = {"speed_m_per_s": 4.22, "feed": "return", "cohesion": "none", "friction_convention": "dembody",
-                "bucket_mesh": "coarse"}
+    # Options with a default value override the case file (and --quick) only when typed on the line.
+    with_default = {"speed_m_per_s": "speed", "feed": "feed", "cohesion": "cohesion",
+                    "friction_convention": "friction_convention", "bucket_mesh": "bucket_mesh"}
     try:
-        base = sc.load_scoop_case(case_file) if case_file is not None else {}
-        fields = dict(base)
+        fields = sc.load_scoop_case(case_file) if case_file is not None else {}
         if quick:
-            fields.update(sc.QUICK)
+            fields = {**fields, **sc.QUICK}
         for k, v in given.items():
-            if v is None or (k in defaults and v == defaults[k] and k in base):
+            # compared by name: typer carries its own copy of click, with its own enum
+            typed = k not in with_default or ctx.get_parameter_source(with_default[k]).name == "COMMANDLINE"
+            if v is None or (not typed and k in fields):
                 continue
             fields[k] = v
         spec = sc.spec_from(fields)

@@ -118,3 +118,20 @@ def test_an_early_plateau_of_empty_buckets_is_not_steady():
     assert late.steady
     no_feed = _run_with_passes([0.067] * 20, [3.0] * 20, sc.ScoopSpec(mass_flow_kg_per_s=0.0)).steady()
     assert no_feed.steady
+
+
+def test_options_typed_on_the_line_override_the_case_file(tmp_path, monkeypatch):
+    """A case file says loaded feed at 2.12 m/s; `--feed return` typed on the line wins, the speed
+    not typed stays the file's (even though the option's default is another value)."""
+    path = tmp_path / "scoop.yaml"
+    path.write_text("scoop:\n  speed_m_per_s: 2.12\n  feed: loaded\n")
+    seen = {}
+
+    def fake_check(spec):
+        seen["spec"] = spec
+        raise ValueError("stop here")
+    monkeypatch.setattr(sc, "check_spec", fake_check)
+    result = runner.invoke(app, ["elevator", "scoop", "--case", str(path), "--feed", "return",
+                                 "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and "stop here" in result.output
+    assert seen["spec"].feed == "return" and seen["spec"].speed_m_per_s == 2.12
