@@ -48,11 +48,12 @@ def time_scoop(folder: Path, steps: int, warmup: int, threads: int) -> dict:
             "triangles": len(run.sim.meshes.tri_world)}
 
 
-def time_bed(count: int, dt: float, diameters: tuple[float, float], steps: int, warmup: int, threads: int) -> dict:
-    """A bed of `count` spheres of the same sizes in a box, settled for 0.3 s, then timed."""
+def time_bed(count: int, dt: float, diameters: tuple[float, float], steps: int, warmup: int, threads: int,
+             settle_s: float = 0.3) -> dict:
+    """A bed of `count` spheres of the same sizes in a box, settled for `settle_s` [s], then timed."""
     sim = build_settling_bed(count=count, dt=dt, min_diameter=diameters[0], max_diameter=diameters[1], seed=1)
     numba.set_num_threads(threads)
-    sim.step(int(0.3 / dt))
+    sim.step(int(settle_s / dt))
     state = sim.state_dict()
     return harness.time_dembody(sim, state, threads, steps, warmup) | {"case": "settled_bed"}
 
@@ -63,6 +64,7 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--warmup", type=int, default=50)
     ap.add_argument("--threads", type=harness.parse_list, default=[1, 2])
+    ap.add_argument("--settle", type=float, default=0.3, help="settling of the comparison bed [s] (default 0.3)")
     ap.add_argument("--json", default=None, help="write the report to this file ('-' for stdout)")
     args = ap.parse_args(argv)
     machine = harness.machine_info()
@@ -72,7 +74,8 @@ def main(argv=None) -> None:
     rows = []
     for threads in args.threads:
         scoop = time_scoop(args.run, args.steps, args.warmup, threads)
-        bed = time_bed(scoop["particles"], scoop["dt"], scoop["diameters"], args.steps, args.warmup, threads)
+        bed = time_bed(scoop["particles"], scoop["dt"], scoop["diameters"], args.steps, args.warmup, threads,
+                       args.settle)
         ratio = scoop["particle_steps_per_s"] / bed["particle_steps_per_s"]
         rows.append({"threads": threads, "scoop": scoop, "settled_bed": bed, "ratio_scoop_to_bed": ratio})
         print(f"{threads} thread(s): boot run {scoop['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s "
