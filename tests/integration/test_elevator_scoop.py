@@ -53,7 +53,8 @@ def test_a_bucket_digging_through_a_resting_bed_meets_resistance(beds):
 
 
 def test_more_bed_means_more_scooping_work(beds):
-    """The same bucket path through 8 kg against 2 kg of bed: at least twice the work over the dig."""
+    """The same bucket path through 8 kg against 2 kg of bed: at least twice the work over the dig
+    (measured over seeds 1-3: 0.50-0.66 J through 8 kg, 0 J over 2 kg, which lies below the path)."""
     w_low, _ = _dig_work(beds[2.0])
     w_high, _ = _dig_work(beds[8.0])
     assert w_high > 2.0 * max(w_low, 0.0) + 0.05
