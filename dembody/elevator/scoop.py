@@ -240,9 +240,14 @@ def scoop_case(spec: ScoopSpec, boot: Boot, machine: MachineBucketBelt):
                         "region": {"type": "box", "min": list(feed.lower), "max": list(feed.upper)},
                         "mass_flow": feed.mass_flow_kg_per_s, "velocity": list(feed.velocity), "seed": spec.seed}]
                       if feed.mass_flow_kg_per_s > 0 else [],
-        "deletion": [{"name": "lifted", "region": {"type": "box", "min": lifted_lo.tolist(), "max": lifted_hi.tolist()}}],
+        # removed at the rebuilds motion triggers: grains cross the removal height nearly every step
+        "deletion": [{"name": "lifted", "region": {"type": "box", "min": lifted_lo.tolist(), "max": lifted_hi.tolist()},
+                      "remove_at": "rebuild"}],
         "time": {"step": spec.time_step(), "end": spec.end_time_s, "max_impact_speed": spec.max_impact_speed(),
                  "allow_unsafe_step": spec.allow_unsafe_time_step},
+        # a wider skin than the engine's 0.4 r_max: fewer rebuilds of the stirred bed (-9 % wall time at
+        # 31,600 grains, measured side by side; 1.0 r_max gains nothing more)
+        "neighbour": {"skin": 0.7 * 0.5 * d_max},
         "threads": spec.threads,
     }, "scoop case")
 
@@ -590,6 +595,26 @@ def _bucket_outlines(run: ScoopRun) -> np.ndarray:
                      for k in inside]).reshape(len(inside), -1, 2)
 
 
+RESTING_SPEED_M_PER_S = 0.1    # grains slower than this count as the resting bed
+
+
+def bed_level(run: ScoopRun) -> dict:
+    """The top of the resting bed now: the 95th percentile height [m] of the grains slower than
+    RESTING_SPEED_M_PER_S inside the housing (the chute's grains left out), beside the chute
+    outlet's height (a bed above it chokes the chute)."""
+    p = run.sim.particles
+    x, v = p.position, p.velocity
+    slow = np.einsum("ij,ij->i", v, v) < RESTING_SPEED_M_PER_S ** 2
+    from matplotlib.path import Path as Polygon  # any outline, also a clothoid boot's
+
+    inside = Polygon(run.boot.side_outline()).contains_points(x[:, [0, 2]]) if len(x) else slow
+    z = x[slow & inside, 2]
+    return {"bed_top_m": float(np.percentile(z, 95)) if len(z) else None, "resting_grains": int(len(z)),
+            "chute_outlet_height_m": float(run.boot.params.chute_outlet_height_m),
+            "bed_level_rule": f"95th percentile height of the grains slower than {RESTING_SPEED_M_PER_S:g} m/s "
+                              "inside the housing"}
+
+
 def scoop_result(run: ScoopRun, stopped: str, command: str | None = None):
     """The `ScoopResult` of `run` now (`stopped`: why it stopped: 'steady', 'end time', 'signal',
     'checkpoint' for a report of a run still going)."""
@@ -642,6 +667,7 @@ def scoop_result(run: ScoopRun, stopped: str, command: str | None = None):
               "achieved_kg_per_s": fed_rate,
               "region": run.boot.feed_region(target).to_dict()},
         table_5_3=table, timeseries=timeseries, boundaries_m=list(run.boundaries), case=run.setup.case,
+        boot_fill=scooping.boot_fill_trend(ts[:, 0], ts[:, 2], target, fed_kg=ts[:, 1]) | bed_level(run),
         curve_offsets=offsets, curve_s_m=cat(0), curve_resistance_n=cat(1), work_offsets=w_offsets,
         curve_work_s_m=cat(2), curve_work_j=cat(3))
 
@@ -885,7 +911,7 @@ def _summary_of(data: dict) -> dict:
 def format_table(rows: list[dict]) -> str:
     """Markdown table of case summaries (the columns of the issue's table of all cases)."""
     head = ("| case | m_dot [kg/s] | W_S [J] | F_H [N] | m0 [kg] | eta | W_SS [J/kg] | buckets | steady | "
-            "t_sim [s] | wall [s] | grains (peak) | F | dt [s] | stopped |")
+            "t_sim [s] | wall [s] | grains (peak) | F | dt [s] | stopped | boot |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
     def f(v, fmt):
@@ -896,5 +922,5 @@ def format_table(rows: list[dict]) -> str:
                      f"{f(r['fill_grade_mean'], '.2f')} | {f(r['wss_mean_of_means_j_per_kg'], '.1f')} | "
                      f"{r['buckets_measured']} | {'yes' if r['steady'] else 'no'} | {r['simulated_time_s']:.2f} | "
                      f"{r['wall_seconds']:.0f} | {r['particles_peak']} | {r['coarse_grain']:g} | "
-                     f"{r['time_step_s']:.3g} | {r['stopped']} |")
+                     f"{r['time_step_s']:.3g} | {r['stopped']} | {r.get('boot_fill') or '-'} |")
     return "\n".join(lines)

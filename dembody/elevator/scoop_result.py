@@ -49,6 +49,7 @@ class ScoopResult(StudyResult):
     table_5_3: dict | None
     timeseries: dict
     boundaries_m: list
+    boot_fill: dict = field(default_factory=dict)
     case: object = field(default=None, repr=False)
     curve_offsets: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64), repr=False)
     curve_s_m: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
@@ -145,7 +146,9 @@ def summary_of_dict(d: dict) -> dict:
             "particles_peak": d["particles_peak"], "coarse_grain": d["coarse_grain"]["factor"],
             "time_step_s": d["time_step_s"], "stopped": d["stopped"], "completed": d["completed"],
             "mass_balance_ok": d["mass_balance"].get("ok"),
-            "mass_balance_relative_error": d["mass_balance"].get("relative_error")}
+            "mass_balance_relative_error": d["mass_balance"].get("relative_error"),
+            "boot_fill": (d.get("boot_fill") or {}).get("verdict"),
+            "held_growth_share_of_feed": (d.get("boot_fill") or {}).get("share_of_feed")}
 
 
 def plot_boot_section(boot, positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray,

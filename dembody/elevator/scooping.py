@@ -395,6 +395,65 @@ def carried_rate_check(carried_mass_mean_kg: float, belt_speed_m_per_s: float, m
             "ok": bool(rel <= tol)}
 
 
+FILL_TREND_WINDOW_S = 1.0          # s: the held mass's trend over the last second of the run
+FLOODING_SHARE = 0.2               # a boot keeping more than this share of the feed is flooding
+BALANCE_SHARE = 0.05               # within this share of the feed the boot is in balance
+CHOKED_SHARE = 0.9                 # a chute passing less than this share of the feed is choked
+CHOKE_BIN_S = 0.1                  # s: bins of the fed mass for the time the chute choked
+
+
+def _slope(t: np.ndarray, y: np.ndarray) -> float:
+    return float(np.polyfit(t, y, 1)[0])
+
+
+def boot_fill_trend(time_s, held_kg, feed_kg_per_s: float, fed_kg=None, window_s: float = FILL_TREND_WINDOW_S) -> dict:
+    """Whether the boot floods, from the run's time series: the least-squares slopes [kg/s] over the
+    last `window_s` [s] of the mass the boot holds and (with `fed_kg`, the fed mass so far) of the
+    mass fed, against the feed asked. Verdicts: 'chute choked' when less than CHOKED_SHARE of the
+    feed gets in (the boot is full up to the chute and the stream backs up: flooded), 'flooding'
+    when the boot keeps more than FLOODING_SHARE of the feed, 'in balance' within BALANCE_SHARE,
+    else 'filling' / 'emptying'; 'too short' when the run is shorter than the window.
+    `choked_since_s`: the start of the first CHOKE_BIN_S bin after which every bin fed less than
+    CHOKED_SHARE of the feed (None if the chute never choked)."""
+    t = np.asarray(time_s, float)
+    m = np.asarray(held_kg, float)
+    if t.shape != m.shape or t.ndim != 1:
+        raise _range_error("held_kg", m.shape, f"one value per time, shape {t.shape}")
+    fed = None if fed_kg is None else np.asarray(fed_kg, float)
+    if fed is not None and fed.shape != t.shape:
+        raise _range_error("fed_kg", fed.shape, f"one value per time, shape {t.shape}")
+    feed = _finite("feed_kg_per_s", feed_kg_per_s, 0.0)
+    window = _finite("window_s", window_s, 0.0, strict=True)
+    out = {"window_s": window, "feed_kg_per_s": feed, "held_kg_end": float(m[-1]) if len(m) else 0.0,
+           "growth_kg_per_s": None, "share_of_feed": None, "fed_in_kg_per_s": None, "choked_since_s": None,
+           "verdict": "too short",
+           "criterion": f"slopes over the last {window:g} s against the feed: fed < {CHOKED_SHARE:g} chute choked, "
+                        f"held > {FLOODING_SHARE:g} flooding, held within +-{BALANCE_SHARE:g} in balance"}
+    if len(t) < 3 or t[-1] - t[0] < window:
+        return out
+    sel = t >= t[-1] - window
+    slope = _slope(t[sel], m[sel])
+    out["growth_kg_per_s"] = slope
+    if feed <= 0.0:
+        return out
+    share = slope / feed
+    out["share_of_feed"] = share
+    choked = False
+    if fed is not None:
+        out["fed_in_kg_per_s"] = fed_in = _slope(t[sel], fed[sel])
+        choked = fed_in < CHOKED_SHARE * feed
+        edges = np.arange(t[0], t[-1] + 1e-12, CHOKE_BIN_S)
+        if len(edges) > 2:
+            rates = np.diff(np.interp(edges, t, fed)) / CHOKE_BIN_S
+            low = rates < CHOKED_SHARE * feed
+            if low[-1]:
+                first = len(low) - int(np.argmin(low[::-1])) if not low.all() else 0
+                out["choked_since_s"] = float(edges[first])
+    out["verdict"] = ("chute choked" if choked else "flooding" if share > FLOODING_SHARE
+                      else "in balance" if abs(share) <= BALANCE_SHARE else "filling" if share > 0 else "emptying")
+    return out
+
+
 def bucket_capacity(belt_speed_m_per_s: float, pitch_m: float = 0.138, bucket_volume_m3: float = BUCKET_VOLUME_M3,
                     bulk_density_kg_per_m3: float = BULK_DENSITY_PVC) -> float:
     """Nominal mass flow the buckets can carry, v / pitch * V * rho_bulk [kg/s] (full buckets)."""

@@ -384,3 +384,129 @@ def lowest_point_s(trajectory: Trajectory) -> float:
         else:
             lo = m1
     return float(0.5 * (lo + hi))
+
+
+# ------------------------------------------------------------------ clothoid boots (chapter 6)
+BOOT_SHAPES = ("circle", "clothoid-I", "clothoid-II", "clothoid")
+VARIANT_I_TAU_DEG = 60.0                 # section 6.2.1: the tangent angle chosen
+VARIANT_II_HALF_SPACING_M = 0.2          # section 6.2.2: P0 = [0.2, 0.2] m, strands kept at x = +-0.2 m
+VARIANT_II_APEX_DEPTH_M = 0.2            # section 6.2.2: apex P = [0, -0.2] m
+
+
+def clothoid_end(tau_rad: float, radius_m: float) -> tuple[float, float]:
+    """End of a clothoid from a straight (curvature 0) to radius R [m] turning by the tangent angle
+    tau [rad] (Eq. 135-138: L = 2 tau R, a^2 = L R): (X, Z) [m], X across and Z along the straight's
+    direction, by the exact Fresnel integrals X = a sqrt(pi) S(L / (a sqrt(pi))), Z = a sqrt(pi) C(...)
+    (Eq. 136-137; the series Eq. 139-140 are their expansions)."""
+    from scipy.special import fresnel
+
+    tau, r = _positive("tau_rad", tau_rad), _positive("radius_m", radius_m)
+    a = r * math.sqrt(2.0 * tau)
+    s, c = fresnel(math.sqrt(2.0 * tau / math.pi))
+    return float(a * math.sqrt(math.pi) * s), float(a * math.sqrt(math.pi) * c)
+
+
+def circle_shift(tau_rad: float, radius_m: float) -> float:
+    """Circle deviation Delta R [m] of a clothoid transition (Fig. 6-1, 6-2): how far the straight
+    lies outside a circle of radius R [m] that the clothoid of tangent angle tau [rad] runs into,
+    X(L) - R (1 - cos tau). A belt on clothoid + arc + clothoid about the drum centre has its
+    strands at R + Delta R."""
+    x, _ = clothoid_end(tau_rad, radius_m)
+    return x - radius_m * (1.0 - math.cos(tau_rad))
+
+
+def apex_radius_for_half_spacing(half_spacing_m: float, tau_rad: float = 0.5 * math.pi) -> float:
+    """Radius R [m] at the apex of two clothoids without an arc (tangent angle tau [rad] each) whose
+    strands lie half_spacing_m [m] beside the apex, X(L) = half spacing (Eq. 142-145 exactly: X is
+    proportional to R). Variant II: 0.2 m, tau = 90 deg give R = 0.1453 m (the text: 0.145 m)."""
+    x1, _ = clothoid_end(tau_rad, 1.0)
+    return _positive("half_spacing_m", half_spacing_m) / x1
+
+
+def _positive(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} = {value!r} is not allowed (allowed: finite, > 0)")
+    return float(value)
+
+
+class TransitionTrajectory(Trajectory):
+    """Belt line whose tail is clothoid + arc + clothoid (chapter 6) and whose head is a circle
+    through the strands: tail_in (curvature 0 -> 1/R over L = 2 tau R), tail_arc (radius R, turning
+    pi - 2 tau; left out at tau = 90 deg), tail_out, up_straight, head_arc, down_straight. The tail's
+    lowest point (the apex) is at (0, -apex_depth_m); the strands at x = +-half_spacing_m; the axis
+    distance is set so the belt is `belt_length_m` long (the circle's, so the same belt and buckets
+    fit). Attributes (SI): tau_rad, apex_radius_m, apex_depth_m, half_spacing_m, circle_shift_m,
+    axis_distance, tail_top_m (height where the tail curves join the strands)."""
+
+    def __init__(self, tau_rad: float, apex_radius_m: float, belt_length_m: float, apex_depth_m: float | None = None):
+        tau = _positive("tau_rad", tau_rad)
+        if tau > 0.5 * math.pi * (1.0 + 1e-12):
+            raise ValueError(f"tau = {math.degrees(tau):.6g} deg is not allowed (allowed: 0 < tau <= 90 deg: two "
+                             "clothoids turn the belt by at most 180 deg)")
+        tau = min(tau, 0.5 * math.pi)
+        r = _positive("apex_radius_m", apex_radius_m)
+        depth = r if apex_depth_m is None else _positive("apex_depth_m", apex_depth_m)
+        k, lc = 1.0 / r, 2.0 * tau * r
+        arc_len = (math.pi - 2.0 * tau) * r
+        x_c, z_c = clothoid_end(tau, r)
+        # tail_in ends turned by tau, (x_c, z_c) from its start; the arc about (0, z) is symmetric
+        half = x_c + r * math.cos(tau)                    # = R + Delta R
+        z_top = -depth + z_c - r * math.sin(tau) + r      # the apex (arc middle) at (0, -depth)
+        segs = [Clothoid("tail_in", (half, z_top), 0.5 * math.pi, lc, 0.0, k)]
+        if arc_len > 1e-12 * r:
+            segs.append(Arc("tail_arc", tuple(segs[-1].end), segs[-1].end_angle, arc_len, k))
+        else:
+            arc_len = 0.0
+        segs.append(Clothoid("tail_out", tuple(segs[-1].end), segs[-1].end_angle, lc, k, 0.0))
+        tail_len = 2.0 * lc + arc_len
+        straight = 0.5 * (_positive("belt_length_m", belt_length_m) - tail_len - math.pi * half)
+        if straight <= 2.0 * half:
+            raise ValueError(f"belt_length_m = {belt_length_m} m is not allowed (allowed: > "
+                             f"{tail_len + 5.0 * math.pi * half:.6g} m for this tail)")
+        h = z_top + straight
+        segs += [Line("up_straight", (-half, z_top), 1.5 * math.pi, straight),
+                 Arc("head_arc", (-half, h), 1.5 * math.pi, math.pi * half, 1.0 / half),
+                 Line("down_straight", (half, h), 2.5 * math.pi, straight)]
+        super().__init__(segs, tol_m=1e-8)
+        self.tau_rad, self.apex_radius_m, self.apex_depth_m = tau, r, depth
+        self.half_spacing_m, self.circle_shift_m = half, half - r
+        self.axis_distance, self.tail_top_m = h, z_top
+        self.tail_length_m = tail_len
+
+    @property
+    def s_tail_bottom(self) -> float:
+        """Arc length [m] of the apex (the lowest point, s0 of Fig. 5-24): the middle of the tail."""
+        return 0.5 * self.tail_length_m
+
+
+def boot_trajectory(shape: str = "circle", r_t: float = 0.205, axis_distance: float = 5.5,
+                    tau_deg: float | None = None, apex_radius_m: float | None = None) -> Trajectory:
+    """The belt line of a boot shape (BOOT_SHAPES), all with the circle's belt length 2 H + 2 pi r_T:
+    'circle' the drum (r_t [m], axis distance H [m]); 'clothoid-I' variant I (section 6.2.1: the
+    drum radius kept, clothoid + arc + clothoid about the drum centre, tau = 60 deg); 'clothoid-II'
+    variant II (section 6.2.2: no arc, tau = 90 deg, strands at x = +-0.2 m, apex at (0, -0.2) m,
+    R = 0.1453 m); 'clothoid' variant I's family at `tau_deg` in (0, 90] and `apex_radius_m`
+    (default r_t), the arc about the drum centre."""
+    if shape not in BOOT_SHAPES:
+        raise ValueError(f"boot = {shape!r} is not allowed (allowed: {', '.join(BOOT_SHAPES)})")
+    if shape == "circle":
+        if tau_deg is not None or apex_radius_m is not None:
+            raise ValueError("tau_deg / apex_radius_m are not allowed with boot = 'circle' (allowed: a clothoid boot)")
+        return elevator_trajectory(r_t, axis_distance)
+    length = elevator_trajectory(r_t, axis_distance).length
+    if shape == "clothoid-II":
+        if apex_radius_m is not None:
+            raise ValueError("apex_radius_m is not allowed with boot = 'clothoid-II' (it follows from the strand "
+                             "spacing; allowed: boot = 'clothoid')")
+        tau = math.radians(90.0 if tau_deg is None else tau_deg)
+        return TransitionTrajectory(tau, apex_radius_for_half_spacing(VARIANT_II_HALF_SPACING_M, tau), length,
+                                    VARIANT_II_APEX_DEPTH_M)
+    if tau_deg is None:
+        tau_deg = VARIANT_I_TAU_DEG
+    if shape == "clothoid-I" and tau_deg != VARIANT_I_TAU_DEG:
+        raise ValueError(f"tau_deg = {tau_deg!r} is not allowed with boot = 'clothoid-I' (allowed: "
+                         f"{VARIANT_I_TAU_DEG:g}; another angle: boot = 'clothoid')")
+    if not (isinstance(tau_deg, (int, float)) and math.isfinite(tau_deg) and 0.0 < tau_deg <= 90.0):
+        raise ValueError(f"tau_deg = {tau_deg!r} is not allowed (allowed: 0 < tau_deg <= 90)")
+    r = r_t if apex_radius_m is None else _positive("apex_radius_m", apex_radius_m)
+    return TransitionTrajectory(math.radians(tau_deg), r, length)

@@ -259,7 +259,8 @@ class Simulation:
             return True
         if s.particles.count and s.displacement2.max() > (0.5 * (s.skin or 0.0)) ** 2:
             return True
-        return any(region.region.contains(s.particles.position).any() for region in self.deletion_regions)
+        return any(region.region.contains(s.particles.position).any() for region in self.deletion_regions
+                   if region.remove_at == "step")
 
     # ------------------------------------------------------------------ loads and step
     def compute_forces(self, finish: int = kernels.FINISH_NONE) -> None:

@@ -56,13 +56,27 @@ class Diagnostics:
 class DeletionRegion:
     """Particles whose centre enters `region` are removed and their mass [kg] and count counted.
     With `log` (a list) each deletion also appends (ids, positions [m] [k, 3], masses [kg] [k]) of
-    the removed particles, for studies that count where they went (the caller drains the list)."""
+    the removed particles, for studies that count where they went (the caller drains the list).
+
+    `remove_at`: 'step' checks every step and rebuilds the neighbour list as soon as a centre is
+    inside (removal on the step it enters); 'rebuild' removes them at the next rebuild that motion
+    triggers anyway (a removed particle travels at most half the skin farther). Use 'rebuild' where
+    particles cross the region steadily: with 'step' every crossing forces a full rebuild."""
 
     region: Region
     name: str = "deletion"
     deleted_mass: float = 0.0
     deleted_count: int = 0
     log: list | None = None
+    remove_at: str = "step"
+
+    def __post_init__(self) -> None:
+        if self.remove_at not in REMOVE_AT:
+            raise ValueError(f"deletion region {self.name!r}: remove_at = {self.remove_at!r}; "
+                             f"allowed: {', '.join(map(repr, REMOVE_AT))}")
+
+
+REMOVE_AT = ("step", "rebuild")
 
 
 # How a checkpointed field is stored: a scalar, an array, the live particle rows of a capacity-sized

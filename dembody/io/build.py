@@ -84,7 +84,7 @@ def build_simulation(case: Case, insert: bool = True) -> Simulation:
         sim = Simulation(table, case.contact, dt=case.time.step, gravity=case.gravity,
                          domain=(case.domain.min, case.domain.max), walls=[w.build() for w in case.walls],
                          skin=case.neighbour.skin,
-                         deletion_regions=[DeletionRegion(d.region.build(), d.name) for d in case.deletion],
+                         deletion_regions=[DeletionRegion(d.region.build(), d.name, remove_at=d.remove_at) for d in case.deletion],
                          max_impact_speed=case.time.max_impact_speed,
                          allow_unsafe_time_step=case.time.allow_unsafe_step,
                          bodies=[_build_body(k, b) for k, b in enumerate(case.bodies)],

@@ -316,6 +316,7 @@ class DeletionSpec(Strict):
 
     name: str = "deletion"
     region: RegionSpec
+    remove_at: Literal["step", "rebuild"] = "step"
 
 
 # ---------------------------------------------------------------- bodies, meshes, motions

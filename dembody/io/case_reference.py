@@ -184,6 +184,9 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "CylinderWallSpec.motion": ("", "Prescribed motion."),
     "DeletionSpec.name": ("", "Name in the mass balance."),
     "DeletionSpec.region": ("", "Region whose particles are removed."),
+    "DeletionSpec.remove_at": ("", "'step': removed on the step a centre enters (forces a neighbour rebuild); "
+                                   "'rebuild': at the next rebuild motion triggers anyway (at most half the skin "
+                                   "later; much cheaper where particles cross the region steadily)."),
     # bodies
     "BodySpec.name": ("", "Body name (the machine's body names refer to it)."),
     "BodySpec.material": ("", "Material of its meshes and carried spheres."),

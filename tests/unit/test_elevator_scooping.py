@@ -211,3 +211,37 @@ def test_carried_rate_and_assignment():
     joints = np.array([1.0, 1.138, 1.276])
     grains = np.array([1.0, 1.04, 1.10, 1.25, 1.4, 0.5])
     assert sc.assign_to_buckets(grains, joints).tolist() == [0, 0, 1, 2, 2, 0]
+
+
+def test_boot_fill_trend_slope_and_verdicts():
+    """The held mass's least-squares slope over the last second against the feed (exact on a line):
+    a boot holding 3 kg/s of a 9.15 kg/s feed is flooding, a flat one in balance, a short run too short."""
+    t = np.linspace(0.0, 3.0, 301)
+    feed = 9.15
+    flat = np.where(t < 1.0, 2.0 + 2.0 * t, 4.0)
+    rising = 1.0 + 3.0 * t
+    r = sc.boot_fill_trend(t, rising, feed)
+    assert r["growth_kg_per_s"] == pytest.approx(3.0, rel=1e-9)
+    assert r["share_of_feed"] == pytest.approx(3.0 / feed, rel=1e-9) and r["verdict"] == "flooding"
+    assert sc.boot_fill_trend(t, flat, feed)["verdict"] == "in balance"
+    assert sc.boot_fill_trend(t, 5.0 - 2.0 * t, feed)["verdict"] == "emptying"
+    assert sc.boot_fill_trend(t, 1.0 + 1.0 * t, feed)["verdict"] == "filling"   # 1/9.15 = 0.11 of the feed
+    assert sc.boot_fill_trend(t[:50], rising[:50], feed)["verdict"] == "too short"
+    with pytest.raises(ValueError, match="held_kg"):
+        sc.boot_fill_trend(t, rising[:-1], feed)
+
+
+def test_boot_fill_trend_finds_the_chute_choking():
+    """Fed mass rising at the 9.15 kg/s asked until 1.5 s, then at 3 kg/s (the stream backs up): the
+    verdict is 'chute choked', the feed's slope 3 kg/s exactly, choked since the 1.5 s bin; a feed at
+    the full rate is never choked."""
+    t = np.linspace(0.0, 3.0, 301)
+    feed = 9.15
+    fed = np.where(t < 1.5, feed * t, feed * 1.5 + 3.0 * (t - 1.5))
+    held = np.where(t < 1.5, 2.0 * t, 3.0)
+    r = sc.boot_fill_trend(t, held, feed, fed_kg=fed)
+    assert r["verdict"] == "chute choked"
+    assert r["fed_in_kg_per_s"] == pytest.approx(3.0, rel=1e-9)
+    assert r["choked_since_s"] == pytest.approx(1.5, abs=1e-9)
+    full = sc.boot_fill_trend(t, held, feed, fed_kg=feed * t)
+    assert full["choked_since_s"] is None and full["verdict"] == "in balance"

@@ -110,3 +110,38 @@ def test_array_door_of_a_dict_machine_carries_the_dict_values_bit_for_bit():
     assert not np.array_equal(a.body_state_arrays()[0], pos)   # it moved
     with pytest.raises(ValueError, match=r"apply_load_arrays: force and torque have shapes \(2, 3\)"):
         a.apply_load_arrays(np.zeros((2, 3)), np.zeros((2, 3)))
+
+
+def _crossing_sim(remove_at: str) -> Simulation:
+    """Two spheres in free flight (no gravity), one flying up into a deletion box at z > 0.05 m."""
+    from dembody.engine.state import DeletionRegion
+    from dembody.particles.insertion import RegionBox
+
+    table = MaterialTable()
+    table.add(preset("pvc"), "pvc")
+    cut = DeletionRegion(RegionBox((-1, -1, 0.05), (1, 1, 1)), "cut", remove_at=remove_at)
+    sim = Simulation(table, ContactSettings(), dt=1e-5, gravity=(0, 0, 0), domain=((-1, -1, -1), (1, 1, 1)),
+                     deletion_regions=[cut], skin=0.002)
+    sim.insert_spheres(np.array([[0.0, 0.0, 0.0495], [0.05, 0.0, 0.0]]), np.full(2, 0.004), "pvc",
+                       velocity=np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]]))
+    return sim
+
+
+def test_deletion_region_remove_at_step_or_at_the_next_motion_rebuild():
+    """remove_at 'step': the sphere (1 m/s, 0.5 mm below the box) is removed on the first step after
+    its centre enters (50 steps of 10 us); 'rebuild': it stays until it has moved more than half
+    the 2 mm skin since the last build (100 steps), and is then removed with the same mass."""
+    step_sim, rebuild_sim = _crossing_sim("step"), _crossing_sim("rebuild")
+    mass = float(step_sim.particles.mass[0])
+    step_sim.step(52)
+    rebuild_sim.step(52)
+    assert step_sim.particles.count == 1 and step_sim.deletion_regions[0].deleted_mass == pytest.approx(mass, rel=1e-12)
+    assert rebuild_sim.particles.count == 2 and rebuild_sim.deletion_regions[0].deleted_count == 0
+    rebuild_sim.step(50)        # 102 steps: 1.02 mm moved > skin / 2 since the build at step 0
+    assert rebuild_sim.particles.count == 1
+    assert rebuild_sim.deletion_regions[0].deleted_mass == pytest.approx(mass, rel=1e-12)
+
+
+def test_deletion_region_remove_at_unknown_is_refused_with_the_allowed_values():
+    with pytest.raises(ValueError, match=r"remove_at = 'never'.*allowed: 'step', 'rebuild'"):
+        _crossing_sim("never")
