@@ -268,6 +268,13 @@ def scoop(
     dt: Optional[float] = typer.Option(None, "--dt", help="time step [s] (default 2.5e-5 s x F)"),
     friction_convention: str = typer.Option("dembody", "--friction-convention", help="dembody | liggghts"),
     bucket_mesh: str = typer.Option("coarse", "--bucket-mesh", help="coarse (512 triangles) | fine (2,372)"),
+    boot_shape: str = typer.Option("circle", "--boot", help="belt line at the tail: circle | clothoid-I (tau 60 deg, "
+                                                            "the drum kept) | clothoid-II (tau 90 deg, the strands kept) "
+                                                            "| clothoid (--tau, --apex-radius)"),
+    tau: Optional[float] = typer.Option(None, "--tau", help="tangent angle of each clothoid [deg], 0 < tau <= 90 "
+                                                            "(--boot clothoid; default 60)"),
+    apex_radius: Optional[float] = typer.Option(None, "--apex-radius", help="radius at the apex of a clothoid boot [m] "
+                                                                             "(--boot clothoid; default r_T = 0.205)"),
     case_file: Optional[Path] = typer.Option(None, "--case", help="scoop case file (YAML with a 'scoop:' section); "
                                                                    "options given on the line override it"),
     quick: bool = typer.Option(False, "--quick", help="a first look: coarse grain 3, a 4 kg bed at the start, 0.8 s at 4.22 m/s (minutes)"),
@@ -294,10 +301,11 @@ def scoop(
     given = {"speed_m_per_s": speed, "feed": feed, "cohesion": cohesion, "mass_flow_kg_per_s": mass_flow,
              "coarse_grain": coarse_grain, "end_time_s": end_time, "until_steady": until_steady or None,
              "time_step_s": dt, "friction_convention": friction_convention, "bucket_mesh": bucket_mesh,
-             "threads": threads}
+             "threads": threads, "boot_shape": boot_shape, "tau_deg": tau, "apex_radius_m": apex_radius}
     # Options with a default value override the case file (and --quick) only when typed on the line.
     with_default = {"speed_m_per_s": "speed", "feed": "feed", "cohesion": "cohesion",
-                    "friction_convention": "friction_convention", "bucket_mesh": "bucket_mesh"}
+                    "friction_convention": "friction_convention", "bucket_mesh": "bucket_mesh",
+                    "boot_shape": "boot_shape"}
     try:
         fields = sc.load_scoop_case(case_file) if case_file is not None else {}
         if quick:

@@ -549,23 +549,17 @@ class Boot:
         moves at the belt speed: a rectangle on each strand (surface velocity along the strand) and an
         outer cylinder of radius r_T about the tail drum axis spinning at v / r_T. `width_m` (default:
         the housing's inner width, so no grain slips past the belt edges into the belt loop, where a
-        real boot has the drum). Needs the circular boot (straight strands at x = +-r_T, the arc about
-        the drum centre); another belt line (the clothoid) raises ValueError naming it."""
+        real boot has the drum). Needs the circular boot (`is_circular`); another belt line (the
+        clothoid) raises ValueError naming it: use `belt_band_mesh`."""
         from dembody.engine.walls import WallCylinder, WallMotion, WallRectangle
         v = float(belt_speed_m_per_s)
         if not (math.isfinite(v) and v > 0.0):
             raise _range_error("belt_speed_m_per_s", belt_speed_m_per_s, "> 0 m/s")
         r = self.params.pitch_radius_m
-        s = self._samples(self.s_top[0], self.s_top[1], 0.01, 2.0)
-        pts = self.belt_point(s)
-        below = pts[:, 1] < 0.0
-        off_circle = np.abs(np.hypot(pts[below, 0], pts[below, 1]) - r).max(initial=0.0)
-        off_strand = np.abs(np.abs(pts[~below, 0]) - r).max(initial=0.0)
-        if max(off_circle, off_strand) > 1e-6:
-            raise _range_error("trajectory", "a belt line that is not straight strands on a circular drum "
-                               f"(off by {max(off_circle, off_strand):.3g} m)",
-                               "the circular boot for the analytic belt band (a clothoid boot needs a band "
-                               "that follows its belt line)")
+        if not self.is_circular():
+            raise _range_error("trajectory", "a belt line that is not straight strands on a circular drum",
+                               "the circular boot for the analytic belt band (another belt line: "
+                               "`belt_band_mesh`, which follows it)")
         w = 2.0 * self.inner_half_width_m if width_m is None else float(width_m)
         top = self.wall_top_m
         sign = self.loaded_sign  # x of the loaded (up-going) strand
@@ -580,6 +574,34 @@ class Boot:
                                   axial_min=-0.5 * w, axial_max=0.5 * w, motion=WallMotion(angular_velocity=spin),
                                   name="belt_drum"))
         return walls
+
+    def is_circular(self, tol_m: float = 1e-6) -> bool:
+        """Whether the belt line over the boot is straight strands at x = +-r_T on a circle of r_T
+        about the drum centre (the analytic belt band fits it)."""
+        r = self.params.pitch_radius_m
+        pts = self.belt_point(self._samples(self.s_top[0], self.s_top[1], 0.01, 2.0))
+        below = pts[:, 1] < 0.0
+        off_circle = np.abs(np.hypot(pts[below, 0], pts[below, 1]) - r).max(initial=0.0)
+        off_strand = np.abs(np.abs(pts[~below, 0]) - r).max(initial=0.0)
+        return bool(max(off_circle, off_strand) <= tol_m)
+
+    def belt_band_mesh(self, belt_speed_m_per_s: float, width_m: float | None = None) -> TriangleMesh:
+        """The belt's outer face over the boot as a mesh that follows any belt line (the clothoid
+        boots), normals outwards, each triangle carrying the belt speed along its own facet as its
+        surface velocity (`TriangleMesh.surface_velocity`): a band that stays in place while its
+        surface moves, like `belt_band_walls` for the circle. `width_m` as there."""
+        v = float(belt_speed_m_per_s)
+        if not (math.isfinite(v) and v > 0.0):
+            raise _range_error("belt_speed_m_per_s", belt_speed_m_per_s, "> 0 m/s")
+        half = self.inner_half_width_m if width_m is None else 0.5 * float(width_m)
+        line = self.belt_line
+        mesh = _extrude(line, -half, half, self.params.element_size_m, "belt_band", flip=False)
+        n_y = len(mesh.triangles) // (2 * (len(line) - 1))
+        chord = np.diff(line, axis=0)
+        chord /= np.linalg.norm(chord, axis=1)[:, None]
+        per_segment = np.c_[v * chord[:, 0], np.zeros(len(chord)), v * chord[:, 1]]
+        seg = np.repeat(np.arange(len(chord)), n_y)
+        return TriangleMesh(mesh.vertices, mesh.triangles, "belt_band", np.r_[per_segment[seg], per_segment[seg]])
 
     def belt_surface_velocity(self, points_xz: np.ndarray, belt_speed_m_per_s: float) -> np.ndarray:
         """Velocity (x, z) [m/s] of the belt's surface nearest to each point: v times the tangent."""

@@ -36,6 +36,7 @@ from dembody.elevator import scooping
 from dembody.elevator.boot import Boot, BootParams, build_boot
 from dembody.elevator.bucket_belt import BucketBeltParams, MachineBucketBelt
 from dembody.elevator.coupled_belt import COUPLED_BUCKET_GEOMETRY
+from dembody.elevator.trajectory import BOOT_SHAPES, Trajectory, boot_trajectory
 from dembody.geometry.bucket import BucketGeometry
 from dembody.io.schema import Strict
 from dembody.particles.coarse_grain import MAX_FACTOR, CoarseGrain
@@ -93,13 +94,23 @@ class ScoopSpec(Strict):
     threads: int | None = Field(None, ge=1, le=4096)
     allow_unsafe_time_step: bool = False
     boot: dict[str, float] = Field(default_factory=dict, description="BootParams fields to change (SI)")
+    boot_shape: Literal[BOOT_SHAPES] = Field("circle", description="belt line at the tail: the drum or a clothoid "
+                                                                   "boot of chapter 6")
+    tau_deg: float | None = Field(None, description="tangent angle of each clothoid [deg] (boot_shape clothoid)")
+    apex_radius_m: float | None = Field(None, description="radius at the apex of a clothoid boot [m] (default r_T)")
 
     @model_validator(mode="after")
     def _sample_fits_step(self) -> "ScoopSpec":
         if self.time_step_s is not None and self.sample_interval_s < self.time_step_s:
             raise ValueError(f"sample_interval_s = {self.sample_interval_s} s is below the time step "
                              f"{self.time_step_s} s; allowed: >= the time step")
+        self.trajectory()   # the boot shape's own checks (tau, radius), before anything runs
         return self
+
+    def trajectory(self) -> Trajectory:
+        """The belt line of `boot_shape` (`trajectory.boot_trajectory`), the circle's belt length."""
+        p = BucketBeltParams()
+        return boot_trajectory(self.boot_shape, p.pitch_radius_m, p.axis_distance_m, self.tau_deg, self.apex_radius_m)
 
     def max_impact_speed(self) -> float:
         """Largest relative impact speed [m/s] for the time-step check: a bucket meeting a grain that
@@ -121,7 +132,12 @@ class ScoopSpec(Strict):
 
     def label(self) -> str:
         """Short name of the case, e.g. v4.22_return_none."""
-        return f"v{self.speed_m_per_s:g}_{self.feed}_{self.cohesion}"
+        shape = "" if self.boot_shape == "circle" else f"_{self.boot_shape}"
+        if self.tau_deg is not None and self.boot_shape == "clothoid":
+            shape += f"_tau{self.tau_deg:g}"
+        if self.apex_radius_m is not None:
+            shape += f"_R{self.apex_radius_m:g}"
+        return f"v{self.speed_m_per_s:g}_{self.feed}_{self.cohesion}{shape}"
 
 
 def default_time_step(spec: ScoopSpec) -> float:
@@ -210,7 +226,10 @@ def scoop_case(spec: ScoopSpec, boot: Boot, machine: MachineBucketBelt):
     for w in boot.side_walls("steel"):
         walls.append({"type": "plane", "name": w.name, "material": w.material, "point": list(w.point),
                       "normal": list(w.normal)})
-    for w in boot.belt_band_walls(v, "steel"):
+    circular = boot.is_circular()
+    if not circular:   # a clothoid boot: the band as a conveyor mesh that follows the belt line
+        bodies.append({"name": "belt_band", "material": "steel", "meshes": [mesh_entry(boot.belt_band_mesh(v))]})
+    for w in (boot.belt_band_walls(v, "steel") if circular else []):
         if hasattr(w, "size_u"):
             walls.append({"type": "rectangle", "name": w.name, "material": w.material, "center": list(w.center),
                           "normal": list(w.normal), "u_axis": list(w.u_axis), "size_u": w.size_u,
@@ -259,8 +278,9 @@ def build_scoop(spec: ScoopSpec, cull_far_bodies: bool = True) -> ScoopSetup:
     from dembody.coupling import CoupledSimulation
     from dembody.io.build import build_simulation
 
-    boot = build_boot(boot_params_for(spec))
-    machine = MachineBucketBelt(BucketBeltParams(belt_speed_m_per_s=spec.speed_m_per_s))
+    trajectory = spec.trajectory()
+    boot = build_boot(boot_params_for(spec), trajectory)
+    machine = MachineBucketBelt(BucketBeltParams(belt_speed_m_per_s=spec.speed_m_per_s), trajectory)
     case = scoop_case(spec, boot, machine)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # the feed check warned in scoop_case already
@@ -810,7 +830,7 @@ def check_spec(spec: ScoopSpec) -> Boot:
     """Everything that can be checked before a run: the boot with its chute clear of the bucket path,
     the feed against the buckets' capacity (warns above it with the numbers), the bucket fit.
     Returns the boot; raises ValueError naming the field otherwise."""
-    boot = build_boot(boot_params_for(spec))
+    boot = build_boot(boot_params_for(spec), spec.trajectory())
     boot.feed_region(spec.mass_flow(), belt_speed_m_per_s=spec.speed_m_per_s)
     return boot
 

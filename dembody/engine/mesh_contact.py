@@ -256,13 +256,15 @@ def mesh_scratch(n_triangles: int, candidates: int = MAX_CANDIDATES) -> tuple[np
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edges, tri_vertices, edge_vertices,
-                body_material, body_position, body_velocity, body_omega, origin, cell_size, dims, cell_start,
+                tri_surface_velocity, body_material, body_position, body_velocity, body_omega, origin, cell_size, dims,
+                cell_start,
                 cell_triangles, slot_body, slot_normal, slot_hist, slot_force, slot_point, slot_rolling, table, dt, model,
                 force, torque, mesh_contacts, mesh_max_overlap, overflow, overflow_rows, retry, scratch_int,
                 scratch_float, stamp, stamp_counter):
     """Add the loads of all particle-triangle contacts to `force` [N] and `torque` [N m]; store each
     kept contact's force on the particle, contact point and rolling torque in its slot (for the body
-    loads).
+    loads). `tri_surface_velocity` [T, 3] (m/s, world frame): the velocity of each triangle's surface
+    material on top of the body's motion (a conveyor belt whose band stays in place); zeros otherwise.
     `model`: the contact-model bundle (`physics.contact.contact_model_bundle`).
 
     Capacities are the array shapes: slots per particle `slot_body.shape[1]`, candidate triangles per
@@ -323,9 +325,9 @@ def mesh_forces(x, v, w, radius, mass, inertia, material, tri, tri_body, tri_edg
             # The old slots are taken only now, once the particle is known to fit.
             _take_old_slots(i, cand_float[4], slot_body, slot_normal, slot_hist)
             fx, fy, fz, tx, ty, tz, n_slot, max_ratio = _apply_contacts(
-                i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
-                body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
-                slot_force, slot_point, slot_rolling)
+                i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, tri_surface_velocity,
+                body_material, body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal,
+                slot_hist, slot_force, slot_point, slot_rolling)
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz
@@ -529,9 +531,9 @@ def _match_slot(old, b, nx, ny, nz, used, n_slots):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body, body_material,
-                    body_position, body_velocity, body_omega, table, dt, model, slot_body, slot_normal, slot_hist,
-                    slot_force, slot_point, slot_rolling):
+def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, cand_float, tri_body,
+                    tri_surface_velocity, body_material, body_position, body_velocity, body_omega, table, dt, model,
+                    slot_body, slot_normal, slot_hist, slot_force, slot_point, slot_rolling):
     """Contact law for the kept candidates of particle i, deepest first, each with the history of its
     matched old slot (`_match_slot`, none: fresh); fills the slots in that order (the caller has
     checked that they fit). Returns the summed force [N] and torque [N m], the number of contacts and
@@ -554,7 +556,8 @@ def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, c
         a = order[oo]
         if not keep[a]:
             continue
-        b = tri_body[c_tri[a]]
+        k = c_tri[a]
+        b = tri_body[k]
         nx, ny, nz = c_nx[a], c_ny[a], c_nz[a]
         best = _match_slot(old, b, nx, ny, nz, used, n_slots)
         for h in range(HISTORY_SLOTS):
@@ -565,7 +568,8 @@ def _apply_contacts(i, x, v, w, ri, mass, inertia, material, n_cand, cand_int, c
         c = surface_contact(
             x, v, w, i, ri, mass[i], inertia[i], nx, ny, nz, overlap,
             body_position[b, 0], body_position[b, 1], body_position[b, 2],
-            (body_velocity[b, 0], body_velocity[b, 1], body_velocity[b, 2]),
+            (body_velocity[b, 0] + tri_surface_velocity[k, 0], body_velocity[b, 1] + tri_surface_velocity[k, 1],
+             body_velocity[b, 2] + tri_surface_velocity[k, 2]),
             (body_omega[b, 0], body_omega[b, 1], body_omega[b, 2]),
             table, material[i], body_material[b], hist_row, 0, dt, model)
         slot_body[i, n_slot] = b

@@ -87,7 +87,8 @@ class BodyTriangles:
     """The bodies' meshes as flat arrays, body frames: triangles [T, 3, 3] (m), the body of each
     triangle [T], edge and vertex indices of each triangle [T, 3] and the vertices of each edge
     [E, 2] (indices global over all meshes), the contiguous triangle rows of each body, the material
-    row of each body [B] and each body's reference point in its frame [B, 3] (m)."""
+    row of each body [B], each body's reference point in its frame [B, 3] (m) and each triangle's
+    surface velocity [T, 3] (m/s, `TriangleMesh.surface_velocity`)."""
 
     local: np.ndarray
     body: np.ndarray
@@ -97,6 +98,7 @@ class BodyTriangles:
     body_rows: tuple[slice, ...]
     body_material: np.ndarray
     reference_local: np.ndarray
+    surface_velocity: np.ndarray    # [T, 3] m/s, world frame: the surface's own motion (conveyor), zeros at rest
 
     @classmethod
     def of(cls, bodies: list[RigidBody], materials: MaterialTable) -> "BodyTriangles":
@@ -104,7 +106,7 @@ class BodyTriangles:
         names = [b.name for b in bodies]
         if len(set(names)) != len(names):
             raise ValueError(f"bodies: names must be unique, got {names}")
-        local, tri_body, tri_edges, tri_vertices, edge_vertices = [], [], [], [], []
+        local, tri_body, tri_edges, tri_vertices, edge_vertices, surface = [], [], [], [], [], []
         v_off = e_off = 0
         for b_index, body in enumerate(bodies):
             for m in body.meshes:
@@ -113,6 +115,7 @@ class BodyTriangles:
                 tri_edges.append(m.triangle_edges + e_off)
                 tri_vertices.append(m.triangles + v_off)
                 edge_vertices.append(m.edges + v_off)
+                surface.append(m.surface_velocities())
                 v_off += len(m.vertices)
                 e_off += len(m.edges)
         material = np.array([materials.index(b.material) for b in bodies], np.int32)
@@ -126,7 +129,8 @@ class BodyTriangles:
         counts = np.bincount(arrays[1], minlength=len(bodies)) if bodies else np.zeros(0, np.int64)
         ends = np.cumsum(counts)
         rows = tuple(slice(int(e - c), int(e)) for c, e in zip(counts, ends))
-        return cls(*arrays, rows, material, reference)
+        moving = np.ascontiguousarray(np.concatenate(surface)) if surface else np.zeros((0, 3))
+        return cls(*arrays, rows, material, reference, moving)
 
 
 @dataclass(frozen=True)

@@ -295,7 +295,7 @@ class Simulation:
                 ms = s.mesh_slots
                 mesh_contact.mesh_forces(
                     p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
-                    bm.tri_world, tri.body, tri.edges, tri.vertices, tri.edge_vertices,
+                    bm.tri_world, tri.body, tri.edges, tri.vertices, tri.edge_vertices, tri.surface_velocity,
                     tri.body_material, bm.body_arrays[0], bm.body_arrays[1], bm.body_arrays[2],
                     origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point,
                     ms.rolling, m.table, m.dt, m.contact_model, p.force, p.torque, s.mesh_contacts,

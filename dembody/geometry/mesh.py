@@ -23,11 +23,16 @@ class MeshError(ValueError):
 
 @dataclass
 class TriangleMesh:
-    """Welded triangle mesh in its own (body) frame [m]."""
+    """Welded triangle mesh in its own (body) frame [m]. `surface_velocity` [T, 3] (m/s, optional):
+    the velocity of each triangle's surface material on top of the body's motion, in the plane of
+    the triangle (a conveyor belt whose band stays in place: the grains feel it in the friction
+    only); None means at rest. The engine takes it in the world frame: give it to bodies that do
+    not rotate."""
 
     vertices: np.ndarray
     triangles: np.ndarray
     name: str = "mesh"
+    surface_velocity: np.ndarray | None = None
     edges: np.ndarray = field(init=False, repr=False)          # [E, 2] vertex indices
     triangle_edges: np.ndarray = field(init=False, repr=False)  # [T, 3] edge of (v0,v1), (v1,v2), (v2,v0)
 
@@ -35,6 +40,12 @@ class TriangleMesh:
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
         self.triangles = np.ascontiguousarray(self.triangles, dtype=np.int64).reshape(-1, 3)
         validate(self.vertices, self.triangles, self.name)
+        if self.surface_velocity is not None:
+            sv = np.ascontiguousarray(self.surface_velocity, dtype=np.float64)
+            if sv.shape != (len(self.triangles), 3) or not np.all(np.isfinite(sv)):
+                raise ValueError(f"mesh {self.name!r}: surface_velocity has shape {sv.shape}; allowed: finite "
+                                 f"values, one (vx, vy, vz) per triangle, shape ({len(self.triangles)}, 3)")
+            self.surface_velocity = sv
         pairs = np.sort(np.stack([self.triangles[:, [0, 1]], self.triangles[:, [1, 2]], self.triangles[:, [2, 0]]],
                                  axis=1).reshape(-1, 2), axis=1)
         self.edges, inverse = np.unique(pairs, axis=0, return_inverse=True)
@@ -58,7 +69,15 @@ class TriangleMesh:
                     name: str | None = None) -> "TriangleMesh":
         """A copy with vertices x -> R x + t."""
         v = self.vertices if rotation is None else self.vertices @ np.asarray(rotation, float).T
-        return TriangleMesh(v + np.asarray(translation, float), self.triangles.copy(), name or self.name)
+        sv = self.surface_velocity
+        if sv is not None and rotation is not None:
+            sv = sv @ np.asarray(rotation, float).T
+        return TriangleMesh(v + np.asarray(translation, float), self.triangles.copy(), name or self.name,
+                            None if sv is None else sv.copy())
+
+    def surface_velocities(self) -> np.ndarray:
+        """`surface_velocity`, or zeros [T, 3] (m/s) for a surface at rest."""
+        return self.surface_velocity if self.surface_velocity is not None else np.zeros((len(self.triangles), 3))
 
     def save_stl(self, path: str | Path, binary: bool = True) -> None:
         """Write the mesh as an STL file [m]."""
@@ -250,4 +269,6 @@ def merge(meshes: list[TriangleMesh], name: str) -> TriangleMesh:
     corners = np.concatenate([m.vertices[m.triangles] for m in meshes])
     extent = float(np.max(corners.reshape(-1, 3).max(axis=0) - corners.reshape(-1, 3).min(axis=0)))
     vertices, triangles = weld(corners, extent * 1e-9)
-    return TriangleMesh(vertices, triangles, name)
+    moving = any(m.surface_velocity is not None for m in meshes)
+    sv = np.concatenate([m.surface_velocities() for m in meshes]) if moving else None
+    return TriangleMesh(vertices, triangles, name, sv)

@@ -416,6 +416,7 @@ class TrianglesMeshSpec(Placement):
     name: str = "mesh"
     vertices: list[Vector] = Field(min_length=3)
     triangles: list[tuple[int, int, int]] = Field(min_length=1)
+    surface_velocity: list[Vector] | None = None
 
     @model_validator(mode="after")
     def _indices_in_range(self) -> "TrianglesMeshSpec":
@@ -423,11 +424,15 @@ class TrianglesMeshSpec(Placement):
         bad = next((t for t in self.triangles if min(t) < 0 or max(t) >= n), None)
         if bad is not None:
             raise ValueError(f"triangle {list(bad)} has a vertex index outside 0 ... {n - 1}")
+        if self.surface_velocity is not None and len(self.surface_velocity) != len(self.triangles):
+            raise ValueError(f"surface_velocity has {len(self.surface_velocity)} entries; allowed: one per triangle "
+                             f"({len(self.triangles)})")
         return self
 
     def build(self) -> meshes.TriangleMesh:
+        sv = None if self.surface_velocity is None else np.array(self.surface_velocity, float)
         return self.apply(meshes.TriangleMesh(np.array(self.vertices, float), np.array(self.triangles, np.int64),
-                                              self.name))
+                                              self.name, sv))
 
 
 MeshSpec = Annotated[Union[StlMeshSpec, PlateMeshSpec, BoxMeshSpec, CylinderMeshSpec, DrumMeshSpec, ChuteMeshSpec,

@@ -204,6 +204,9 @@ FIELD_NOTES: dict[str, tuple[str, str]] = {
     "TrianglesMeshSpec.name": ("", "Mesh name (in the VTK output)."),
     "TrianglesMeshSpec.vertices": ("m", "Vertex coordinates in the body frame."),
     "TrianglesMeshSpec.triangles": (NO_UNIT, "Three vertex indices per triangle, counter-clockwise seen from the normal's side."),
+    "TrianglesMeshSpec.surface_velocity": ("m/s", "Per triangle, the velocity of its surface material on top of the body's "
+                                                  "motion (a conveyor band that stays in place; world frame: for bodies that "
+                                                  "do not rotate). Default: at rest."),
     "Placement.offset": ("m", "Offset of the mesh in the body frame (applied after the rotation)."),
     "Placement.axis": (NO_UNIT, "Axis of the mesh's rotation in the body frame."),
     "Placement.angle": ("deg", "Angle of the mesh's rotation about `axis`."),

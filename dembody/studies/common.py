@@ -26,8 +26,11 @@ def pvc_steel_case_part(pvc: dict | None = None, pair: dict | None = None, rolli
 
 def mesh_entry(mesh: TriangleMesh) -> dict:
     """A body mesh as a case entry of type 'triangles' (vertices [m] in the body frame, kept exactly)."""
-    return {"type": "triangles", "name": mesh.name, "vertices": mesh.vertices.tolist(),
-            "triangles": mesh.triangles.tolist()}
+    entry = {"type": "triangles", "name": mesh.name, "vertices": mesh.vertices.tolist(),
+             "triangles": mesh.triangles.tolist()}
+    if mesh.surface_velocity is not None:
+        entry["surface_velocity"] = mesh.surface_velocity.tolist()
+    return entry
 
 
 def write_case_yaml(case, folder: str | Path) -> Path:

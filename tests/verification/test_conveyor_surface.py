@@ -64,3 +64,37 @@ def test_surface_velocity_must_lie_in_the_plane_and_only_on_flat_walls():
                            lambda name: 0)
     assert ok.motion[0, 0:3].tolist() == [0.0, math.pi, 0.0]
     assert ok.translating().tolist() == [0]
+
+
+def test_sphere_on_a_conveyor_mesh_reaches_two_sevenths():
+    """The same closed form on a static mesh body whose triangles carry a surface velocity u along x
+    (`TriangleMesh.surface_velocity`, case key `surface_velocity` of a 'triangles' mesh: the belt band
+    of a clothoid boot): centre speed 2u/7, contact point at u, within 2 %; the mesh stays in place."""
+    from dembody.io.build import build_simulation
+    from dembody.io.case import parse_case
+
+    plate = {"type": "triangles", "name": "belt", "vertices": [[-0.1, -0.1, 0], [0.1, -0.1, 0], [0.1, 0.1, 0],
+                                                              [-0.1, 0.1, 0]],
+             "triangles": [[0, 1, 2], [0, 2, 3]], "surface_velocity": [[U, 0, 0], [U, 0, 0]]}
+    case = parse_case({
+        "domain": {"min": (-1, -1, -1), "max": (1, 1, 1)}, "gravity": (0.0, 0.0, -G),
+        "materials": {"m": {"preset": "pvc", "friction": MU}},
+        "contact": ContactSettings(rolling="none").model_dump(),
+        "bodies": [{"name": "band", "material": "m", "meshes": [plate]}],
+        "time": {"step": 2e-6, "end": 1.0}}, "conveyor mesh test")
+    sim = build_simulation(case)
+    sim.insert_spheres([[0.01, -0.03, R * (1 - 1e-4)]], [2 * R], "m")
+    dt, t_slip = 2e-6, 2 * U / (7 * MU * G)
+    sim.step(int(1.3 * t_slip / dt) + 1000)
+    v, w = sim.particles.velocity[0, 0], sim.particles.angular_velocity[0, 1]
+    assert v == pytest.approx(2 * U / 7, rel=0.02)
+    assert v - w * R == pytest.approx(U, rel=0.02)
+    assert sim.particles.position[0, 2] == pytest.approx(R, rel=1e-3)
+    assert np.allclose(sim.meshes.tri_world[:, :, 2], 0.0)
+
+
+def test_conveyor_mesh_surface_velocity_needs_one_vector_per_triangle():
+    from dembody.geometry.mesh import TriangleMesh
+    with pytest.raises(ValueError, match=r"surface_velocity has shape \(1, 3\).*shape \(2, 3\)"):
+        TriangleMesh(np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0.0]]), np.array([[0, 1, 2], [0, 2, 3]]),
+                     "belt", surface_velocity=np.zeros((1, 3)))
