@@ -98,6 +98,34 @@ def speeds(
 
 
 @app.command()
+def transition(
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for transition.json, transition.png, command.txt"),
+    as_json: bool = typer.Option(False, "--json", help="print the table as JSON on stdout"),
+) -> None:
+    """Clothoid boots (Fig. 6-2): circle deviation Delta R and strand spacing against the tangent
+    angle, and the variants I / II with their axis distance (the belt length kept)."""
+    from dembody.cli.common import command_line
+    from dembody.elevator.transition import plot_transition_table, transition_table
+    from dembody.io.files import atomic_write_text
+
+    table = transition_table()
+    if out is not None:
+        folder = output_folder(out)
+        atomic_write_text(folder / "transition.json", json.dumps(table | {"command": command_line()}, indent=2) + "\n")
+        atomic_write_text(folder / "command.txt", command_line() + "\n")
+        plot_transition_table(table, folder / "transition.png")
+        typer.echo(f"results in {folder}", err=True)
+    if as_json:
+        echo_json(table)
+        return
+    for name, row in table["variants"].items():
+        tau = "-" if row["tau_deg"] is None else f"{row['tau_deg']:.0f} deg"
+        typer.echo(f"{name:12s} tau {tau:>7s}  R {1e3 * row['apex_radius_m']:6.1f} mm  Delta R "
+                   f"{1e3 * row['circle_shift_m']:5.1f} mm  strands {1e3 * row['strand_spacing_m']:6.1f} mm apart  "
+                   f"H {row['axis_distance_m']:.4f} m  belt {row['belt_length_m']:.4f} m")
+
+
+@app.command()
 def kinematics(
     speed: float = typer.Option(..., "--speed", help="belt speed v [m/s], 0 < v <= 50"),
     stiffness: float = typer.Option(4e5, "--stiffness", help="joint torsion stiffness k [N m/rad], > 0"),
@@ -279,6 +307,9 @@ def scoop(
                                                                    "options given on the line override it"),
     quick: bool = typer.Option(False, "--quick", help="a first look: coarse grain 3, a 4 kg bed at the start, 0.8 s at 4.22 m/s (minutes)"),
     all_cases: bool = typer.Option(False, "--all", help="the 16 cases of Table 5-2 as independent Dask tasks"),
+    sweep_tau: Optional[str] = typer.Option(None, "--sweep-tau", help="tangent angles [deg], e.g. 30,40,50,60,70,80,90: "
+                                                                      "the circle and a clothoid boot at each as Dask "
+                                                                      "tasks, sweep.json / sweep.png with the best"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)"),
     workers: int = typer.Option(2, "--workers", min=1, help="local cluster worker processes (--all)"),
     threads: Optional[int] = typer.Option(None, "--threads", "-t", min=1, help="worker threads of one run"),
@@ -317,6 +348,16 @@ def scoop(
                 continue
             fields[k] = v
         spec = sc.spec_from(fields)
+        if all_cases and sweep_tau:
+            raise ValueError("--all and --sweep-tau: allowed: one of them")
+        taus = None
+        if sweep_tau:
+            from dembody.elevator.transition import sweep_specs
+            try:
+                taus = [float(t) for t in sweep_tau.split(",") if t.strip()]
+            except ValueError:
+                raise ValueError(f"--sweep-tau = {sweep_tau!r}; allowed: angles in (0, 90] deg, comma separated") from None
+            sweep_specs(spec, taus)   # checks the angles before anything runs
         if all_cases:
             specs = sc.table_5_2_specs(spec)
         else:
@@ -327,6 +368,19 @@ def scoop(
         fail(str(err))
     folder = output_folder(out)
     command = command_line()
+    if taus is not None:
+        from dembody.elevator.transition import tau_sweep
+        sweep = tau_sweep(spec, taus, folder, scheduler=scheduler, workers=workers, fresh=fresh, progress=not quiet,
+                          command=command)
+        if as_json:
+            echo_json(sweep)
+        else:
+            typer.echo(sc.format_table([r for r in json.loads((folder / "table.json").read_text())["cases"]]))
+            best = sweep["best"]
+            typer.echo(f"best: tau = {best['tau_deg']:g} deg, W_SS,mean {best['wss_mean_j_per_kg']:.1f} J/kg"
+                       if best else "best: none (no clothoid case steady)")
+            typer.echo(f"sweep: {folder / 'sweep.json'}, {folder / 'sweep.png'}", err=True)
+        return
     if all_cases:
         outcome = sc.run_all(specs, folder, scheduler=scheduler, workers=workers, fresh=fresh, progress=not quiet,
                              command=command)

@@ -157,3 +157,20 @@ def test_cases_run_as_dask_tasks_and_are_skipped_once_done(tmp_path):
     assert "v4.22_loaded_none" in (tmp_path / "table.md").read_text()
     again = run_all(specs, tmp_path, workers=1, progress=False, command="test")
     assert sorted(again["skipped"]) == sorted(s.label() for s in specs)
+
+
+def test_tau_sweep_runs_the_circle_and_each_clothoid_as_dask_tasks(tmp_path):
+    """`--sweep-tau` (`transition.tau_sweep`): the circle and one clothoid boot, each a coupled run
+    (3 ms here) on a local cluster; sweep.json holds both rows with their geometry and no best (no
+    case is steady after 3 ms), sweep.png is written."""
+    import json
+
+    from dembody.elevator.transition import tau_sweep
+    sweep = tau_sweep(ScoopSpec(coarse_grain=3.0, end_time_s=0.003), [60.0], tmp_path, workers=1, progress=False,
+                      command="test")
+    assert [r["boot_shape"] for r in sweep["rows"]] == ["circle", "clothoid"]
+    assert sweep["best"] is None and all(r["failed"] is None for r in sweep["rows"])
+    stored = json.loads((tmp_path / "sweep.json").read_text())
+    assert stored["rows"][1]["tau_deg"] == 60.0 and stored["rows"][1]["housing_width_m"] > stored["rows"][0]["housing_width_m"]
+    assert (tmp_path / "sweep.png").stat().st_size > 0
+    assert (tmp_path / "v4.22_return_none_clothoid_tau60" / "result.json").exists()

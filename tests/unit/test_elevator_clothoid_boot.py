@@ -144,3 +144,37 @@ def test_bad_boot_shapes_and_angles_are_refused():
         boot_trajectory("circle", tau_deg=60.0)
     with pytest.raises(ValueError, match=r"apex_radius_m = -0.1"):
         boot_trajectory("clothoid", tau_deg=60.0, apex_radius_m=-0.1)
+
+
+def test_transition_table_is_fig_6_2_with_the_belt_length_kept():
+    """Delta R rises with tau (Fig. 6-2); the strand spacing is 2 (r_T + Delta R); every curve keeps the
+    circle's belt length by its axis distance; variant I's strands are 72 mm farther apart than the
+    circle's, variant II's at 0.4 m."""
+    from dembody.elevator.transition import transition_table
+    t = transition_table(taus_deg=[10, 30, 60, 90])
+    assert np.all(np.diff(t["circle_shift_m"]) > 0)
+    assert t["strand_spacing_m"][2] == pytest.approx(2 * (R_T + circle_shift(math.radians(60), R_T)), abs=1e-12)
+    v = t["variants"]
+    lengths = {row["belt_length_m"] for row in v.values()}
+    assert max(lengths) - min(lengths) < 1e-9
+    assert v["clothoid-I"]["strand_spacing_m"] - v["circle"]["strand_spacing_m"] == pytest.approx(0.0721, abs=2e-4)
+    assert v["clothoid-II"]["strand_spacing_m"] == pytest.approx(0.4, abs=1e-12)
+
+
+def test_sweep_geometry_rows_show_the_circles_jump_and_the_wider_housing():
+    """Per sweep case: the circle has two angular-velocity jumps of v / r_T in the tail, a clothoid
+    none and a finite peak acceleration; the clothoid-I housing is wider than the circle's by the
+    strand spacing's growth (within the wall-offset difference, 5 mm)."""
+    from dembody.elevator.scoop import ScoopSpec
+    from dembody.elevator.transition import geometry_row, sweep_specs
+    base = ScoopSpec(coarse_grain=3.0)
+    specs = sweep_specs(base, [60.0])
+    assert [s.boot_shape for s in specs] == ["circle", "clothoid"] and specs[1].tau_deg == 60.0
+    circle, clothoid = geometry_row(specs[0]), geometry_row(specs[1])
+    v = base.speed_m_per_s
+    assert len(circle["angular_velocity_jumps_rad_per_s"]) == 2
+    assert np.abs(circle["angular_velocity_jumps_rad_per_s"]) == pytest.approx(v / R_T, rel=1e-9)
+    assert clothoid["angular_velocity_jumps_rad_per_s"] == []
+    assert 0 < clothoid["peak_belt_angular_acceleration_rad_per_s2"] < math.inf
+    grow = clothoid["strand_spacing_m"] - circle["strand_spacing_m"]
+    assert clothoid["housing_width_m"] - circle["housing_width_m"] == pytest.approx(grow, abs=5e-3)

@@ -16,6 +16,11 @@ runner = CliRunner()
     (["--feed", "sideways"], ["feed", "sideways", "return", "loaded"]),
     (["--cohesion", "some"], ["cohesion", "some", "none", "high"]),
     (["--coarse-grain", "5"], ["coarse_grain", "5", "4"]),
+    (["--boot", "oval"], ["boot_shape", "oval", "circle", "clothoid-II"]),
+    (["--boot", "clothoid", "--tau", "95"], ["tau_deg", "95", "0 < tau_deg <= 90"]),
+    (["--boot", "clothoid-I", "--tau", "45"], ["tau_deg", "45", "clothoid-I"]),
+    (["--sweep-tau", "30,120"], ["tau = 120", "0 < tau <= 90"]),
+    (["--sweep-tau", "30,abc"], ["--sweep-tau", "abc", "comma separated"]),
 ])
 def test_bad_options_end_with_a_clear_error(tmp_path, args, words):
     result = runner.invoke(app, ["elevator", "scoop", "--out", str(tmp_path / "o"), *args])
