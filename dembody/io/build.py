@@ -10,15 +10,24 @@ import numpy as np
 
 from dembody.bodies import RigidBody
 from dembody.engine.simulation import DeletionRegion, Simulation
+from dembody.geometry.rotation import quaternion_to_matrix
 from dembody.io.case import BodySpec, Case
-from dembody.io.machine_spec import FmuMachineSpec, MachineSpecError, MotorRotorSpec, PendulumSpec, parse_machine
+from dembody.io.machine_spec import (
+    FmuMachineSpec,
+    FreeBodiesSpec,
+    MachineSpecError,
+    MotorRotorSpec,
+    PendulumSpec,
+    parse_machine,
+)
 from dembody.io.schema import CaseError
 from dembody.materials import MaterialTable, PairOverride
 
 
-def build_machine(spec, base_dir: Path | str = "."):
+def build_machine(spec, base_dir: Path | str = ".", bodies: list | None = None):
     """The machine model of a validated machine spec (or of a dict, validated first); FMU paths
-    are relative to `base_dir`."""
+    are relative to `base_dir`; `bodies`: the case's body specs (a free-body machine takes their
+    poses and meshes)."""
     from dembody.mbs.motor import FrequencyRamp, MotorKloss
     from dembody.mbs.motor_rotor import MachineMotorRotor
     from dembody.mbs.pendulum import MachinePendulum
@@ -32,6 +41,8 @@ def build_machine(spec, base_dir: Path | str = "."):
         d = spec.model_dump(exclude={"type", "integrator", "motor", "ramp"})
         return MachineMotorRotor(motor=MotorKloss(**spec.motor.model_dump()), ramp=FrequencyRamp(**spec.ramp.model_dump()),
                                  integrator=spec.integrator.build(), **d)
+    if isinstance(spec, FreeBodiesSpec):
+        return _free_bodies(spec, bodies)
     if isinstance(spec, FmuMachineSpec):
         from dembody.fmi.machine3 import open_fmu_machine  # MachineFmu (FMI 2.0) or MachineFmu3 (FMI 3.0)
 
@@ -43,6 +54,41 @@ def build_machine(spec, base_dir: Path | str = "."):
                                 integrator=integ, instance_name=spec.instance_name, tolerance=spec.tolerance,
                                 logging_on=spec.logging_on)
     raise MachineSpecError(f"not a machine spec: {type(spec).__name__}")
+
+
+def _free_bodies(spec, bodies):
+    """`MachineFreeBodies` of a free-body spec and the case's body specs."""
+    from dembody.geometry.mass_properties import mesh_mass_properties
+    from dembody.geometry.mesh import merge
+    from dembody.mbs.free_body import FreeBody, MachineFreeBodies
+
+    by_name = {b.name: b for b in (bodies or [])}
+    made = []
+    for k, entry in enumerate(spec.bodies):
+        body = by_name.get(entry.name)
+        if body is None:
+            raise MachineSpecError(f"machine.bodies.{k}.name = {entry.name!r} is not a case body (allowed: "
+                                   f"{', '.join(sorted(by_name)) or 'none defined'})")
+        rigid = body.build()
+        if entry.density is not None:
+            if not rigid.meshes:
+                raise MachineSpecError(f"machine.bodies.{k}: body {entry.name!r} has no mesh to take its mass from; "
+                                       "allowed: give mass, inertia and centre_of_mass")
+            props = mesh_mass_properties(merge(rigid.meshes, entry.name), entry.density)
+            mass, inertia, com = props.mass, props.inertia_com, props.centre_of_mass
+        else:
+            mass, inertia = entry.mass, entry.inertia
+            com = entry.centre_of_mass if entry.centre_of_mass is not None else (0.0, 0.0, 0.0)
+        omega = np.asarray(rigid.angular_velocity, float)
+        offset = quaternion_to_matrix(rigid.quaternion) @ np.asarray(com, float)
+        made.append(FreeBody(entry.name, mass, inertia, position=tuple(rigid.position), quaternion=tuple(rigid.quaternion),
+                             velocity=tuple(np.asarray(rigid.velocity, float) + np.cross(omega, offset)),
+                             angular_velocity=tuple(omega), centre_of_mass=tuple(np.asarray(com, float)),
+                             reference_point=tuple(rigid.reference_point), gravity=tuple(entry.gravity),
+                             lock_force=tuple(entry.lock_force), lock_torque=tuple(entry.lock_torque),
+                             spring_stiffness=entry.spring_stiffness, spring_damping=entry.spring_damping,
+                             torsion_stiffness=entry.torsion_stiffness, torsion_damping=entry.torsion_damping))
+    return MachineFreeBodies(made)
 
 
 def _build_body(k: int, spec: BodySpec) -> RigidBody:
@@ -59,7 +105,7 @@ def build_coupled(case: Case, sim: Simulation):
     from dembody.coupling import CoupledSimulation
 
     try:
-        machine = build_machine(case.machine)
+        machine = build_machine(case.machine, bodies=case.bodies)
     except (ValueError, OSError, RuntimeError) as err:  # FmuError is a RuntimeError
         raise CaseError(f"machine: {err}") from None
     try:

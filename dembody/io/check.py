@@ -118,7 +118,7 @@ def check_case(path: str | Path) -> CheckReport:
                     coupled.close()
         else:  # the simulation did not build: check the machine and its variable map alone
             try:
-                machine = build_machine(case.machine)
+                machine = build_machine(case.machine, bodies=case.bodies)
             except (ValueError, OSError, RuntimeError) as err:
                 problems.append(f"machine: {err}")
             else:

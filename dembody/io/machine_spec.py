@@ -6,6 +6,7 @@ A case's `machine:` section (embedded by the case schema of `dembody.io.case`) i
     type: motor_rotor   -> MachineMotorRotor      (MotorRotorSpec)
     type: fmu           -> dembody.fmi.MachineFmu or MachineFmu3 by the FMU's fmiVersion (FmuMachineSpec;
                            path relative to the case file)
+    type: free_body     -> MachineFreeBodies      (FreeBodiesSpec: case bodies moved by their loads, 6-DOF)
 
 `parse_machine(data)` validates a dict and raises `MachineSpecError` naming field, value and what is
 allowed; `dembody.io.build.build_machine(spec, base_dir)` returns the model. Examples in
@@ -158,11 +159,50 @@ class FmuMachineSpec(Strict):
         return self
 
 
-MachineSpec = Annotated[Union[PendulumSpec, MotorRotorSpec, FmuMachineSpec], Field(discriminator="type")]
+STIFFNESS_MAX = 1.0e12  # N/m, N m/rad
+
+
+class FreeBodyEntrySpec(Strict):
+    """One case body moved by its loads (`dembody.mbs.free_body.FreeBody`): its mass properties from
+    its closed meshes at `density` [kg/m^3], or given as `mass` [kg], `inertia` [kg m^2] (about the
+    centre of mass, body frame: the diagonal or the 3 x 3 tensor) and `centre_of_mass` [m] (body
+    frame); gravity [m/s^2]; world axes whose force / torque is off; springs to its start pose
+    (N/m, N s/m, N m/rad, N m s/rad). Its start pose and velocities are the case body's."""
+
+    name: str = Field(..., min_length=1)
+    density: float | None = Field(None, gt=0, le=1.0e6)
+    mass: float | None = Field(None, gt=0, le=MASS_MAX)
+    inertia: list[float] | list[list[float]] | None = None
+    centre_of_mass: Vector | None = None
+    gravity: Vector = (0.0, 0.0, -9.81)
+    lock_force: tuple[bool, bool, bool] = (False, False, False)
+    lock_torque: tuple[bool, bool, bool] = (False, False, False)
+    spring_stiffness: float = Field(0.0, ge=0, le=STIFFNESS_MAX)
+    spring_damping: float = Field(0.0, ge=0, le=DAMPING_MAX)
+    torsion_stiffness: float = Field(0.0, ge=0, le=STIFFNESS_MAX)
+    torsion_damping: float = Field(0.0, ge=0, le=DAMPING_MAX)
+
+    @model_validator(mode="after")
+    def _mass_from_one_source(self):
+        given = self.mass is not None and self.inertia is not None
+        if (self.density is None) == (not given):
+            raise ValueError(f"free body {self.name!r}: give either density (mass properties from its meshes) or "
+                             "mass and inertia (and centre_of_mass), not both and not neither")
+        return self
+
+
+class FreeBodiesSpec(Strict):
+    """`MachineFreeBodies`: the named case bodies integrated from gravity, contact loads and springs."""
+
+    type: Literal["free_body"]
+    bodies: list[FreeBodyEntrySpec] = Field(..., min_length=1)
+
+
+MachineSpec = Annotated[Union[PendulumSpec, MotorRotorSpec, FmuMachineSpec, FreeBodiesSpec], Field(discriminator="type")]
 _ADAPTER = TypeAdapter(MachineSpec)
 
 
-def parse_machine(data: dict, prefix: str = "machine") -> PendulumSpec | MotorRotorSpec | FmuMachineSpec:
+def parse_machine(data: dict, prefix: str = "machine") -> PendulumSpec | MotorRotorSpec | FmuMachineSpec | FreeBodiesSpec:
     """Validate a machine section; raises `MachineSpecError` naming field, value and what is allowed."""
     allowed = ", ".join(MACHINE_TYPES)
     if not isinstance(data, dict):

@@ -11,6 +11,7 @@ from dembody.mbs.integrators import IntegratorRK4, integrator_state, restore_int
 from dembody.mbs.protocol import (
     BodyLoad,
     BodyState,
+    BuiltInMachine,
     MachineArraysFromDicts,
     MachineStateError,
     check_load_names,
@@ -19,7 +20,7 @@ from dembody.mbs.protocol import (
 )
 
 
-class MachineOde(MachineArraysFromDicts):
+class MachineOde(BuiltInMachine, MachineArraysFromDicts):
     """Base of built-in models with state vector y; subclasses define `_initial_state()`,
     `_rhs(t, y)`, `_write_states()` (fill `self._states` from `self.y`) and `_take_loads(loads)`.
 
@@ -127,15 +128,6 @@ class MachineOde(MachineArraysFromDicts):
         self._take_loads(self._loads)
         self._write_states()
 
-    def terminate(self) -> None:
-        """Nothing to free for built-in models."""
-        self._initialized = False
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.terminate()
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """dy/dt [state units / s] at time t [s] with the current loads (for integrator studies)."""

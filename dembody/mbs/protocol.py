@@ -132,6 +132,23 @@ class MachineModel(Protocol):
         ...
 
 
+class BuiltInMachine:
+    """Context-manager door of the built-in machines (nothing to free: `terminate` only marks the
+    model as not initialised)."""
+
+    _initialized = False
+
+    def terminate(self) -> None:
+        """Nothing to free for built-in models."""
+        self._initialized = False
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.terminate()
+
+
 class MachineArraysFromDicts:
     """The array door of `MachineModel` built on its dict door: a base class for machines that
     implement `body_names`, `body_states` and `apply_loads` only. The arrays hold the dicts' values
