@@ -97,6 +97,37 @@ def speeds(
     typer.echo(json.dumps(result.to_dict(), indent=2) if as_json else result.to_text())
 
 
+@app.command("scoop-table")
+def scoop_table(
+    folders: list[Path] = typer.Argument(..., help="scoop result folders (each with result.json)"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for table_5_3.md, table_5_3.json, command.txt"),
+    as_json: bool = typer.Option(False, "--json", help="print the comparison as JSON on stdout"),
+) -> None:
+    """The 4.22 m/s scoop results beside Table 5-3: each column with its ratio, F_H / eta, and the
+    order of m0 and W_SS across the cases."""
+    from dembody.cli.common import command_line
+    from dembody.elevator.scoop_result import format_table_5_3, table_5_3_comparison
+    from dembody.io.files import atomic_write_text
+
+    results = []
+    for folder in folders:
+        path = folder / "result.json"
+        if not path.exists():
+            fail(f"folder = {str(folder)!r}: no result.json; allowed: the --out folder of a scoop run")
+        results.append(json.loads(path.read_text()))
+    comparison = table_5_3_comparison(results)
+    text = format_table_5_3(comparison)
+    if out is not None:
+        folder = output_folder(out)
+        atomic_write_text(folder / "table_5_3.md", text + "\n")
+        atomic_write_text(folder / "table_5_3.json", json.dumps(comparison | {"command": command_line()}, indent=2) + "\n")
+        atomic_write_text(folder / "command.txt", command_line() + "\n")
+    if as_json:
+        echo_json(comparison)
+    else:
+        typer.echo(text)
+
+
 @app.command()
 def transition(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for transition.json, transition.png, command.txt"),

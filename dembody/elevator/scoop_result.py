@@ -191,3 +191,62 @@ def plot_boot_section(boot, positions: np.ndarray, velocities: np.ndarray, radii
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+TABLE_5_3_COLUMNS = (("work_j", "W_S,bucket [J]"), ("lifting_resistance_n", "F_H [N]"), ("carried_mass_kg", "m0 [kg]"),
+                     ("specific_work_j_per_kg", "W_SS,bucket [J/kg]"), ("work_mean_j", "W_S,mean [J]"),
+                     ("wss_mean_j_per_kg", "W_SS,mean [J/kg]"))
+
+
+def table_5_3_comparison(results: list[dict]) -> dict:
+    """The 4.22 m/s cases of stored scoop results (result.json dicts) beside Table 5-3: per case our
+    value, the dissertation's and the ratio of each column, F_H / eta [N] (m0 g over the fill: the
+    same constant in every case if the lifting resistance is the carried weight), and the order of
+    m0 and of W_SS,mean across the cases, ours against the dissertation's."""
+    rows = []
+    for r in results:
+        table = r.get("table_5_3")
+        if not table:
+            continue
+        sc = r.get("scooping") or {}
+        eta = sc.get("fill_grade_mean")
+        fh = sc.get("lifting_resistance_mean_n")
+        rows.append({"case": r["label"], "feed": r["spec"]["feed"], "cohesion": r["spec"]["cohesion"],
+                     "steady": bool((sc.get("steady_state") or {}).get("steady")), "simulated_time_s": r["simulated_time_s"],
+                     "wall_seconds": r["wall_seconds"], "coarse_grain": r["coarse_grain"]["factor"],
+                     "time_step_s": r["time_step_s"], "friction_convention": r["spec"].get("friction_convention"),
+                     "boot_fill": (r.get("boot_fill") or {}).get("verdict"),
+                     "dembody": table["dembody"], "dissertation": table["dissertation"], "ratio": table["ratio"],
+                     "fh_over_eta_n": fh / eta if fh is not None and eta else None})
+
+    def order(source: str, key: str) -> list[str]:
+        have = [r for r in rows if r[source].get(key) is not None]
+        return [r["case"] for r in sorted(have, key=lambda r: -r[source][key])]
+    orders = {key: {"dembody": order("dembody", key), "dissertation": order("dissertation", key)}
+              for key in ("carried_mass_kg", "wss_mean_j_per_kg")}
+    for v in orders.values():
+        v["same"] = v["dembody"] == v["dissertation"]
+    return {"rows": rows, "order": orders,
+            "note": "ours are means over the last steady (or last) 10 buckets; W_S,bucket and W_SS,bucket of the "
+                    "dissertation are one bucket's; F_H / eta in N"}
+
+
+def format_table_5_3(comparison: dict) -> str:
+    """Markdown of `table_5_3_comparison`: ours / the dissertation's (ratio) per column."""
+    head = "| case | steady | " + " | ".join(label for _, label in TABLE_5_3_COLUMNS) + " | F_H/eta [N] | boot |"
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+
+    def cell(r, key):
+        ours, ref, ratio = r["dembody"].get(key), r["dissertation"].get(key), r["ratio"].get(key)
+        if ours is None:
+            return f"- / {ref:g}"
+        return f"{ours:.3g} / {ref:g} ({ratio:.2f})"
+    for r in comparison["rows"]:
+        fe = "-" if r["fh_over_eta_n"] is None else f"{r['fh_over_eta_n']:.2f}"
+        lines.append(f"| {r['case']} | {'yes' if r['steady'] else 'no'} | "
+                     + " | ".join(cell(r, k) for k, _ in TABLE_5_3_COLUMNS) + f" | {fe} | {r['boot_fill'] or '-'} |")
+    for key, label in (("carried_mass_kg", "m0"), ("wss_mean_j_per_kg", "W_SS,mean")):
+        o = comparison["order"][key]
+        lines.append(f"\n{label} from largest: ours {' > '.join(o['dembody'])}; Table 5-3 "
+                     f"{' > '.join(o['dissertation'])} ({'the same order' if o['same'] else 'a different order'})")
+    return "\n".join(lines)

@@ -140,3 +140,27 @@ def test_options_typed_on_the_line_override_the_case_file(tmp_path, monkeypatch)
                                  "--out", str(tmp_path / "o")])
     assert result.exit_code == 2 and "stop here" in result.output
     assert seen["spec"].feed == "return" and seen["spec"].speed_m_per_s == 2.12
+
+
+def test_scoop_table_sets_stored_results_beside_table_5_3(tmp_path):
+    """`dembody elevator scoop-table` on the two stored cohesionless 4.22 m/s results: each ratio is
+    ours over the dissertation's, F_H / eta is the mean lifting resistance over the mean fill grade,
+    the m0 order is return > loaded in both; the files are written; a folder without a result is named."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2] / "docs" / "results" / "scoop"
+    folders = [str(root / "v4.22_return_none"), str(root / "v4.22_loaded_none")]
+    result = runner.invoke(app, ["elevator", "scoop-table", *folders, "--out", str(tmp_path / "t"), "--json"])
+    assert result.exit_code == 0, result.output
+    comparison = json.loads(result.stdout)
+    for row, folder in zip(comparison["rows"], folders):
+        stored = json.loads((Path(folder) / "result.json").read_text())
+        sc = stored["scooping"]
+        assert row["ratio"]["carried_mass_kg"] == sc["carried_mass_mean_kg"] / row["dissertation"]["carried_mass_kg"]
+        assert row["fh_over_eta_n"] == sc["lifting_resistance_mean_n"] / sc["fill_grade_mean"]
+    assert comparison["order"]["carried_mass_kg"]["dembody"] == ["v4.22_return_none", "v4.22_loaded_none"]
+    assert comparison["order"]["carried_mass_kg"]["same"]
+    assert (tmp_path / "t" / "table_5_3.md").read_text().startswith("| case |")
+    bad = runner.invoke(app, ["elevator", "scoop-table", str(tmp_path)])
+    assert bad.exit_code != 0 and "no result.json" in bad.output
