@@ -715,7 +715,9 @@ def run_scoop(spec: ScoopSpec, out: str | Path | None = None, command: str | Non
     out/checkpoint.npz (a run started again on the folder resumes from it when `resume`), and at the
     end result.json, case.yaml, scooping.png, curves.npz, section.png and VTK files. SIGINT/SIGTERM
     checkpoint and stop with `stopped = 'signal'`. `report_only`: write the result of the folder's
-    checkpoint as it stands (a run still going elsewhere), without stepping: `stopped = 'checkpoint'`."""
+    checkpoint as it stands, without stepping: `stopped = 'checkpoint'` for a run still going (or
+    stopped by a signal), 'steady' / 'end time' for one that finished so (the result again, with
+    this version's measures)."""
     import signal as signal_module
 
     from dembody.io.files import ensure_writable_folder
@@ -732,7 +734,15 @@ def run_scoop(spec: ScoopSpec, out: str | Path | None = None, command: str | Non
     if report_only:
         if checkpoint is None or not checkpoint.exists():
             raise ValueError(f"--report: no {CHECKPOINT_FILE} in {str(folder)!r}; allowed: the folder of a run")
-        result = scoop_result(run, "checkpoint", command)
+        # a finished run's checkpoint reports why it stopped; one still going, 'checkpoint'
+        stopped = ("end time" if run.time >= spec.end_time_s - 0.5 * run.sim.dt else
+                   "steady" if spec.until_steady and run.finished and run.steady().steady else "checkpoint")
+        previous = folder / "result.json"
+        if previous.exists():   # keep the command that made the run
+            made_by = json.loads(previous.read_text()).get("command")
+            if made_by and made_by != command:
+                command = f"{made_by}  (reported again by: {command})"
+        result = scoop_result(run, stopped, command)
         write_scene(run, folder)
         result.save(folder, command)
         write_wss_file(result, folder / WSS_FILE)
