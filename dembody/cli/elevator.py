@@ -97,6 +97,68 @@ def speeds(
     typer.echo(json.dumps(result.to_dict(), indent=2) if as_json else result.to_text())
 
 
+@app.command()
+def discharge(
+    out: Path = typer.Option(Path("runs/discharge"), "--out", "-o", help="output folder (result.json, discharge.png, "
+                                                                          "case.yaml, VTK, command.txt)"),
+    speed: float = typer.Option(4.22, "--speed", help="belt speed v [m/s]"),
+    stiffness: float = typer.Option(4e5, "--stiffness", help="bucket-belt joint stiffness k [N m/rad] (> 0)"),
+    fill: float = typer.Option(0.7, "--fill", help="fill grade of the loaded buckets, 0 < fill <= 1 (of 0.9 dm^3)"),
+    material: str = typer.Option("pvc", "--material", help="pvc | wheat (wheat needs the multisphere grains: not yet)"),
+    buckets: Optional[int] = typer.Option(None, "--buckets", help="loaded buckets (default 4; --quick 2)"),
+    coarse_grain: Optional[float] = typer.Option(None, "--coarse-grain", help="grain scale factor F (default 2; --quick 3)"),
+    quick: bool = typer.Option(False, "--quick", help="a first look: F = 3, 2 buckets, 0.3 s of flight (about a minute)"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress lines"),
+    as_json: bool = typer.Option(False, "--json", help="print the result as JSON on stdout"),
+) -> None:
+    """Discharge at the head (issue 24): filled buckets over the head drum into the head housing;
+    where the bulk goes (chute, back down the strands, still in the bucket), the discharge angles,
+    the throw band and the pole-height class (Eq. 8-9)."""
+    import sys
+    import time as _time
+
+    from dembody.cli.common import command_line
+    from dembody.elevator import discharge_run as dr
+    from dembody.io.progress import RateWindow, format_eta
+    from dembody.io.schema import CaseError
+
+    fields = dict(dr.QUICK) if quick else {}
+    fields |= {"speed_m_per_s": speed, "stiffness_n_m_per_rad": stiffness, "fill": fill, "material": material}
+    if buckets is not None:
+        fields["loaded_buckets"] = buckets
+    if coarse_grain is not None:
+        fields["coarse_grain"] = coarse_grain
+    try:
+        spec = dr.spec_from(fields)
+        dr.check_spec(spec)
+    except (CaseError, ValueError) as err:
+        fail(str(err))
+    window, last = RateWindow(30.0), [-1e9]
+
+    def progress(run) -> None:
+        now = _time.perf_counter()
+        window.add(run.time, now)
+        if quiet or now - last[0] < 5.0:
+            return
+        last[0] = now
+        print(f"  {spec.label()}: t = {run.time:.3f} / {run.end_time_s:.3f} s, {run.sim.particles.count} grains, "
+              f"{format_eta(window.eta(run.end_time_s - run.time))}", file=sys.stderr, flush=True)
+    folder = output_folder(out)
+    result = dr.run_discharge(spec, folder, command=command_line(), progress=progress)
+    if as_json:
+        echo_json(result)
+        return
+    d = result["destinations"]
+    typer.echo("destination      mass [kg]  fraction")
+    for name, v in d.items():
+        typer.echo(f"{name:15s} {v['mass_kg']:9.4f}  {v['fraction']:8.3f}")
+    ph = result["pole_height"]
+    start = result["discharge_start_deg_mean"]
+    typer.echo(f"discharge start {'-' if start is None else f'{start:.1f}'} deg from the top (mean over the buckets); "
+               f"pole height {ph['pole_height_m']:.3f} m, Fr^2 {ph['froude_squared']:.2f}: {ph['class']}")
+    typer.echo(f"results in {folder}", err=True)
+
+
 @app.command("scoop-table")
 def scoop_table(
     folders: list[Path] = typer.Argument(..., help="scoop result folders (each with result.json)"),

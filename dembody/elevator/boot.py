@@ -236,6 +236,19 @@ def points_to_polyline_distance(points: np.ndarray, polyline: np.ndarray, chunk:
     return out
 
 
+def outside_convex(points: np.ndarray, polygon: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    """Mask of points (x, z) farther than `margin` [m] (per point) outside the convex polygon [k, 2]."""
+    poly = np.asarray(polygon, float)
+    centre = poly.mean(axis=0)
+    edge = np.roll(poly, -1, axis=0) - poly
+    normal = np.c_[edge[:, 1], -edge[:, 0]]
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    normal *= np.sign(np.sum(normal * (poly - centre), axis=1))[:, None]    # outwards
+    dist = (points[:, None, :] - poly[None, :, :]) @ np.eye(2)
+    signed = np.max(np.sum(dist * normal[None], axis=2), axis=1)
+    return signed > margin
+
+
 def _extrude(polyline: np.ndarray, y0: float, y1: float, element: float, name: str,
              flip: bool) -> TriangleMesh:
     """Strip mesh: a polyline (x, z) [m] swept over y0 ... y1. Not flipped, triangle normals are

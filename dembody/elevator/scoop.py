@@ -34,6 +34,7 @@ from pydantic import Field, model_validator
 
 from dembody.elevator import scooping
 from dembody.elevator.boot import Boot, BootParams, build_boot
+from dembody.elevator.boot import outside_convex as _outside_convex
 from dembody.elevator.bucket_belt import BucketBeltParams, MachineBucketBelt
 from dembody.elevator.coupled_belt import COUPLED_BUCKET_GEOMETRY
 from dembody.elevator.trajectory import BOOT_SHAPES, Trajectory, boot_trajectory
@@ -142,23 +143,30 @@ class ScoopSpec(Strict):
 
 def default_time_step(spec: ScoopSpec) -> float:
     """The step [s] the engine's time-step check suggests for the parcels of `spec`
-    (`physics.timestep.suggested_time_step`: 0.4 x Rayleigh time, 0.2 x the shortest contact, the
-    sticking tangential mode's limit, for grain and wall contacts at `max_impact_speed`), rounded down
-    to two digits: coarse parcels allow a proportionally larger step. Found on a probe of two grains
-    and a steel wall."""
+    (`default_time_step_for` at its parcel sizes, cohesion, friction convention and impact speed)."""
+    pvc = {"cohesion_energy_density": COHESION_ENERGY_DENSITY[spec.cohesion]} if spec.cohesion != "none" else None
+    return default_time_step_for(*spec.grain_diameters(), spec.max_impact_speed(), pvc=pvc,
+                                 friction_convention=spec.friction_convention)
+
+
+def default_time_step_for(d_min: float, d_max: float, max_impact_speed: float, pvc: dict | None = None,
+                          friction_convention: str = "dembody") -> float:
+    """The step [s] the engine's time-step check suggests (`physics.timestep.suggested_time_step`:
+    0.4 x Rayleigh time, 0.2 x the shortest contact, the sticking tangential mode's limit, for grain
+    and wall contacts at `max_impact_speed` [m/s]) for PVC parcels of d_min ... d_max [m] (pvc: PVC
+    fields changed) on steel, rounded down to two digits: coarse parcels allow a proportionally
+    larger step. Found on a probe of two grains and a steel wall."""
     from dembody.io.build import build_simulation
     from dembody.io.case import parse_case
     from dembody.physics.timestep import suggested_time_step
 
-    d_min, d_max = spec.grain_diameters()
-    pvc = {"cohesion_energy_density": COHESION_ENERGY_DENSITY[spec.cohesion]} if spec.cohesion != "none" else None
     probe = build_simulation(parse_case({
         "domain": {"min": [-1, -1, -1], "max": [1, 1, 1]},
-        **pvc_steel_case_part(pvc=pvc, friction_convention=spec.friction_convention),
+        **pvc_steel_case_part(pvc=pvc, friction_convention=friction_convention),
         "spheres": [{"material": "pvc", "position": [-0.5, 0, 0], "diameter": d_min},
                     {"material": "pvc", "position": [0.5, 0, 0], "diameter": d_max}],
         "walls": [{"type": "plane", "material": "steel", "point": [0, 0, -0.9], "normal": [0, 0, 1]}],
-        "time": {"step": 1e-6, "end": 1.0, "max_impact_speed": spec.max_impact_speed()}}, "time-step probe"))
+        "time": {"step": 1e-6, "end": 1.0, "max_impact_speed": max_impact_speed}}, "time-step probe"))
     rayleigh, contact = probe.time_step_estimates()
     suggested = suggested_time_step(rayleigh, contact, probe.sticking_critical_step())
     exponent = math.floor(math.log10(suggested)) - 1
@@ -534,19 +542,6 @@ class ScoopRun:
         buf = io.BytesIO()
         np.savez(buf, **self.state_dict())
         atomic_write_bytes(path, buf.getvalue())
-
-
-def _outside_convex(points: np.ndarray, polygon: np.ndarray, margin: np.ndarray) -> np.ndarray:
-    """Mask of points (x, z) farther than `margin` [m] (per point) outside the convex polygon [k, 2]."""
-    poly = np.asarray(polygon, float)
-    centre = poly.mean(axis=0)
-    edge = np.roll(poly, -1, axis=0) - poly
-    normal = np.c_[edge[:, 1], -edge[:, 0]]
-    normal /= np.linalg.norm(normal, axis=1)[:, None]
-    normal *= np.sign(np.sum(normal * (poly - centre), axis=1))[:, None]    # outwards
-    dist = (points[:, None, :] - poly[None, :, :]) @ np.eye(2)
-    signed = np.max(np.sum(dist * normal[None], axis=2), axis=1)
-    return signed > margin
 
 
 def place_initial_bed(run: "ScoopRun") -> float:

@@ -1,0 +1,186 @@
+"""Discharge at the head (issue 24): where the bulk goes as the buckets turn over the head drum.
+
+The coupled bucket belt (`MachineBucketBelt`, all 89 buckets, the joint stiffness of the case) carries
+buckets filled to a fill grade (grains packed in them on the loaded strand below the head, settling
+while they rise) over the head drum into a parametric head housing (`HeadParams`, `Head`): a hood
+over the drum, a discharge chute on the return side whose lip stands beside the return strand, the
+two legs below. Every grain ends in exactly one destination:
+
+- 'chute': it passes below the lip's height beyond the lip (into the chute);
+- 'return strand' / 'loaded strand': it reaches the bottom of the legs outside any bucket, on the
+  return (x > 0) or the loaded (x < 0) side: spilled back down the elevator;
+- 'carried over': it reaches the bottom of the return leg inside a bucket (still in it after the head);
+- 'in bucket' / 'in flight': where it is when the run ends (a run long enough has none in flight);
+- 'escaped': it left the domain elsewhere.
+
+Measures: the destination masses and fractions; per bucket the discharge start and end angle on
+the drum (the joint's angle about the drum centre from the top, positive in the direction of travel,
+when 5 % and 95 % of the bucket's grains have left it); the throw envelope (the band the released
+grains fly through in the x-z plane); the pole height h_p = g / omega^2 with the class of Eq. 8-9.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from dembody.elevator.boot import BootParams, build_boot
+
+GRAVITY = 9.81
+DESTINATIONS = ("chute", "return strand", "loaded strand", "carried over", "in bucket", "in flight", "escaped")
+RELEASE_SHARES = (0.05, 0.95)     # discharge start / end: these shares of a bucket's grains have left it
+
+
+@dataclass(frozen=True)
+class HeadParams:
+    """Dimensions of the head housing, SI. The dissertation does not give the housing; each value
+    is chosen from the drum and bucket sizes and common practice (docs/elevator_discharge.md):
+
+    | field | default | why |
+    | --- | --- | --- |
+    | wall_clearance_m | 0.03 | bucket envelope to the loaded leg's wall and the lip: as in the boot |
+    | lip_drop_m | 0.25 | the lip below the drum centre: a centrifugal throw crosses the return strand above it, and what the hood turns down falls beyond it |
+    | chute_angle_deg | 45 | chute floor inclination below the horizontal (45-60 deg usual; PVC, 31 deg repose, slides) |
+    | chute_length_m | 1.0 | along the floor from the lip: the hood then reaches 0.7 m beyond the lip, where a 4.2 m/s throw meets it at a glancing angle |
+    | hood_clearance_m | 0.10 | hood above the bucket envelope at the top (at least) |
+    | leg_depth_m | 0.80 | the legs end this far below the drum centre: grains that get there fell back |
+    | element_size_m | 0.05 | mesh edge length (the walls are flat or gently curved) |
+    """
+
+    wall_clearance_m: float = 0.03
+    lip_drop_m: float = 0.25
+    chute_angle_deg: float = 45.0
+    chute_length_m: float = 1.0
+    hood_clearance_m: float = 0.10
+    leg_depth_m: float = 0.80
+    element_size_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("wall_clearance_m", 0.0, 1.0), ("lip_drop_m", -0.5, 1.0), ("chute_angle_deg", 10.0, 80.0),
+                             ("chute_length_m", 0.05, 5.0), ("hood_clearance_m", 0.0, 2.0), ("leg_depth_m", 0.3, 5.0),
+                             ("element_size_m", 1e-3, 1.0)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo < v <= hi):
+                raise ValueError(f"head.{name} = {v!r} is not allowed (allowed: {lo:g} < value <= {hi:g})")
+
+
+class Head:
+    """The built head housing around the head drum of `trajectory` (circular, centre (0, H)):
+    polylines (x, z) [m] `loaded_wall`, `hood`, `outer_wall`, `chute_floor`, `return_wall`; the lip
+    (x_lip, z_lip); the bucket envelope radius about the drum centre; the legs' bottom height."""
+
+    def __init__(self, params: HeadParams | None, machine) -> None:
+        self.params = p = params if params is not None else HeadParams()
+        bp = machine.params
+        self.r_t = bp.pitch_radius_m
+        self.centre = np.array([0.0, float(machine.trajectory.axis_distance)])
+        boot = build_boot(BootParams(), machine.trajectory)
+        self.envelope_radius_m = self.r_t + boot.envelope_offset_m
+        self.inner_half_width_m = boot.inner_half_width_m
+        self._boot = boot
+        h = self.centre[1]
+        r_e = self.envelope_radius_m
+        self.x_loaded_wall = -(r_e + p.wall_clearance_m)
+        self.x_lip = r_e + p.wall_clearance_m
+        self.z_lip = h - p.lip_drop_m
+        if not self.x_lip > self.r_t:
+            raise ValueError(f"head: the lip at x = {self.x_lip:.4g} m lies inside the bucket path "
+                             f"(allowed: beyond the envelope, x > {r_e:.4g} m)")
+        a = math.radians(p.chute_angle_deg)
+        self.chute_end = np.array([self.x_lip + p.chute_length_m * math.cos(a), self.z_lip - p.chute_length_m * math.sin(a)])
+        self.x_outer = float(self.chute_end[0])
+        self.bottom_z = h - p.leg_depth_m
+        # hood: a half circle from the loaded wall to the outer wall, clear of the envelope at the top
+        x_c = 0.5 * (self.x_loaded_wall + self.x_outer)
+        radius = 0.5 * (self.x_outer - self.x_loaded_wall)
+        lift = max(0.0, r_e + p.hood_clearance_m - math.sqrt(max(radius ** 2 - x_c ** 2, 0.0)))
+        angles = np.linspace(math.pi, 0.0, 37)
+        self.hood = np.c_[x_c + radius * np.cos(angles), h + lift + radius * np.sin(angles)]
+        self.loaded_wall = np.array([[self.x_loaded_wall, self.bottom_z], [self.x_loaded_wall, h + lift]])
+        self.outer_wall = np.array([[self.x_outer, h + lift], self.chute_end])
+        self.chute_floor = np.array([[self.x_lip, self.z_lip], self.chute_end])
+        self.return_wall = np.array([[self.x_lip, self.z_lip], [self.x_lip, self.bottom_z]])
+        self.top_z = float(self.hood[:, 1].max())
+
+    def polylines(self) -> dict[str, np.ndarray]:
+        """The housing's lines (x, z) [m] by name."""
+        return {"loaded_wall": self.loaded_wall, "hood": self.hood, "outer_wall": self.outer_wall,
+                "chute_floor": self.chute_floor, "return_wall": self.return_wall}
+
+    def bucket_outlines(self, machine, buckets) -> np.ndarray:
+        """Outlines (x, z) [m] of the buckets `buckets` at their poses now: [k, p, 2]."""
+        s_b = self._boot.boot_s(machine.belt_position())
+        return np.array([self._boot.bucket_points(np.array(s_b[k]), deviation=float(machine.theta[k]))
+                         for k in buckets]).reshape(len(buckets), -1, 2)
+
+    def drum_angle(self, points_xz: np.ndarray) -> np.ndarray:
+        """Angle [rad] of points about the drum centre from the top, positive towards the return
+        side (the direction of travel over the head): -pi/2 entering the head arc, +pi/2 leaving."""
+        d = np.asarray(points_xz, float) - self.centre
+        return np.arctan2(d[..., 0], d[..., 1])
+
+    def destination_of(self, points_xz: np.ndarray, in_bucket: np.ndarray, region: str) -> list[str]:
+        """Destinations of grains removed at `region` ('chute' or 'legs') at points (x, z) [m], `in_bucket`
+        [n] bool: inside a bucket's outline then."""
+        if region == "chute":
+            return ["chute"] * len(points_xz)
+        out = []
+        for (x, _z), inside in zip(np.asarray(points_xz, float), in_bucket):
+            out.append("carried over" if inside else "return strand" if x > 0.0 else "loaded strand")
+        return out
+
+    def to_dict(self) -> dict:
+        return {"params": asdict(self.params), "drum_centre_m": self.centre.tolist(),
+                "envelope_radius_m": self.envelope_radius_m, "lip_m": [self.x_lip, self.z_lip],
+                "chute_end_m": self.chute_end.tolist(), "legs_bottom_z_m": self.bottom_z, "hood_top_z_m": self.top_z,
+                "inner_width_m": 2 * self.inner_half_width_m}
+
+
+def pole_height_class(speed_m_per_s: float, r_t: float, r_i: float, r_a: float, g: float = GRAVITY) -> dict:
+    """Pole height h_p = g / omega^2 with omega = v / r_T [rad/s] and the discharge class of Eq. 8-9:
+    gravity (h_p > r_a), mixed (r_a >= h_p >= r_i), centrifugal (h_p < r_i); Fr^2 = v^2 / (g r_T)."""
+    from dembody.elevator.equations import (
+        discharge_from_pole_height,
+        drum_angular_velocity,
+        froude_squared,
+        pole_height,
+    )
+
+    omega = drum_angular_velocity(speed_m_per_s, r_t)
+    h_p = pole_height(omega, g)
+    return {"omega_rad_per_s": omega, "pole_height_m": h_p, "froude_squared": froude_squared(speed_m_per_s, r_t, g),
+            "r_i_m": r_i, "r_a_m": r_a, "class": discharge_from_pole_height(h_p, r_a, r_i)}
+
+
+def free_flight(position, velocity, t, gravity=(0.0, -GRAVITY)) -> np.ndarray:
+    """Free-flight parabola (x, z) [m] at times t [s] after leaving `position` [m] with `velocity`
+    [m/s] (x, z): x0 + v0 t + g t^2 / 2."""
+    t = np.asarray(t, float)[..., None]
+    return np.asarray(position, float) + np.asarray(velocity, float) * t + 0.5 * np.asarray(gravity, float) * t * t
+
+
+def release_angles(angles_rad, shares=RELEASE_SHARES) -> tuple[float | None, float | None]:
+    """Discharge start and end angle [rad] of one bucket from the drum angles of its grains' releases
+    (one per released grain, in any order): the angles by which `shares` of them had left; (None,
+    None) without releases."""
+    a = np.sort(np.asarray(angles_rad, float))
+    if not len(a):
+        return None, None
+    return tuple(float(np.quantile(a, q)) for q in shares)
+
+
+def count_destinations(destinations: list[str], masses) -> dict:
+    """Mass [kg], count and mass fraction of each of DESTINATIONS; unknown names raise."""
+    m = np.asarray(masses, float)
+    total = float(m.sum())
+    out = {}
+    for d in DESTINATIONS:
+        sel = np.array([x == d for x in destinations], bool)
+        out[d] = {"mass_kg": float(m[sel].sum()) if len(m) else 0.0, "count": int(sel.sum()),
+                  "fraction": float(m[sel].sum() / total) if total > 0 else 0.0}
+    unknown = sorted(set(destinations) - set(DESTINATIONS))
+    if unknown:
+        raise ValueError(f"destinations {unknown} are not known; allowed: {', '.join(DESTINATIONS)}")
+    return out

@@ -1,0 +1,420 @@
+"""The coupled discharge run at the head (issue 24; the geometry and measures in `discharge`).
+
+`DischargeSpec` is the case form; `DischargeRun` builds the coupled elevator (89 buckets, the joint
+stiffness of the spec), the head housing, the grains packed into `loaded_buckets` buckets on the
+loaded strand below the head, and follows every grain to its destination; `run_discharge` runs it
+to its end and writes the result.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from dembody.elevator import discharge as dg
+from dembody.elevator.boot import outside_convex
+from dembody.elevator.bucket_belt import BucketBeltParams, MachineBucketBelt
+from dembody.elevator.coupled_belt import COUPLED_BUCKET_GEOMETRY
+from dembody.io.schema import Strict
+from dembody.particles.coarse_grain import MAX_FACTOR, CoarseGrain
+from dembody.studies.common import mesh_entry, pvc_steel_case_part
+
+REAL_GRAIN_DIAMETERS_M = (0.0025, 0.006)      # PVC, as the boot study (Table 4-2)
+BULK_DENSITY = 675.0                          # kg/m^3, PVC (docs/reference_dissertation.md section 5)
+SAMPLE_INTERVAL_S = 1e-3                      # release checks and throw samples
+
+
+class DischargeSpec(Strict):
+    """One discharge run (SI)."""
+
+    speed_m_per_s: float = Field(4.22, gt=0, le=10.0, description="belt speed [m/s]")
+    stiffness_n_m_per_rad: float = Field(4e5, gt=0, le=1e9, description="bucket-belt joint stiffness [N m/rad]")
+    fill: float = Field(0.7, gt=0, le=1.0, description="fill grade of the loaded buckets (of the 0.9 dm^3)")
+    material: Literal["pvc", "wheat"] = "pvc"
+    loaded_buckets: int = Field(4, ge=1, le=20)
+    coarse_grain: float = Field(2.0, ge=1.0, le=MAX_FACTOR)
+    time_step_s: float | None = Field(None, gt=0, le=1e-3)
+    flight_time_s: float = Field(0.5, gt=0, le=10.0, description="run on after the last bucket leaves the head [s]")
+    seed: int = Field(1, ge=0, le=2**31 - 1)
+
+    def grain_diameters(self) -> tuple[float, float]:
+        """(min, max) parcel diameter [m]."""
+        cg = CoarseGrain(self.coarse_grain)
+        return cg.diameter(REAL_GRAIN_DIAMETERS_M[0]), cg.diameter(REAL_GRAIN_DIAMETERS_M[1])
+
+    def label(self) -> str:
+        return f"v{self.speed_m_per_s:g}_k{self.stiffness_n_m_per_rad:g}_fill{self.fill:g}_{self.material}"
+
+
+QUICK = {"coarse_grain": 3.0, "loaded_buckets": 2, "flight_time_s": 0.3}
+
+
+def spec_from(fields: dict) -> DischargeSpec:
+    """A validated `DischargeSpec` (CaseError naming the field, the value and what is allowed)."""
+    from pydantic import ValidationError
+
+    from dembody.io.schema import CaseError, format_validation_error
+    try:
+        return DischargeSpec(**fields)
+    except ValidationError as err:
+        raise CaseError(format_validation_error(err, "discharge")) from None
+
+
+def check_spec(spec: DischargeSpec) -> None:
+    """What is refused before a run: wheat (the multisphere grains of issue 20 are not built yet)."""
+    if spec.material == "wheat":
+        raise ValueError("material = 'wheat' is not available yet (wheat is a multisphere grain: issue 20); "
+                         "allowed: 'pvc'")
+
+
+@dataclass
+class GrainRecord:
+    """Per grain (by particle id): its bucket, and once it left it the release time [s], drum angle
+    of the bucket [rad], position and velocity (x, z); its destination once known."""
+
+    bucket: np.ndarray
+    released: np.ndarray
+    release_time: np.ndarray
+    release_angle: np.ndarray
+    release_state: np.ndarray           # [n, 4] x, z, vx, vz
+    destination: list = field(default_factory=list)
+
+
+class DischargeRun:
+    """A discharge run in steps (`advance`), its grain records and throw samples."""
+
+    def __init__(self, spec: DischargeSpec) -> None:
+        from dembody.coupling import CoupledSimulation
+        from dembody.io.build import build_simulation
+
+        check_spec(spec)
+        self.spec = spec
+        params = BucketBeltParams(belt_speed_m_per_s=spec.speed_m_per_s, stiffness_n_m_per_rad=spec.stiffness_n_m_per_rad)
+        self.machine = MachineBucketBelt(params)
+        self.head = dg.Head(None, self.machine)
+        self.buckets = self._buckets_below_head()
+        self.case = self._case()
+        self.sim = build_simulation(self.case)
+        for region in self.sim.deletion_regions:
+            region.log = []
+        self.sim.meshes.cull_far_bodies = True
+        self.coupled = CoupledSimulation(self.sim, self.machine)
+        self.coupled.initialize()
+        n0 = self.sim.particles.count
+        self._pack()
+        n = self.sim.particles.count - n0
+        self.grains = GrainRecord(np.full(n, -1), np.zeros(n, bool), np.full(n, np.nan), np.full(n, np.nan),
+                                  np.full((n, 4), np.nan), [""] * n)
+        self.grains.bucket[:] = self._owner
+        self.mass = self.sim.particles.mass.copy()
+        self.initial_kg = float(self.mass.sum())
+        self.throw_samples: list[np.ndarray] = []
+        self.wall_seconds = 0.0
+        self.sample_steps = max(1, int(round(SAMPLE_INTERVAL_S / self.sim.dt)))
+        head_arc_end = self._head_arc_end()
+        last = float(self.machine.belt_position()[self.buckets].min())
+        self.end_time_s = (head_arc_end - last) / spec.speed_m_per_s + spec.flight_time_s
+
+    # ------------------------------------------------------------------ set-up
+    def _head_arc_end(self) -> float:
+        tr = self.machine.trajectory
+        k = tr.names.index("head_arc")
+        return float(tr.starts[k + 1])
+
+    def _buckets_below_head(self) -> list[int]:
+        """The `loaded_buckets` buckets on the loaded strand whose joints are 0.3 ... m below the head
+        drum centre now (the highest first reaches the head after 0.3 m of settling)."""
+        tr = self.machine.trajectory
+        start = float(tr.starts[tr.names.index("head_arc")])
+        s = self.machine.belt_position()
+        gap = start - s
+        below = np.flatnonzero((gap > 0.3) & (gap < 3.0))
+        order = below[np.argsort(gap[below])]
+        return [int(k) for k in order[: self.spec.loaded_buckets]]
+
+    def _case(self):
+        from dembody.elevator.scoop import default_time_step_for
+        from dembody.io.case import parse_case
+
+        spec, head = self.spec, self.head
+        d_min, d_max = spec.grain_diameters()
+        h = head.centre[1]
+        bodies = [{"name": b.name, "material": b.material, "meshes": [mesh_entry(m) for m in b.meshes],
+                   "position": b.position.tolist(), "quaternion": b.quaternion.tolist(),
+                   "velocity": b.velocity.tolist(), "angular_velocity": b.angular_velocity.tolist()}
+                  for b in self.machine.bucket_bodies(COUPLED_BUCKET_GEOMETRY)]
+        bodies.append({"name": "head_housing", "material": "steel", "meshes": [mesh_entry(self.housing_mesh())]})
+        w = head.inner_half_width_m
+        v, r = spec.speed_m_per_s, head.r_t
+        walls = [{"type": "plane", "name": "side_plus_y", "material": "steel", "point": [0, w, 0], "normal": [0, -1, 0]},
+                 {"type": "plane", "name": "side_minus_y", "material": "steel", "point": [0, -w, 0], "normal": [0, 1, 0]}]
+        depth = head.params.leg_depth_m
+        for x, up, name in ((-r, 1.0, "belt_loaded_strand"), (r, -1.0, "belt_return_strand")):
+            walls.append({"type": "rectangle", "name": name, "material": "steel", "center": [x, 0.0, h - 0.5 * depth],
+                          "normal": [math.copysign(1.0, x), 0, 0], "u_axis": [0, 0, 1], "size_u": depth, "size_v": 2 * w,
+                          "motion": {"surface_velocity": [0.0, 0.0, up * v]}})
+        walls.append({"type": "cylinder", "name": "belt_drum", "material": "steel", "point": [0.0, 0.0, h],
+                      "axis": [0, 1, 0], "radius": r, "side": "outer", "axial_min": -w, "axial_max": w,
+                      "motion": {"angular_velocity": v / r}})
+        lo = [head.x_loaded_wall - 0.1, -w - 0.05, head.bottom_z - 0.1]
+        hi = [head.x_outer + 0.1, w + 0.05, head.top_z + 0.1]
+        deletion = [{"name": "chute", "remove_at": "rebuild",
+                     "region": {"type": "box", "min": [head.x_lip, -1.0, head.bottom_z - 1.0],
+                                "max": [hi[0] + 1.0, 1.0, head.z_lip - 0.02]}},
+                    {"name": "legs", "remove_at": "rebuild",
+                     "region": {"type": "box", "min": [lo[0] - 1.0, -1.0, lo[2] - 1.0],
+                                "max": [head.x_lip, 1.0, head.bottom_z + 0.05]}}]
+        dt = spec.time_step_s or default_time_step_for(d_min, d_max, v + 2.0)
+        return parse_case({
+            "name": f"discharge_{spec.label()}",
+            "description": f"discharge at the head: {v} m/s, k = {spec.stiffness_n_m_per_rad:g} N m/rad, fill {spec.fill}",
+            "domain": {"min": lo, "max": hi}, **pvc_steel_case_part(), "bodies": bodies, "walls": walls,
+            "deletion": deletion, "neighbour": {"skin": 0.7 * 0.5 * d_max},
+            "time": {"step": dt, "end": 10.0, "max_impact_speed": v + 2.0}}, "discharge case")
+
+    def housing_mesh(self):
+        """The head housing (hood, walls, chute floor) as one mesh, normals towards the grains."""
+        from dembody.elevator.boot import _extrude
+        from dembody.geometry.mesh import merge
+
+        w, e = self.head.inner_half_width_m, self.head.params.element_size_m
+        parts = []
+        for name, line in self.head.polylines().items():
+            m = _extrude(line, -w, w, e, name, flip=False)
+            parts.append(m)
+        return merge(parts, "head_housing")
+
+    def _pack(self) -> None:
+        """Grains in each loaded bucket up to the fill grade's mass (eta V_B rho_bulk), packed loosely
+        from the bucket's bottom up inside its outline (they settle on the way up)."""
+        from dembody.geometry.bucket import water_fill_volume
+        from dembody.particles.distributions import SizeUniform
+        from dembody.particles.insertion import RegionBox, pack_region
+
+        spec, sim = self.spec, self.sim
+        d_min, d_max = spec.grain_diameters()
+        rho = sim.materials.materials[sim.materials.index("pvc")].density
+        target = spec.fill * water_fill_volume(COUPLED_BUCKET_GEOMETRY) * BULK_DENSITY
+        half_w = 0.5 * COUPLED_BUCKET_GEOMETRY.width_m - COUPLED_BUCKET_GEOMETRY.wall_thickness_m
+        rng = np.random.default_rng([spec.seed, 11])
+        owner = []
+        self.fill_placed_kg: list[float] = []
+        outlines = self.head.bucket_outlines(self.machine, self.buckets)
+        for k, poly in zip(self.buckets, outlines):
+            lo, hi = poly.min(axis=0), poly.max(axis=0)
+            placed, z, seed = 0.0, lo[1], 0
+            while placed < target and z < hi[1] + 0.3:
+                z_top = z + 1.5 * d_max
+                region = RegionBox((lo[0], -half_w, z), (hi[0], half_w, z_top))
+                volume = (hi[0] - lo[0]) * 2 * half_w * (z_top - z)
+                d = SizeUniform(d_min, d_max).sample(rng, int(0.4 * volume / (math.pi / 6 * d_max ** 3)) + 32)
+                seed += 1
+                x, ok = pack_region(region, d, seed + 1000 * k, sim.particles.position, sim.particles.radius,
+                                    max_attempts=2000, allow_partial=True)
+                d = d[ok]                    # x holds the placed ones only
+                keep = ~outside_convex(x[:, [0, 2]], poly, -0.5 * d - COUPLED_BUCKET_GEOMETRY.wall_thickness_m)
+                if z > hi[1] - 1e-9:          # above the rim: over the bucket's plan only
+                    keep &= (x[:, 0] > lo[0] + d_max) & (x[:, 0] < hi[0] - d_max)
+                mass = rho * math.pi / 6 * d[keep] ** 3
+                take = int(np.searchsorted(np.cumsum(mass), target - placed)) + 1
+                idx = np.flatnonzero(keep)[:take]
+                if len(idx):
+                    v = self.machine.body_state_arrays()[2][k]
+                    sim.insert_spheres(x[idx], d[idx], "pvc", velocity=np.broadcast_to(v, (len(idx), 3)))
+                    placed += float(mass[:take].sum())
+                    owner += [k] * len(idx)
+                z = z_top
+            self.fill_placed_kg.append(placed)
+        self._owner = np.array(owner, int)
+        self.fill_target_kg = target
+
+    # ------------------------------------------------------------------ stepping
+    @property
+    def time(self) -> float:
+        return self.sim.time
+
+    def _rows(self) -> np.ndarray:
+        return self.sim.particles.ids.astype(np.int64)
+
+    def _drain(self) -> None:
+        """Destinations of the grains the deletion regions removed."""
+        buckets = list(range(self.machine.n))
+        s_b = self.head._boot.boot_s(self.machine.belt_position())
+        near = [k for k in buckets if abs(s_b[k]) > 0.0]
+        for region in self.sim.deletion_regions:
+            for ids, pos, _mass in region.log:
+                xz = pos[:, [0, 2]]
+                inside = np.zeros(len(ids), bool)
+                if region.name == "legs":
+                    outlines = self.head.bucket_outlines(self.machine, near)
+                    for poly in outlines:
+                        inside |= ~outside_convex(xz, poly, np.full(len(ids), 0.5 * self.spec.grain_diameters()[1]))
+                for i, dest in zip(ids, self.head.destination_of(xz, inside, region.name)):
+                    self.grains.destination[int(i)] = dest
+            region.log.clear()
+
+    def _sample(self) -> None:
+        p = self.sim.particles
+        ids = self._rows()
+        g = self.grains
+        pending = ~g.released[ids]
+        if pending.any():
+            rows = np.flatnonzero(pending)
+            outlines = self.head.bucket_outlines(self.machine, self.buckets)
+            joints = self.machine.body_state_arrays()[0][self.buckets][:, [0, 2]]
+            for j, (k, poly) in enumerate(zip(self.buckets, outlines)):
+                mine = rows[g.bucket[ids[rows]] == k]
+                if not len(mine):
+                    continue
+                xz = p.position[mine][:, [0, 2]]
+                out = outside_convex(xz, poly, p.radius[mine] + 0.5 * self.spec.grain_diameters()[1])
+                if out.any():
+                    r = mine[out]
+                    gid = ids[r]
+                    g.released[gid] = True
+                    g.release_time[gid] = self.sim.time
+                    g.release_angle[gid] = float(self.head.drum_angle(joints[j]))
+                    g.release_state[gid] = np.c_[p.position[r][:, [0, 2]], p.velocity[r][:, [0, 2]]]
+        flying = g.released[ids]
+        if flying.any() and len(self.throw_samples) < 4000:
+            self.throw_samples.append(p.position[flying][::max(1, int(flying.sum()) // 200)][:, [0, 2]].copy())
+        self._drain()
+
+    def advance(self, seconds: float) -> None:
+        """Step for `seconds` [s] (whole sample intervals), following the grains."""
+        for _ in range(max(1, int(round(seconds / (self.sample_steps * self.sim.dt))))):
+            w0 = time.perf_counter()
+            self.coupled.step(self.sample_steps)
+            self._sample()
+            self.wall_seconds += time.perf_counter() - w0
+
+    # ------------------------------------------------------------------ result
+    def finish_destinations(self) -> list[str]:
+        """Destinations of all grains now: the removed ones as found, the others in bucket / in flight."""
+        g = self.grains
+        out = list(g.destination)
+        present = set(int(i) for i in self._rows())
+        for i in range(len(out)):
+            if not out[i]:
+                out[i] = ("in flight" if g.released[i] else "in bucket") if i in present else "escaped"
+        return out
+
+    def result(self) -> dict:
+        """The measures now (SI): destinations, per-bucket discharge angles, throw envelope, pole
+        height class, mass balance, run facts."""
+        spec, g = self.spec, self.grains
+        dest = self.finish_destinations()
+        counts = dg.count_destinations(dest, self.mass)
+        per_bucket = []
+        for k in self.buckets:
+            mine = (g.bucket == k) & g.released
+            start, end = dg.release_angles(g.release_angle[mine])
+            per_bucket.append({"bucket": k, "grains": int((g.bucket == k).sum()), "released": int(mine.sum()),
+                               "start_angle_deg": None if start is None else math.degrees(start),
+                               "end_angle_deg": None if end is None else math.degrees(end)})
+        starts = [b["start_angle_deg"] for b in per_bucket if b["start_angle_deg"] is not None]
+        geo = COUPLED_BUCKET_GEOMETRY
+        r_t = self.head.r_t
+        pts = np.concatenate(self.throw_samples) if self.throw_samples else np.zeros((0, 2))
+        accounted = sum(v["mass_kg"] for v in counts.values())
+        return {"label": spec.label(), "spec": spec.model_dump(mode="json"), "head": self.head.to_dict(),
+                "coarse_grain": CoarseGrain(spec.coarse_grain).to_dict() | {"diameters_m": list(spec.grain_diameters())},
+                "time_step_s": self.sim.dt, "simulated_time_s": self.sim.time, "end_time_s": self.end_time_s,
+                "wall_seconds": self.wall_seconds, "grains": len(dest), "loaded_buckets": self.buckets,
+                "initial_kg": self.initial_kg, "destinations": counts,
+                "fill": {"target_kg_per_bucket": self.fill_target_kg, "placed_kg": self.fill_placed_kg,
+                         "bucket_volume_m3": float(self.fill_target_kg / (spec.fill * BULK_DENSITY)),
+                         "bulk_density_kg_per_m3": BULK_DENSITY},
+                "mass_balance": {"initial_kg": self.initial_kg, "accounted_kg": accounted,
+                                 "relative_error": abs(accounted - self.initial_kg) / self.initial_kg},
+                "buckets": per_bucket, "discharge_start_deg_mean": float(np.mean(starts)) if starts else None,
+                "pole_height": dg.pole_height_class(spec.speed_m_per_s, r_t, r_t, r_t + geo.projection_m),
+                "throw_envelope": envelope(pts)}
+
+
+def envelope(points_xz: np.ndarray, bins: int = 40) -> dict:
+    """The band of throw samples (x, z) [m]: per x bin the lowest and highest z [m]."""
+    if not len(points_xz):
+        return {"x_m": [], "z_min_m": [], "z_max_m": []}
+    edges = np.linspace(points_xz[:, 0].min(), points_xz[:, 0].max() + 1e-9, bins + 1)
+    which = np.digitize(points_xz[:, 0], edges) - 1
+    xs, lo, hi = [], [], []
+    for b in range(bins):
+        z = points_xz[which == b, 1]
+        if len(z):
+            xs.append(0.5 * (edges[b] + edges[b + 1]))
+            lo.append(float(z.min()))
+            hi.append(float(z.max()))
+    return {"x_m": xs, "z_min_m": lo, "z_max_m": hi}
+
+
+def plot_discharge(run: DischargeRun, result: dict, path: str | Path) -> Path:
+    """Side view of the head: housing, grains coloured by speed, the throw envelope, the parabola of
+    the first released grain."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 7))
+    for line in run.head.polylines().values():
+        ax.plot(line[:, 0], line[:, 1], "k-", lw=1.5)
+    for poly in run.head.bucket_outlines(run.machine, range(run.machine.n)):
+        if poly[:, 1].max() > run.head.bottom_z - 0.2:
+            ax.plot(*np.r_[poly, poly[:1]].T, color="0.6", lw=0.8)
+    p = run.sim.particles
+    if p.count:
+        sc = ax.scatter(p.position[:, 0], p.position[:, 2], s=4, c=np.linalg.norm(p.velocity, axis=1), cmap="jet")
+        fig.colorbar(sc, ax=ax, label="grain speed [m/s]", shrink=0.7)
+    env = result["throw_envelope"]
+    if env["x_m"]:
+        ax.fill_between(env["x_m"], env["z_min_m"], env["z_max_m"], color="tab:orange", alpha=0.2, label="throw band")
+    g = run.grains
+    if g.released.any():
+        first = int(np.nanargmin(np.where(g.released, g.release_time, np.inf)))
+        x0, z0, vx, vz = g.release_state[first]
+        track = dg.free_flight((x0, z0), (vx, vz), np.linspace(0.0, 0.4, 60))
+        ax.plot(track[:, 0], track[:, 1], "r--", lw=1, label="free flight of the first released grain")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    d = result["destinations"]
+    ax.set_title(f"{result['label']} at t = {run.time:.2f} s: chute {100 * d['chute']['fraction']:.0f} %, "
+                 f"return {100 * d['return strand']['fraction']:.0f} %", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def run_discharge(spec: DischargeSpec, out: str | Path | None = None, command: str | None = None,
+                  progress=None) -> dict:
+    """Run one discharge case to its end and return the result dict; with `out` also result.json,
+    discharge.png, case.yaml and VTK of the end state."""
+    run = DischargeRun(spec)
+    while run.time < run.end_time_s:
+        run.advance(min(0.05, run.end_time_s - run.time))
+        if progress is not None:
+            progress(run)
+    result = run.result() | {"command": command}
+    if out is not None:
+        from dembody.io.files import atomic_write_text, ensure_writable_folder
+        from dembody.io.output import write_meshes_vtk, write_particles_vtk
+        from dembody.studies.common import write_case_yaml
+
+        folder = ensure_writable_folder(out)
+        atomic_write_text(folder / "result.json", json.dumps(result, indent=2) + "\n")
+        write_case_yaml(run.case, folder)
+        plot_discharge(run, result, folder / "discharge.png")
+        write_particles_vtk(run.sim, folder / "particles.vtu")
+        write_meshes_vtk(run.sim, folder / "meshes.vtu")
+        if command:
+            atomic_write_text(folder / "command.txt", command + "\n")
+    return result
