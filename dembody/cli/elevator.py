@@ -384,6 +384,8 @@ def scoop(
     mass_flow: Optional[float] = typer.Option(None, "--mass-flow", help="feed [kg/s] (default: Table 5-2 at the speed)"),
     coarse_grain: Optional[float] = typer.Option(None, "--coarse-grain",
                                                  help="grain scale factor F, 1 ... 4 (default 2; --quick 3)"),
+    cohesion_scaling: str = typer.Option("stress", "--cohesion-scaling",
+                                         help="coarse-grained cohesion: stress (k kept) | bond (k x F)"),
     end_time: Optional[float] = typer.Option(None, "--end-time", help="simulated time at most [s] (default 6; --quick 0.8)"),
     until_steady: bool = typer.Option(False, "--until-steady", help="stop once the steady-state test holds"),
     dt: Optional[float] = typer.Option(None, "--dt", help="time step [s] (default 2.5e-5 s x F)"),
@@ -425,11 +427,12 @@ def scoop(
     given = {"speed_m_per_s": speed, "feed": feed, "cohesion": cohesion, "mass_flow_kg_per_s": mass_flow,
              "coarse_grain": coarse_grain, "end_time_s": end_time, "until_steady": until_steady or None,
              "time_step_s": dt, "friction_convention": friction_convention, "bucket_mesh": bucket_mesh,
-             "threads": threads, "boot_shape": boot_shape, "tau_deg": tau, "apex_radius_m": apex_radius}
+             "threads": threads, "boot_shape": boot_shape, "tau_deg": tau, "apex_radius_m": apex_radius,
+             "cohesion_scaling": cohesion_scaling}
     # Options with a default value override the case file (and --quick) only when typed on the line.
     with_default = {"speed_m_per_s": "speed", "feed": "feed", "cohesion": "cohesion",
                     "friction_convention": "friction_convention", "bucket_mesh": "bucket_mesh",
-                    "boot_shape": "boot_shape"}
+                    "boot_shape": "boot_shape", "cohesion_scaling": "cohesion_scaling"}
     try:
         fields = sc.load_scoop_case(case_file) if case_file is not None else {}
         if quick:

@@ -82,6 +82,8 @@ class ScoopSpec(Strict):
     mass_flow_kg_per_s: float | None = Field(None, ge=0, le=100.0, description="None: Table 5-2 at the speed; 0: no feed")
     initial_bed_kg: float = Field(0.0, ge=0, le=200.0, description="grains packed loosely in the boot's floor at t = 0 [kg]")
     coarse_grain: float = Field(2.0, ge=1.0, le=MAX_FACTOR, description="grain scale factor F")
+    cohesion_scaling: Literal["stress", "bond"] = Field("stress", description="coarse-grained cohesion: 'stress' "
+                                                        "keeps k, 'bond' scales it by F (particles.coarse_grain)")
     time_step_s: float | None = Field(None, gt=0, le=1e-3, description="None: what the engine's check suggests")
     end_time_s: float = Field(6.0, gt=0, le=600.0, description="simulated time at most [s]")
     until_steady: bool = False
@@ -126,6 +128,10 @@ class ScoopSpec(Strict):
         """DEM time step [s]: `time_step_s`, or `default_time_step(self)`."""
         return self.time_step_s if self.time_step_s is not None else default_time_step(self)
 
+    def coarse_grain_law(self) -> CoarseGrain:
+        """The coarse-graining law of the run (factor and cohesion scaling)."""
+        return CoarseGrain(self.coarse_grain, self.cohesion_scaling)
+
     def grain_diameters(self) -> tuple[float, float]:
         """(min, max) parcel diameter [m]."""
         cg = CoarseGrain(self.coarse_grain)
@@ -138,13 +144,23 @@ class ScoopSpec(Strict):
             shape += f"_tau{self.tau_deg:g}"
         if self.apex_radius_m is not None:
             shape += f"_R{self.apex_radius_m:g}"
-        return f"v{self.speed_m_per_s:g}_{self.feed}_{self.cohesion}{shape}"
+        bond = "_bond" if self.cohesion_scaling == "bond" and self.cohesion != "none" else ""
+        return f"v{self.speed_m_per_s:g}_{self.feed}_{self.cohesion}{bond}{shape}"
+
+
+def pvc_fields(spec: ScoopSpec) -> dict | None:
+    """The PVC fields a case changes (the cohesion energy density of 'high', coarse-grained by the
+    spec's law [J/m^3]), None for the calibrated cohesionless PVC."""
+    if spec.cohesion == "none":
+        return None
+    k = spec.coarse_grain_law().cohesion_energy_density(COHESION_ENERGY_DENSITY[spec.cohesion])
+    return {"cohesion_energy_density": k}
 
 
 def default_time_step(spec: ScoopSpec) -> float:
     """The step [s] the engine's time-step check suggests for the parcels of `spec`
     (`default_time_step_for` at its parcel sizes, cohesion, friction convention and impact speed)."""
-    pvc = {"cohesion_energy_density": COHESION_ENERGY_DENSITY[spec.cohesion]} if spec.cohesion != "none" else None
+    pvc = pvc_fields(spec)
     return default_time_step_for(*spec.grain_diameters(), spec.max_impact_speed(), pvc=pvc,
                                  friction_convention=spec.friction_convention)
 
@@ -253,7 +269,7 @@ def scoop_case(spec: ScoopSpec, boot: Boot, machine: MachineBucketBelt):
         lifted_hi[0] = 0.0
     else:
         lifted_lo[0] = 0.0
-    pvc = {"cohesion_energy_density": COHESION_ENERGY_DENSITY[spec.cohesion]} if spec.cohesion != "none" else None
+    pvc = pvc_fields(spec)
     return parse_case({
         "name": f"scoop_{spec.label()}",
         "description": f"boot scooping: {spec.speed_m_per_s} m/s, feed {spec.feed}, cohesion {spec.cohesion}, "
@@ -671,7 +687,7 @@ def scoop_result(run: ScoopRun, stopped: str, command: str | None = None):
     fed_rate = (m["fed_kg"] - run.initial_kg) / sim.time if sim.time > 0 else 0.0
     return ScoopResult(
         label=spec.label(), spec=spec.model_dump(mode="json"), boot=run.boot.to_dict(),
-        coarse_grain=CoarseGrain(spec.coarse_grain).to_dict() | {"diameters_m": list(spec.grain_diameters())},
+        coarse_grain=spec.coarse_grain_law().to_dict() | {"diameters_m": list(spec.grain_diameters())},
         time_step_s=sim.dt, time_step_check=run.time_step_report, simulated_time_s=sim.time,
         wall_seconds=run.wall_seconds, steps=steps, particles_final=sim.particles.count, particles_peak=peak,
         particle_steps_per_s=(mean_particles * steps / run.wall_seconds) if run.wall_seconds > 0 else 0.0,

@@ -150,3 +150,24 @@ def test_quick_validation_run_through_the_cli(tmp_path):
     assert two["mass_flow_relative"] == pytest.approx(two["mass_flow"] / one["mass_flow"] - 1.0, rel=1e-12)
     assert two["cylinder_angle_difference_deg"] == pytest.approx(two["cylinder_angle"] - one["cylinder_angle"])
     assert data["beverloo"]["slot_ratio"]["2"] < 1.0  # larger grains: Beverloo expects less flow
+
+
+def test_cohesion_scaling_keeps_the_stress_or_the_bond_number():
+    """'stress' keeps k (the cohesion force k A grows as F^2 with the contact area, as the contact
+    forces do); 'bond' multiplies k by F so that a parcel's cohesion force against its weight
+    (k A / (rho g d^3) ~ k d^2 / d^3 at the same strain) stays the real grain's; results say which."""
+    from dembody.particles.coarse_grain import CoarseGrain
+    assert CoarseGrain(2.0).cohesion_energy_density(1.5e5) == 1.5e5
+    assert CoarseGrain(2.0, "bond").cohesion_energy_density(1.5e5) == 3.0e5
+    d = CoarseGrain(1.5, "bond").to_dict()
+    assert d["scaled"]["cohesion_energy_density"] == 1.5 and "cohesion_energy_density" not in d["kept"]
+    with pytest.raises(ValueError, match="cohesion scaling = 'area'.*'stress', 'bond'"):
+        CoarseGrain(2.0, "area")
+
+
+def test_the_scoop_case_takes_the_cohesion_scaling():
+    from dembody.elevator.scoop import ScoopSpec, pvc_fields
+    assert pvc_fields(ScoopSpec(cohesion="none", cohesion_scaling="bond")) is None
+    assert pvc_fields(ScoopSpec(cohesion="high"))["cohesion_energy_density"] == 1.5e5
+    assert pvc_fields(ScoopSpec(cohesion="high", cohesion_scaling="bond"))["cohesion_energy_density"] == 3.0e5
+    assert ScoopSpec(cohesion="high", cohesion_scaling="bond").label() == "v4.22_return_high_bond"
