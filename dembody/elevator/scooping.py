@@ -396,7 +396,6 @@ def carried_rate_check(carried_mass_mean_kg: float, belt_speed_m_per_s: float, m
 
 
 FILL_TREND_WINDOW_S = 1.0          # s: the held mass's trend over the last second of the run
-FLOODING_SHARE = 0.2               # a boot keeping more than this share of the feed is flooding
 BALANCE_SHARE = 0.05               # within this share of the feed the boot is in balance
 CHOKED_SHARE = 0.9                 # a chute passing less than this share of the feed is choked
 CHOKE_BIN_S = 0.1                  # s: bins of the fed mass for the time the chute choked
@@ -410,9 +409,10 @@ def boot_fill_trend(time_s, held_kg, feed_kg_per_s: float, fed_kg=None, window_s
     """Whether the boot floods, from the run's time series: the least-squares slopes [kg/s] over the
     last `window_s` [s] of the mass the boot holds and (with `fed_kg`, the fed mass so far) of the
     mass fed, against the feed asked. Verdicts: 'chute choked' when less than CHOKED_SHARE of the
-    feed gets in (the boot is full up to the chute and the stream backs up: flooded), 'flooding'
-    when the boot keeps more than FLOODING_SHARE of the feed, 'in balance' within BALANCE_SHARE,
-    else 'filling' / 'emptying'; 'too short' when the run is shorter than the window.
+    feed gets in (the boot is full up to the chute and the stream backs up: flooded), 'filling' /
+    'emptying' when the held mass grows / falls by more than BALANCE_SHARE of the feed (a boot still
+    filling at the end of a long run is flooding; early on it is the fill-up), 'in balance' within
+    it; 'too short' when the run is shorter than the window.
     `choked_since_s`: the start of the first CHOKE_BIN_S bin after which every bin fed less than
     CHOKED_SHARE of the feed (None if the chute never choked)."""
     t = np.asarray(time_s, float)
@@ -428,7 +428,7 @@ def boot_fill_trend(time_s, held_kg, feed_kg_per_s: float, fed_kg=None, window_s
            "growth_kg_per_s": None, "share_of_feed": None, "fed_in_kg_per_s": None, "choked_since_s": None,
            "verdict": "too short",
            "criterion": f"slopes over the last {window:g} s against the feed: fed < {CHOKED_SHARE:g} chute choked, "
-                        f"held > {FLOODING_SHARE:g} flooding, held within +-{BALANCE_SHARE:g} in balance"}
+                        f"held within +-{BALANCE_SHARE:g} in balance, else filling / emptying"}
     if len(t) < 3 or t[-1] - t[0] < window:
         return out
     sel = t >= t[-1] - window
@@ -449,8 +449,8 @@ def boot_fill_trend(time_s, held_kg, feed_kg_per_s: float, fed_kg=None, window_s
             if low[-1]:
                 first = len(low) - int(np.argmin(low[::-1])) if not low.all() else 0
                 out["choked_since_s"] = float(edges[first])
-    out["verdict"] = ("chute choked" if choked else "flooding" if share > FLOODING_SHARE
-                      else "in balance" if abs(share) <= BALANCE_SHARE else "filling" if share > 0 else "emptying")
+    out["verdict"] = ("chute choked" if choked else "in balance" if abs(share) <= BALANCE_SHARE
+                      else "filling" if share > 0 else "emptying")
     return out
 
 

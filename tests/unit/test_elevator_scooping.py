@@ -215,14 +215,14 @@ def test_carried_rate_and_assignment():
 
 def test_boot_fill_trend_slope_and_verdicts():
     """The held mass's least-squares slope over the last second against the feed (exact on a line):
-    a boot holding 3 kg/s of a 9.15 kg/s feed is flooding, a flat one in balance, a short run too short."""
+    a boot keeping 3 kg/s of a 9.15 kg/s feed is filling, a flat one in balance, a short run too short."""
     t = np.linspace(0.0, 3.0, 301)
     feed = 9.15
     flat = np.where(t < 1.0, 2.0 + 2.0 * t, 4.0)
     rising = 1.0 + 3.0 * t
     r = sc.boot_fill_trend(t, rising, feed)
     assert r["growth_kg_per_s"] == pytest.approx(3.0, rel=1e-9)
-    assert r["share_of_feed"] == pytest.approx(3.0 / feed, rel=1e-9) and r["verdict"] == "flooding"
+    assert r["share_of_feed"] == pytest.approx(3.0 / feed, rel=1e-9) and r["verdict"] == "filling"
     assert sc.boot_fill_trend(t, flat, feed)["verdict"] == "in balance"
     assert sc.boot_fill_trend(t, 5.0 - 2.0 * t, feed)["verdict"] == "emptying"
     assert sc.boot_fill_trend(t, 1.0 + 1.0 * t, feed)["verdict"] == "filling"   # 1/9.15 = 0.11 of the feed
