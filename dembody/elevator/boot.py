@@ -249,8 +249,8 @@ def outside_convex(points: np.ndarray, polygon: np.ndarray, margin: np.ndarray) 
     return signed > margin
 
 
-def _extrude(polyline: np.ndarray, y0: float, y1: float, element: float, name: str,
-             flip: bool) -> TriangleMesh:
+def extrude_polyline(polyline: np.ndarray, y0: float, y1: float, element: float, name: str,
+                     flip: bool) -> TriangleMesh:
     """Strip mesh: a polyline (x, z) [m] swept over y0 ... y1. Not flipped, triangle normals are
     t x y (t the polyline direction): the belt line's outward normal for a belt-direction polyline."""
     n_y = max(1, math.ceil((y1 - y0) / element - 1e-9))
@@ -528,11 +528,11 @@ class Boot:
         """The housing as triangle meshes [m], world frame, normals towards the grains: walls and
         floor towards the belt, the chute floor upwards, side walls inwards, the belt band outwards."""
         p, w, e = self.params, self.inner_half_width_m, self.params.element_size_m
-        out = {"boot_lower_wall": _extrude(self.lower_wall, -w, w, e, "boot_lower_wall", flip=True),
-               "boot_upper_wall": _extrude(self.upper_wall, -w, w, e, "boot_upper_wall", flip=True)}
-        chute = _extrude(self.chute_floor, -w, w, e, "boot_chute", flip=False)
+        out = {"boot_lower_wall": extrude_polyline(self.lower_wall, -w, w, e, "boot_lower_wall", flip=True),
+               "boot_upper_wall": extrude_polyline(self.upper_wall, -w, w, e, "boot_upper_wall", flip=True)}
+        chute = extrude_polyline(self.chute_floor, -w, w, e, "boot_chute", flip=False)
         if _mean_normal(chute)[2] < 0.0:
-            chute = _extrude(self.chute_floor, -w, w, e, "boot_chute", flip=True)
+            chute = extrude_polyline(self.chute_floor, -w, w, e, "boot_chute", flip=True)
         out["boot_chute"] = chute
         if include_side_walls:
             for sign, label in ((+1.0, "plus_y"), (-1.0, "minus_y")):
@@ -540,7 +540,7 @@ class Boot:
                 out[f"boot_chute_side_{label}"] = _fan(self.chute_side_outline(), sign * w, -sign,
                                                        f"boot_chute_side_{label}")
         if include_belt:
-            out["boot_belt"] = _extrude(self.belt_line, -0.5 * p.belt_width_m, 0.5 * p.belt_width_m, e,
+            out["boot_belt"] = extrude_polyline(self.belt_line, -0.5 * p.belt_width_m, 0.5 * p.belt_width_m, e,
                                         "boot_belt", flip=False)
         return out
 
@@ -608,7 +608,7 @@ class Boot:
             raise _range_error("belt_speed_m_per_s", belt_speed_m_per_s, "> 0 m/s")
         half = self.inner_half_width_m if width_m is None else 0.5 * float(width_m)
         line = self.belt_line
-        mesh = _extrude(line, -half, half, self.params.element_size_m, "belt_band", flip=False)
+        mesh = extrude_polyline(line, -half, half, self.params.element_size_m, "belt_band", flip=False)
         n_y = len(mesh.triangles) // (2 * (len(line) - 1))
         chord = np.diff(line, axis=0)
         chord /= np.linalg.norm(chord, axis=1)[:, None]

@@ -79,7 +79,7 @@ class Head:
         boot = build_boot(BootParams(), machine.trajectory)
         self.envelope_radius_m = self.r_t + boot.envelope_offset_m
         self.inner_half_width_m = boot.inner_half_width_m
-        self._boot = boot
+        self.boot = boot       # the circular boot's helpers: bucket outlines, path coordinate
         h = self.centre[1]
         r_e = self.envelope_radius_m
         self.x_loaded_wall = -(r_e + p.wall_clearance_m)
@@ -111,8 +111,8 @@ class Head:
 
     def bucket_outlines(self, machine, buckets) -> np.ndarray:
         """Outlines (x, z) [m] of the buckets `buckets` at their poses now: [k, p, 2]."""
-        s_b = self._boot.boot_s(machine.belt_position())
-        return np.array([self._boot.bucket_points(np.array(s_b[k]), deviation=float(machine.theta[k]))
+        s_b = self.boot.boot_s(machine.belt_position())
+        return np.array([self.boot.bucket_points(np.array(s_b[k]), deviation=float(machine.theta[k]))
                          for k in buckets]).reshape(len(buckets), -1, 2)
 
     def drum_angle(self, points_xz: np.ndarray) -> np.ndarray:

@@ -181,13 +181,13 @@ class DischargeRun:
 
     def housing_mesh(self):
         """The head housing (hood, walls, chute floor) as one mesh, normals towards the grains."""
-        from dembody.elevator.boot import _extrude
+        from dembody.elevator.boot import extrude_polyline
         from dembody.geometry.mesh import merge
 
         w, e = self.head.inner_half_width_m, self.head.params.element_size_m
         parts = []
         for name, line in self.head.polylines().items():
-            m = _extrude(line, -w, w, e, name, flip=False)
+            m = extrude_polyline(line, -w, w, e, name, flip=False)
             parts.append(m)
         return merge(parts, "head_housing")
 
@@ -246,7 +246,7 @@ class DischargeRun:
     def _drain(self) -> None:
         """Destinations of the grains the deletion regions removed."""
         buckets = list(range(self.machine.n))
-        s_b = self.head._boot.boot_s(self.machine.belt_position())
+        s_b = self.head.boot.boot_s(self.machine.belt_position())
         near = [k for k in buckets if abs(s_b[k]) > 0.0]
         for region in self.sim.deletion_regions:
             for ids, pos, _mass in region.log:
