@@ -1,0 +1,65 @@
+"""Multisphere templates (issue 20): mass properties of the union of member spheres, exact without
+overlaps and by a converged quasi-Monte-Carlo integral with them; templates that fall apart refused."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dembody.particles.multisphere import WHEAT, Template, line_template, mass_properties
+
+RHO, R = 1300.0, 2e-3
+
+
+def test_touching_spheres_exact_and_the_qmc_integral_agree():
+    """Two touching spheres: m = 2 m_s, I along the axis 2 (2/5) m_s r^2, across 2 ((2/5) m_s r^2 +
+    m_s r^2) exactly; the quasi-Monte-Carlo integral of the same union within its 1e-3 tolerance
+    (volume and principal moments; the parallel-axis check of the integrator): measured -4e-4 and
+    7e-4 at 65,536 points; asserted within 2e-3 and 3e-3."""
+    t = line_template(2, R, 2 * R)
+    m_s = RHO * 4 / 3 * math.pi * R ** 3
+    exact = mass_properties(t, RHO)
+    assert exact.method == "exact" and exact.mass == pytest.approx(2 * m_s, rel=1e-14)
+    assert exact.principal_moments == pytest.approx([0.8 * m_s * R * R, 2.8 * m_s * R * R, 2.8 * m_s * R * R],
+                                                    rel=1e-12)
+    qmc = mass_properties(t, RHO, method="qmc")
+    assert qmc.converged and qmc.samples >= 2 ** 15
+    assert qmc.volume == pytest.approx(exact.volume, rel=2e-3)
+    assert qmc.principal_moments == pytest.approx(exact.principal_moments, rel=3e-3)
+    assert np.linalg.norm(qmc.centre_of_mass) < 1e-3 * R
+
+
+def test_overlapping_spheres_converge_to_the_lens_formula():
+    """Two spheres of radius r at distance d = r overlap in a lens of pi (4 r + d)(2 r - d)^2 / 12; the
+    union's volume is 2 V_s less it: the quasi-Monte-Carlo integral within 2e-3 (its tolerance 1e-3
+    between doublings; measured -3e-4), the centre of mass on the midpoint by symmetry."""
+    d = R
+    t = Template([[-0.5 * d, 0, 0], [0.5 * d, 0, 0]], [R, R])
+    assert t.overlapping()
+    props = mass_properties(t, RHO)
+    lens = math.pi * (4 * R + d) * (2 * R - d) ** 2 / 12
+    assert props.method == "qmc" and props.converged
+    assert props.volume == pytest.approx(2 * 4 / 3 * math.pi * R ** 3 - lens, rel=2e-3)
+    assert np.abs(props.centre_of_mass).max() < 2e-3 * R
+    i_axis, i_a, i_b = props.principal_moments
+    assert i_a == pytest.approx(i_b, rel=3e-3) and i_axis < i_a
+
+
+def test_the_wheat_template_is_an_elongated_grain():
+    """The wheat template: 5 spheres, 6.8 mm long, 3.2 mm thick, aspect ratio 2.1 (wheat kernels are
+    6-7 mm by about 3 mm); one connected cluster with overlaps."""
+    assert WHEAT.count == 5 and WHEAT.overlapping()
+    assert WHEAT.aspect_ratio() == pytest.approx(6.8 / 3.2, rel=1e-3)
+    props = mass_properties(WHEAT, 1400.0)
+    assert props.converged and props.principal_moments[0] < 0.5 * props.principal_moments[1]
+
+
+def test_templates_that_fall_apart_or_have_bad_radii_are_refused():
+    with pytest.raises(ValueError, match=r"spheres \[1\] touch no other sphere"):
+        Template([[0, 0, 0], [5 * R, 0, 0]], [R, R])
+    with pytest.raises(ValueError, match=r"radii = \[0.002, 0.0\] m; allowed: all > 0"):
+        Template([[0, 0, 0], [R, 0, 0]], [R, 0.0])
+    with pytest.raises(ValueError, match="one radius per sphere"):
+        Template([[0, 0, 0], [R, 0, 0]], [R])
+    with pytest.raises(ValueError, match="overlapping spheres; allowed: 'qmc'"):
+        mass_properties(WHEAT, 1400.0, method="exact")
