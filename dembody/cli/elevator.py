@@ -195,8 +195,8 @@ def transition(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for transition.json, transition.png, command.txt"),
     as_json: bool = typer.Option(False, "--json", help="print the table as JSON on stdout"),
 ) -> None:
-    """Clothoid boots (Fig. 6-2): circle deviation Delta R and strand spacing against the tangent
-    angle, and the variants I / II with their axis distance (the belt length kept)."""
+    """Clothoid boots: circle deviation Delta R and strand spacing against the tangent angle
+    (Figure 6-2), and the variants I / II with their axis distance (the belt length kept)."""
     from dembody.cli.common import command_line
     from dembody.elevator.transition import plot_transition_table, transition_table
     from dembody.io.files import atomic_write_text
