@@ -43,7 +43,9 @@ class HeadParams:
     | wall_clearance_m | 0.03 | bucket envelope to the loaded leg's wall and the lip: as in the boot |
     | lip_drop_m | 0.25 | the lip below the drum centre: a centrifugal throw crosses the return strand above it, and what the hood turns down falls beyond it |
     | chute_angle_deg | 45 | chute floor inclination below the horizontal (45-60 deg usual; PVC, 31 deg repose, slides) |
-    | chute_length_m | 1.0 | along the floor from the lip: the hood then reaches 0.7 m beyond the lip, where a 4.2 m/s throw meets it at a glancing angle |
+    | front_offset_m | 0.7 | the hood's front plate starts this far beyond the lip: a 4.2 m/s throw from the top of the drum reaches it about 0.1 m above the drum centre |
+    | chute_depth_m | 0.3 | the chute floor and the front plate end this far below the lip (what passes the lip's height beyond it is counted in the chute) |
+    | front_angle_deg | 60 | the front plate leans outwards at its foot, this steep to the horizontal: a horizontal throw meets it at 30 deg, rebounds mostly downwards, and falls into the chute, not back over the lip (a vertical front wall threw most of it back) |
     | hood_clearance_m | 0.10 | hood above the bucket envelope at the top (at least) |
     | leg_depth_m | 0.80 | the legs end this far below the drum centre: grains that get there fell back |
     | element_size_m | 0.05 | mesh edge length (the walls are flat or gently curved) |
@@ -52,14 +54,17 @@ class HeadParams:
     wall_clearance_m: float = 0.03
     lip_drop_m: float = 0.25
     chute_angle_deg: float = 45.0
-    chute_length_m: float = 1.0
+    front_offset_m: float = 0.7
+    front_angle_deg: float = 60.0
+    chute_depth_m: float = 0.3
     hood_clearance_m: float = 0.10
     leg_depth_m: float = 0.80
     element_size_m: float = 0.05
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("wall_clearance_m", 0.0, 1.0), ("lip_drop_m", -0.5, 1.0), ("chute_angle_deg", 10.0, 80.0),
-                             ("chute_length_m", 0.05, 5.0), ("hood_clearance_m", 0.0, 2.0), ("leg_depth_m", 0.3, 5.0),
+                             ("front_offset_m", 0.05, 5.0), ("front_angle_deg", 30.0, 90.0), ("chute_depth_m", 0.05, 3.0),
+                             ("hood_clearance_m", 0.0, 2.0), ("leg_depth_m", 0.3, 5.0),
                              ("element_size_m", 1e-3, 1.0)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo < v <= hi):
@@ -88,19 +93,26 @@ class Head:
         if not self.x_lip > self.r_t:
             raise ValueError(f"head: the lip at x = {self.x_lip:.4g} m lies inside the bucket path "
                              f"(allowed: beyond the envelope, x > {r_e:.4g} m)")
-        a = math.radians(p.chute_angle_deg)
-        self.chute_end = np.array([self.x_lip + p.chute_length_m * math.cos(a), self.z_lip - p.chute_length_m * math.sin(a)])
-        self.x_outer = float(self.chute_end[0])
+        a, f = math.radians(p.chute_angle_deg), math.radians(p.front_angle_deg)
         self.bottom_z = h - p.leg_depth_m
-        # hood: a half circle from the loaded wall to the outer wall, clear of the envelope at the top
-        x_c = 0.5 * (self.x_loaded_wall + self.x_outer)
-        radius = 0.5 * (self.x_outer - self.x_loaded_wall)
+        # hood: a half circle from the loaded wall to the front plate's top, clear of the envelope
+        x_front = self.x_lip + p.front_offset_m
+        x_c = 0.5 * (self.x_loaded_wall + x_front)
+        radius = 0.5 * (x_front - self.x_loaded_wall)
         lift = max(0.0, r_e + p.hood_clearance_m - math.sqrt(max(radius ** 2 - x_c ** 2, 0.0)))
         angles = np.linspace(math.pi, 0.0, 37)
         self.hood = np.c_[x_c + radius * np.cos(angles), h + lift + radius * np.sin(angles)]
+        # front plate down and outwards at f, the chute floor from the lip down and outwards at a, to their meeting
+        # (both end chute_depth_m below the lip: what passes the lip's height beyond it is in the chute)
+        top = np.array([x_front, h + lift])
+        z_end = self.z_lip - p.chute_depth_m
+        front_end = top + (top[1] - z_end) * np.array([1.0 / math.tan(f), -1.0])
+        lip = np.array([self.x_lip, self.z_lip])
+        self.chute_end = lip + p.chute_depth_m * np.array([1.0 / math.tan(a), -1.0])
+        self.x_outer = float(front_end[0])
         self.loaded_wall = np.array([[self.x_loaded_wall, self.bottom_z], [self.x_loaded_wall, h + lift]])
-        self.outer_wall = np.array([[self.x_outer, h + lift], self.chute_end])
-        self.chute_floor = np.array([[self.x_lip, self.z_lip], self.chute_end])
+        self.outer_wall = np.array([top, front_end])
+        self.chute_floor = np.array([lip, self.chute_end])
         self.return_wall = np.array([[self.x_lip, self.z_lip], [self.x_lip, self.bottom_z]])
         self.top_z = float(self.hood[:, 1].max())
 

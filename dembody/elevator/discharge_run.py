@@ -320,6 +320,14 @@ class DischargeRun:
                                "start_angle_deg": None if start is None else math.degrees(start),
                                "end_angle_deg": None if end is None else math.degrees(end)})
         starts = [b["start_angle_deg"] for b in per_bucket if b["start_angle_deg"] is not None]
+        edges = [-180.0, 0.0, 30.0, 60.0, 90.0, 120.0, 180.0]
+        angle = np.degrees(g.release_angle)
+        by_angle = []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = g.released & (angle >= lo) & (angle < hi)
+            names = [dest[i] for i in np.flatnonzero(sel)]
+            by_angle.append({"release_angle_deg": [lo, hi], "mass_kg": float(self.mass[sel].sum()),
+                             "destinations": {d: names.count(d) for d in dg.DESTINATIONS if names.count(d)}})
         geo = COUPLED_BUCKET_GEOMETRY
         r_t = self.head.r_t
         pts = np.concatenate(self.throw_samples) if self.throw_samples else np.zeros((0, 2))
@@ -335,6 +343,7 @@ class DischargeRun:
                 "mass_balance": {"initial_kg": self.initial_kg, "accounted_kg": accounted,
                                  "relative_error": abs(accounted - self.initial_kg) / self.initial_kg},
                 "buckets": per_bucket, "discharge_start_deg_mean": float(np.mean(starts)) if starts else None,
+                "by_release_angle": by_angle,
                 "pole_height": dg.pole_height_class(spec.speed_m_per_s, r_t, r_t, r_t + geo.projection_m),
                 "throw_envelope": envelope(pts)}
 

@@ -28,6 +28,8 @@ def test_quick_discharge_accounts_for_every_grain(tmp_path):
     for b in r["buckets"]:
         assert -90.0 < b["start_angle_deg"] < 90.0 and b["released"] == b["grains"]
     assert r["pole_height"]["class"] == "centrifugal"
+    released = sum(b["released"] for b in r["buckets"])
+    assert sum(sum(a["destinations"].values()) for a in r["by_release_angle"]) == released
     for name in ("result.json", "discharge.png", "case.yaml", "command.txt"):
         assert (tmp_path / "d" / name).exists()
 
