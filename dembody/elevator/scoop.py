@@ -145,7 +145,10 @@ class ScoopSpec(Strict):
         if self.apex_radius_m is not None:
             shape += f"_R{self.apex_radius_m:g}"
         bond = "_bond" if self.cohesion_scaling == "bond" and self.cohesion != "none" else ""
-        return f"v{self.speed_m_per_s:g}_{self.feed}_{self.cohesion}{bond}{shape}"
+        extra = "" if self.friction_convention == "dembody" else f"_{self.friction_convention}"
+        extra += "" if self.coarse_grain == 2.0 else f"_F{self.coarse_grain:g}"
+        extra += "" if self.time_step_s is None else f"_dt{self.time_step_s:g}"
+        return f"v{self.speed_m_per_s:g}_{self.feed}_{self.cohesion}{bond}{shape}{extra}"
 
 
 def pvc_fields(spec: ScoopSpec) -> dict | None:

@@ -173,4 +173,4 @@ def test_tau_sweep_runs_the_circle_and_each_clothoid_as_dask_tasks(tmp_path):
     stored = json.loads((tmp_path / "sweep.json").read_text())
     assert stored["rows"][1]["tau_deg"] == 60.0 and stored["rows"][1]["housing_width_m"] > stored["rows"][0]["housing_width_m"]
     assert (tmp_path / "sweep.png").stat().st_size > 0
-    assert (tmp_path / "v4.22_return_none_clothoid_tau60" / "result.json").exists()
+    assert (tmp_path / "v4.22_return_none_clothoid_tau60_F3" / "result.json").exists()
