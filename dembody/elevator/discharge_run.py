@@ -245,15 +245,14 @@ class DischargeRun:
 
     def _drain(self) -> None:
         """Destinations of the grains the deletion regions removed."""
-        buckets = list(range(self.machine.n))
-        s_b = self.head.boot.boot_s(self.machine.belt_position())
-        near = [k for k in buckets if abs(s_b[k]) > 0.0]
+        outlines = None     # all buckets' outlines, computed once if grains reached the legs' bottom
         for region in self.sim.deletion_regions:
             for ids, pos, _mass in region.log:
                 xz = pos[:, [0, 2]]
                 inside = np.zeros(len(ids), bool)
                 if region.name == "legs":
-                    outlines = self.head.bucket_outlines(self.machine, near)
+                    if outlines is None:
+                        outlines = self.head.bucket_outlines(self.machine, range(self.machine.n))
                     for poly in outlines:
                         inside |= ~outside_convex(xz, poly, np.full(len(ids), 0.5 * self.spec.grain_diameters()[1]))
                 for i, dest in zip(ids, self.head.destination_of(xz, inside, region.name)):
