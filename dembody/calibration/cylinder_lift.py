@@ -72,6 +72,18 @@ class CylinderLiftConfig:
     directions: int = 32
     seed: int = 1
     retry_unsettled: bool = True
+    # Multisphere grains instead of spheres: this aspect ratio (length / width), `grain_members`
+    # overlapping spheres on a line, `max_diameter` long (`multisphere.aspect_template`); None: spheres.
+    grain_aspect: float | None = None
+    grain_members: int = 3
+
+    def grain_template(self):
+        """The grains' template, or None for spheres."""
+        from dembody.particles.multisphere import aspect_template
+
+        if self.grain_aspect is None:
+            return None
+        return aspect_template(self.max_diameter, self.grain_aspect, self.grain_members)
 
     def __post_init__(self) -> None:
         check_diameters(self.min_diameter, self.max_diameter)
@@ -83,6 +95,8 @@ class CylinderLiftConfig:
         for name in ("fill_ratio", "lift_speed", "dt", "settle_max", "rest_speed", "rest_max"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)} is invalid; allowed: > 0")
+        if self.grain_aspect is not None:
+            self.grain_template()   # refuses an aspect below 1 or a member count that does not fit
         if not (0.05 <= self.insertion_fraction <= 0.35):
             raise ValueError(f"insertion_fraction = {self.insertion_fraction} is invalid; allowed: 0.05 ... 0.35")
 
@@ -159,6 +173,9 @@ def cylinder_lift_case(params: BulkParameters, config: CylinderLiftConfig) -> Ca
     radius = 0.5 * config.cylinder_diameter
     fill_height = config.fill_ratio * config.cylinder_diameter
     region_height = fill_height * config.packing_fraction / config.insertion_fraction
+    if config.grain_template() is not None:   # grains are packed as their bounding spheres: more room
+        count, bound = _grain_count(config, radius, fill_height)
+        region_height = max(region_height, count * bound / config.insertion_fraction / (math.pi * radius ** 2))
     # Heap foot for a 25 deg heap of the bulk volume, with margin: the domain (particles leaving it are lost).
     bulk_volume = math.pi * radius ** 2 * fill_height
     foot = (3.0 * bulk_volume / (math.pi * math.tan(math.radians(25.0)))) ** (1.0 / 3.0)
@@ -175,16 +192,38 @@ def cylinder_lift_case(params: BulkParameters, config: CylinderLiftConfig) -> Ca
                   {"type": "cylinder", "name": "cylinder", "material": "steel", "point": (0.0, 0.0, 0.0),
                    "axis": (0.0, 0.0, 1.0), "radius": radius, "side": "inner", "axial_min": 0.0, "axial_max": top,
                    "motion": {"velocity": (0.0, 0.0, config.lift_speed), "start": math.inf}}],
-        "particles": [{"material": "pvc",
-                       "size": {"distribution": "uniform", "min_diameter": config.min_diameter,
-                                "max_diameter": config.max_diameter},
-                       "region": {"type": "cylinder", "center": (0.0, 0.0),
-                                  "radius": radius - 0.5 * config.max_diameter * 0.05, "z_min": 0.0,
-                                  "z_max": region_height},
-                       "fill_height": fill_height, "packing_fraction": config.packing_fraction,
-                       "seed": config.seed}],
+        **_bulk_part(config, radius, fill_height, region_height),
         "time": {"step": config.dt, "end": end, "allow_unsafe_step": True},
     }, "cylinder lift")
+
+
+def _bulk_part(config: CylinderLiftConfig, radius: float, fill_height: float, region_height: float) -> dict:
+    """The case's `particles` (spheres up to the fill height) or `grains` section (as many grains as
+    fill the column at the packing fraction)."""
+    region = {"type": "cylinder", "center": (0.0, 0.0), "radius": radius - 0.5 * config.max_diameter * 0.05,
+              "z_min": 0.0, "z_max": region_height}
+    template = config.grain_template()
+    if template is None:
+        return {"particles": [{"material": "pvc",
+                               "size": {"distribution": "uniform", "min_diameter": config.min_diameter,
+                                        "max_diameter": config.max_diameter},
+                               "region": region, "fill_height": fill_height,
+                               "packing_fraction": config.packing_fraction, "seed": config.seed}]}
+    count, _ = _grain_count(config, radius, fill_height)
+    spheres = [{"offset": tuple(o), "diameter": 2.0 * r} for o, r in zip(template.offsets.tolist(), template.radii)]
+    return {"grains": [{"material": "pvc", "template": {"name": template.name, "spheres": spheres},
+                        "region": region, "count": count, "seed": config.seed}]}
+
+
+def _grain_count(config: CylinderLiftConfig, radius: float, fill_height: float) -> tuple[int, float]:
+    """(grains filling the column to `fill_height` [m] at the packing fraction, volume [m^3] of one
+    grain's bounding sphere)."""
+    from dembody.particles.multisphere import mass_properties
+
+    template = config.grain_template()
+    volume = mass_properties(template, 1.0).volume
+    count = int(round(math.pi * radius ** 2 * fill_height * config.packing_fraction / volume))
+    return count, 4.0 / 3.0 * math.pi * template.bounding_radius() ** 3
 
 
 def _simulation_of(case: Case) -> tuple[Simulation, WallMotion]:
@@ -215,10 +254,12 @@ def _run_until_rest(sim: Simulation, minimum: float, maximum: float, speed: floa
 
 
 def column_measures(sim: Simulation, radius: float) -> tuple[float, float]:
-    """Height [m] (99th percentile of particle tops) and mean solid fraction of the settled column."""
+    """Height [m] (99th percentile of particle tops) and mean solid fraction of the settled column
+    (solid volume = mass / density: exact for multisphere grains, whose members overlap)."""
     p = sim.particles
     height = float(np.percentile(p.position[:, 2] + p.radius, 99.5))
-    solid = float(np.sum(4.0 / 3.0 * np.pi * p.radius ** 3))
+    density = np.array([m.density for m in sim.materials.materials])[p.material]
+    solid = float(np.sum(p.mass / density))
     return height, solid / (math.pi * radius ** 2 * height)
 
 

@@ -63,14 +63,24 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
         fill_ratio: Optional[float] = typer.Option(None, "--fill-ratio", help="Fill height / cylinder diameter."),
         lift_speed: Optional[float] = typer.Option(None, "--lift-speed", help="[m/s] (mode default)."),
         seed: int = typer.Option(1, "--seed", help="Packing seed."),
+        min_diameter: Optional[float] = typer.Option(None, "--min-diameter", help="[m] smallest sphere (mode default)."),
+        max_diameter: Optional[float] = typer.Option(None, "--max-diameter",
+                                                     help="[m] largest sphere, or the grains' length (mode default)."),
+        grain_aspect: Optional[float] = typer.Option(None, "--grain-aspect",
+                                                     help="multisphere grains of this aspect ratio (length / width, "
+                                                          ">= 1), --max-diameter long, instead of spheres"),
+        grain_members: int = typer.Option(3, "--grain-members", help="spheres per grain (with --grain-aspect)"),
         dt: Optional[float] = DT, dt_halvings: int = HALVINGS, friction_convention: str = CONVENTION,
         out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
-    """Cylinder-lift test: heap angle over 32 directions."""
+    """Cylinder-lift test: heap angle over 32 directions (spheres, or multisphere grains with --grain-aspect)."""
     from dembody.calibration.cylinder_lift import config_for, run_cylinder_lift
 
     warnings.simplefilter("ignore")
     changes = {k: v for k, v in (("cylinder_diameter", cylinder_diameter), ("fill_ratio", fill_ratio),
-                                 ("lift_speed", lift_speed), ("dt", dt)) if v is not None}
+                                 ("lift_speed", lift_speed), ("dt", dt), ("min_diameter", min_diameter),
+                                 ("max_diameter", max_diameter), ("grain_aspect", grain_aspect)) if v is not None}
+    if grain_aspect is not None:
+        changes["grain_members"] = grain_members
     params, config = _study_inputs(config_for, mode, seed, changes, dt_halvings, friction, rolling_friction,
                                    youngs_modulus, restitution, wall_friction, friction_convention)
     result = run_cylinder_lift(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)

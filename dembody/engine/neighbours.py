@@ -107,9 +107,10 @@ CELL_REACH = 2  # cells are half the cutoff wide; a particle scans two cells eac
 
 
 @njit(cache=True, parallel=True)
-def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
-    """Partners of each particle (larger id, closer than r_i + r_j + skin) into buffer[i, :]; counts[i]
-    is the true number even when it exceeds the buffer (the caller then retries larger)."""
+def _scan_pairs(x, radius, ids, clump, cells, cell_start, dims, skin, buffer, counts):
+    """Partners of each particle (larger id, closer than r_i + r_j + skin, not a member of the same
+    multisphere grain) into buffer[i, :]; counts[i] is the true number even when it exceeds the
+    buffer (the caller then retries larger)."""
     n = x.shape[0]
     width = buffer.shape[1]
     for i in prange(n):
@@ -119,6 +120,7 @@ def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
         cz = c // (dims[0] * dims[1])
         k = 0
         idi = ids[i]
+        grain = clump[i]
         xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
         ri = radius[i] + skin
         for jz in range(max(cz - CELL_REACH, 0), min(cz + CELL_REACH + 1, dims[2])):
@@ -135,6 +137,8 @@ def _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts):
                     # Distance first: it rejects most candidates and is well predicted, the id
                     # test (half of the candidates either way) is not.
                     if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut and ids[j] > idi:
+                        if grain >= 0 and clump[j] == grain:
+                            continue
                         if k < width:
                             buffer[i, k] = j
                         k += 1
@@ -160,15 +164,15 @@ def _compact(buffer, counts, offsets, partners):
 _buffer_width = [32]
 
 
-def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, cells: np.ndarray,
+def build_pairs(x: np.ndarray, radius: np.ndarray, ids: np.ndarray, clump: np.ndarray, cells: np.ndarray,
                 cell_start: np.ndarray, dims: np.ndarray, skin: float) -> tuple[np.ndarray, np.ndarray]:
     """Verlet list of particles already in cell order (cells half the cutoff wide): pairs closer
-    than r_i + r_j + skin [m]."""
+    than r_i + r_j + skin [m], except pairs of members of one grain (`clump` ids, -1: free)."""
     n = len(radius)
     counts = np.zeros(n, np.int64)
     while True:
         buffer = np.empty((n, _buffer_width[0]), INDEX)
-        _scan_pairs(x, radius, ids, cells, cell_start, dims, skin, buffer, counts)
+        _scan_pairs(x, radius, ids, clump, cells, cell_start, dims, skin, buffer, counts)
         needed = int(counts.max(initial=0))
         if needed <= _buffer_width[0]:
             break

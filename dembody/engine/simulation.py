@@ -20,6 +20,7 @@ import os
 
 import numba
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from dembody.bodies import RigidBody
 from dembody.engine import kernels, mesh_contact, neighbours, stability, time_step_check
@@ -30,6 +31,8 @@ from dembody.engine.walls import Wall, WallArrays, build_wall_arrays, near_wall_
 from dembody.materials import MaterialTable
 from dembody.particles.distributions import SizeDistribution
 from dembody.particles.insertion import RateInsertion, Region, diameters_for_target, pack_region
+from dembody.particles.multisphere import MassProperties, Template, mass_properties
+from dembody.physics.rigid_body import rotation_matrices
 
 __all__ = ["ContactSettings", "DeletionRegion", "Diagnostics", "Simulation", "SERIAL_BELOW"]
 
@@ -117,6 +120,66 @@ class Simulation:
         v = np.broadcast_to(np.asarray(velocity, float), positions.shape)
         self.insert_spheres(positions, d, material, v)
         return len(d)
+
+    def insert_clumps(self, template: Template, positions, material: str, quaternions=None, velocity=None,
+                      angular_velocity=None) -> np.ndarray:
+        """Add multisphere grains of `template` (dembody.particles.multisphere) of `material` (name):
+        centres of mass at `positions` [n, 3] (m); `quaternions` [n, 4] (w, x, y, z) turn the
+        template's frame into the world (default: none); `velocity` [m/s] and `angular_velocity`
+        [rad/s] ([3] or [n, 3], world). Mass properties of the union at the material's density
+        (`multisphere.mass_properties`). Returns the grains' persistent ids (dembody/engine/clumps.py)."""
+        x = np.asarray(positions, float).reshape(-1, 3)
+        n = len(x)
+        k = self.materials.index(material)
+        density = self.materials.materials[k].density
+        props = self._clump_properties(template, density)
+        frame = Rotation.from_matrix(props.principal_axes)   # principal frame -> template frame
+        turn = Rotation.identity(n) if quaternions is None else Rotation.from_quat(
+            np.asarray(quaternions, float).reshape(n, 4)[:, [1, 2, 3, 0]])
+        principal = (turn * frame).as_quat()[:, [3, 0, 1, 2]]
+        v = np.broadcast_to(np.asarray(0.0 if velocity is None else velocity, float), (n, 3))
+        w = np.broadcast_to(np.asarray(0.0 if angular_velocity is None else angular_velocity, float), (n, 3))
+        s = self.state
+        grain_ids = s.clumps.add(np.full(n, props.mass), np.tile(props.principal_moments, (n, 1)), x, principal, v, w)
+        offsets = (template.offsets - props.centre_of_mass) @ props.principal_axes   # principal frame
+        world = np.einsum("nij,kj->nki", rotation_matrices(principal), offsets)       # [n, members, 3]
+        members = (x[:, None, :] + world).reshape(-1, 3)
+        radii = np.tile(template.radii, n)
+        member_v = (v[:, None, :] + np.cross(w[:, None, :], world)).reshape(-1, 3)
+        rows = s.add_spheres(members, radii, density, k, member_v)
+        share = template.radii ** 3 / np.sum(template.radii ** 3) * props.mass
+        p = s.particles
+        p.mass[rows] = np.tile(share, n)
+        p.inertia[rows] = 0.4 * p.mass[rows] * radii ** 2
+        p.contact_mass[rows] = props.mass
+        p.clump[rows] = np.repeat(grain_ids, template.count)
+        p.clump_offset[rows] = np.tile(offsets, (n, 1))
+        p.angular_velocity[rows] = np.repeat(w, template.count, axis=0)
+        s.clumps.forget_rows()
+        self._rebuild_due = True
+        self._forces_valid = False
+        return grain_ids
+
+    def _clump_properties(self, template: Template, density: float) -> MassProperties:
+        key = (template.name, template.offsets.tobytes(), template.radii.tobytes(), float(density))
+        cache = self.__dict__.setdefault("_clump_cache", {})
+        if key not in cache:
+            cache[key] = mass_properties(template, density)
+        return cache[key]
+
+    def insert_packed_clumps(self, region: Region, template: Template, material: str, count: int, seed: int = 1,
+                             velocity=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """`count` grains of `template` at random non-overlapping places in `region` (their bounding
+        spheres packed like `insert_packed`) in random orientations (uniform, seeded). Returns their ids."""
+        if int(count) != count or count < 0:
+            raise ValueError(f"insert_packed_clumps: count = {count!r}; allowed: an integer >= 0")
+        bounding = np.full(int(count), 2.0 * template.bounding_radius())
+        centres = pack_region(region, bounding, seed, self.particles.position, self.particles.radius)
+        props = self._clump_properties(template, self.materials.materials[self.materials.index(material)].density)
+        # pack_region places the bounding spheres about the template origin: put the grains' centres there.
+        turn = Rotation.random(int(count), random_state=np.random.default_rng(seed))
+        com = centres + turn.apply(props.centre_of_mass)
+        return self.insert_clumps(template, com, material, turn.as_quat()[:, [3, 0, 1, 2]], velocity)
 
     def add_walls(self, walls: list[Wall]) -> None:
         """Add analytic walls during a run (contacts with the existing walls keep their history)."""
@@ -219,6 +282,7 @@ class Simulation:
         s = self.state
         self.nonfinite_deleted += stability.count_nonfinite_rows(s.particles.position)
         n_keep, r_max = s.rebuild_lists(self.domain, self.deletion_regions, self._lists_valid, bool(self.bodies))
+        s.clumps.prune(s.particles)   # grains deleted or lost whole; the member rows were sorted
         self._index_pairs(n_keep)
         self._update_wall_near()
         self._lists_valid = True
@@ -259,8 +323,11 @@ class Simulation:
             return True
         if s.particles.count and s.displacement2.max() > (0.5 * (s.skin or 0.0)) ** 2:
             return True
-        return any(region.region.contains(s.particles.position).any() for region in self.deletion_regions
-                   if region.remove_at == "step")
+        checked = [region for region in self.deletion_regions if region.remove_at == "step"]
+        if not checked:
+            return False
+        x = s.clumps.test_positions(s.particles) if s.clumps.count else s.particles.position
+        return any(region.region.contains(x).any() for region in checked)
 
     # ------------------------------------------------------------------ loads and step
     def compute_forces(self, finish: int = kernels.FINISH_NONE) -> None:
@@ -271,13 +338,16 @@ class Simulation:
         p = s.particles
         tri = m.triangles
         meshes = bm.has_triangles
-        kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
+        # The contact laws take contact_mass (a multisphere grain's mass for its members, else the mass).
+        kernels.pair_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.contact_mass, p.inertia,
+                            p.material,
                             m.gravity, s.offsets, s.partners, s.pair_hist, m.table, m.dt,
                             m.contact_model, s.pair_block_rows, s.rev_slot, s.partner_loads, s.pair_active,
                             s.owner_contacts, s.owner_max_overlap, p.force, p.torque)
         self._pair_forces_fresh = self._keep_pair_forces
         w = self.walls
-        kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
+        kernels.gather_forces(p.position, p.velocity, p.angular_velocity, p.radius, p.contact_mass, p.inertia,
+                              p.material,
                               s.rev_offsets, s.partner_loads, w.kind, w.geometry, w.motion, w.material,
                               s.wall_hist, s.wall_active, m.table, m.dt,
                               m.contact_model, p.force, p.torque, s.wall_contacts, s.wall_max_overlap,
@@ -294,7 +364,7 @@ class Simulation:
             while True:
                 ms = s.mesh_slots
                 mesh_contact.mesh_forces(
-                    p.position, p.velocity, p.angular_velocity, p.radius, p.mass, p.inertia, p.material,
+                    p.position, p.velocity, p.angular_velocity, p.radius, p.contact_mass, p.inertia, p.material,
                     bm.tri_world, tri.body, tri.edges, tri.vertices, tri.edge_vertices, tri.surface_velocity,
                     tri.body_material, bm.body_arrays[0], bm.body_arrays[1], bm.body_arrays[2],
                     origin, cell, dims, start, items, ms.body, ms.normal, ms.history, ms.force, ms.point,
@@ -316,6 +386,8 @@ class Simulation:
                                     p.count, bm.body_arrays[3], bm.force, bm.torque,
                                     s.mesh_contacts)
             bm.finish_loads(s, m.gravity)
+        if s.clumps.count:
+            s.clumps.gather_loads(p, m.gravity)
         self._forces_valid = True
 
     def _grow_mesh_capacity(self, candidates: int, slots: int) -> None:
@@ -383,6 +455,7 @@ class Simulation:
             self.prepare()
             kernels.kick_drift(p.position, p.velocity, p.angular_velocity, p.force, p.torque, p.mass,
                                p.inertia, self.dt, s.x_ref, s.displacement2)
+        s.clumps.begin(p, self.dt, s.x_ref, s.displacement2)  # members overwritten from their grains
         self._drifted = False
         self._mid_step = True
         s.step_count += 1
@@ -395,7 +468,8 @@ class Simulation:
         """Second part of the step `step_begin` began: meshes and carried particles follow the bodies,
         rate insertions, rebuild when due, loads at t + dt and the second half kick. fuse_next: also do
         the next step's half kick and drift (its `step_begin` then skips them; bit for bit the same)
-        unless particles are carried by bodies (their loads and velocities are set after the kick)."""
+        unless particles are carried by bodies or belong to multisphere grains (their velocities are
+        set after the kick)."""
         if not self._mid_step:
             raise RuntimeError("step_finish: no step is begun; allowed: step_begin first")
         self._mid_step = False
@@ -408,10 +482,11 @@ class Simulation:
                 self._insert_batch(ins)
         if self._needs_rebuild():
             self.rebuild()
-        drifted = fuse_next and not len(s.attached_ids)
+        drifted = fuse_next and not len(s.attached_ids) and not s.clumps.count
         self.compute_forces(kernels.FINISH_KICK_DRIFT if drifted else kernels.FINISH_KICK)
         if len(s.attached_ids):
             self.meshes.move_attached(s)  # carried particles keep the body's velocity
+        s.clumps.finish(s.particles, self.dt)
         self._drifted = drifted
 
     def _insert_batch(self, ins: RateInsertion) -> None:

@@ -11,7 +11,7 @@ Key layout (that of the checkpoints written before this module, which still rest
 `particles/<name>`, `time`, `step_count`, `rebuilds`, `skin`, `lost_mass`, `lost_count`,
 `lists/...`, `walls/history`, `mesh_slots/<name>` (rows of the live particles), `deletion/...`,
 `insertions/state`, `diag/...`, `bodies/<k>/state`, `bodies/<k>/loads` (one row per body),
-`bodies/load_sum`, `bodies/load_steps`, `attached/...`.
+`bodies/load_sum`, `bodies/load_steps`, `attached/...`, `clumps/...`.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dembody.engine import neighbours
+from dembody.engine.clumps import Clumps
 from dembody.engine.mesh_contact import MeshContactState
 from dembody.particles.insertion import Region
 from dembody.particles.state import ParticleState, permute_rows
@@ -141,6 +142,8 @@ class SimulationState:
     attached_ids: np.ndarray = saved("attached/ids", _zeros(0, np.int64))
     attached_body: np.ndarray = saved("attached/body", _zeros(0, np.int64))
     attached_offset: np.ndarray = saved("attached/offset", _zeros((0, 3)))
+    # Multisphere grains (dembody/engine/clumps.py); their members are particle rows.
+    clumps: Clumps = saved("clumps/", Clumps, COMPONENT)
     # Derived: wall-contact flags, near-wall masks, pair blocks, reverse index and its loads.
     wall_active: np.ndarray = derived(_zeros((0, 0), np.uint8))
     wall_near: np.ndarray = derived(_zeros(0, np.int32))
@@ -165,9 +168,10 @@ class SimulationState:
 
     def mark_deletions(self, lower, upper, regions: list[DeletionRegion]):
         """Particles to keep at a rebuild [n] (bool) and the box [m] of the kept centres: those outside
-        the domain box (lower, upper) are counted as lost, those in a deletion region by the region."""
+        the domain box (lower, upper) are counted as lost, those in a deletion region by the region.
+        Members of multisphere grains are tested at their grain's centre of mass (a grain goes whole)."""
         p = self.particles
-        x = p.position
+        x = self.clumps.test_positions(p) if self.clumps.count else p.position
         inside, box_lo, box_hi = neighbours.inside_box(x, lower, upper)
         keep = inside.copy()
         if not inside.all():
@@ -272,7 +276,8 @@ class SimulationState:
         if with_bodies:
             s.mesh_slots.permute(order)
         p.permute(order, n_keep)
-        s.offsets, s.partners = neighbours.build_pairs(p.position, p.radius, p.ids, cells[order], cell_start, dims, skin)
+        s.offsets, s.partners = neighbours.build_pairs(p.position, p.radius, p.ids, p.clump, cells[order], cell_start,
+                                                      dims, skin)
         s.pair_hist = np.zeros((len(s.partners), HISTORY_SLOTS))
         old_row_of = np.where(order < n_listed, order, -1)  # inserted particles have no old row
         neighbours.transfer_history(old_row_of, s.offsets, s.partners, p.ids, old_offsets,
@@ -379,6 +384,8 @@ class SimulationState:
 def _component_dict(prefix: str, value, n: int) -> dict[str, np.ndarray]:
     if isinstance(value, ParticleState):
         return value.to_dict()
+    if isinstance(value, Clumps):
+        return value.to_dict(prefix)
     # Copies: a dict taken now must not change with the steps that follow.
     return {f"{prefix}{name}": arr[:n].copy() for name, arr in value.arrays().items()}
 
@@ -386,6 +393,8 @@ def _component_dict(prefix: str, value, n: int) -> dict[str, np.ndarray]:
 def _component_from(prefix: str, d: dict, default, count: int):
     if isinstance(default, ParticleState):
         return ParticleState.from_dict(d)
+    if isinstance(default, Clumps):
+        return Clumps.from_dict(prefix, d)
     capacity = max(count, 1024)
     # Slots per particle: as many as the checkpoint holds (the engine grows them when a particle
     # needs more; checkpoints before that hold 6), at least the fresh simulation's.

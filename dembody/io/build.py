@@ -151,6 +151,12 @@ def build_simulation(case: Case, insert: bool = True) -> Simulation:
                                   packing_fraction=ins.packing_fraction)
             except ValueError as err:
                 raise CaseError(f"particles.{k}: {err}") from None
+        for k, g in enumerate(case.grains if insert else []):
+            try:
+                sim.insert_packed_clumps(g.region.build(), g.build_template(), g.material, g.count, seed=g.seed,
+                                         velocity=g.velocity)
+            except ValueError as err:
+                raise CaseError(f"grains.{k}: {err}") from None
     except CaseError:
         raise
     except ValueError as err:

@@ -42,6 +42,7 @@ from dembody.io.schema import CaseError, Strict, format_validation_error, read_d
 from dembody.materials import FRICTION_MAX, PRESETS, Material, preset
 from dembody.particles.distributions import SizeFixed, SizeSieve, SizeUniform
 from dembody.particles.insertion import RateInsertion, RegionBox, RegionCylinder
+from dembody.particles.multisphere import WHEAT, Template
 
 Vector = Position  # a point [m]; velocities, directions and accelerations have their own ranges
 
@@ -614,6 +615,41 @@ class LimitsSpec(Strict):
     max_memory_bytes: int | None = Field(None, gt=0, le=2**62)
 
 
+class GrainTemplateSpec(Strict):
+    """A multisphere grain's member spheres: centres in the grain frame [m] and diameters [m]
+    (one connected cluster: each touching or overlapping another)."""
+
+    name: str = "grain"
+    spheres: list[CarriedSphereSpec] = Field(min_length=1)
+
+    def build(self) -> Template:
+        return Template(np.array([sp.offset for sp in self.spheres], float),
+                        0.5 * np.array([sp.diameter for sp in self.spheres], float), self.name)
+
+
+class GrainInsertionSpec(Strict):
+    """`count` multisphere grains of `template` ('wheat': `multisphere.WHEAT`, or its spheres) at random
+    non-overlapping places in `region` (bounding spheres packed), turned at random (seeded)."""
+
+    material: str
+    template: Literal["wheat"] | GrainTemplateSpec = "wheat"
+    region: RegionSpec
+    count: int = Field(gt=0, le=MAX_PARTICLE_COUNT)
+    velocity: VelocityVector = (0.0, 0.0, 0.0)
+    seed: Seed = 1
+
+    @field_validator("template", mode="after")
+    @classmethod
+    def _connected(cls, value):
+        if isinstance(value, GrainTemplateSpec):
+            value.build()   # a template that falls apart or has a bad radius is refused here, named
+        return value
+
+    def build_template(self) -> Template:
+        return WHEAT if self.template == "wheat" else self.template.build()
+
+
+
 class Case(Strict):
     """A whole simulation case."""
 
@@ -626,6 +662,7 @@ class Case(Strict):
     contact: ContactSettings = ContactSettings()
     spheres: list[SphereSpec] = []
     particles: list[InsertionSpec] = []
+    grains: list[GrainInsertionSpec] = []
     insertions: list[RateInsertionSpec] = []
     walls: list[WallSpec] = []
     bodies: list[BodySpec] = []
@@ -657,6 +694,7 @@ class Case(Strict):
         used += [("bodies", k, b.material) for k, b in enumerate(self.bodies)]
         used += [("spheres", k, sp.material) for k, sp in enumerate(self.spheres)]
         used += [("insertions", k, i.material) for k, i in enumerate(self.insertions)]
+        used += [("grains", k, g.material) for k, g in enumerate(self.grains)]
         for section, k, name in used:
             if name not in names:
                 raise ValueError(f"{section}.{k}.material: {name!r} is not defined; defined materials: "

@@ -81,7 +81,9 @@ def _write_vtu(mesh: meshio.Mesh, path: str | Path) -> None:
 
 def write_particles_vtk(sim: Simulation, path: str | Path) -> None:
     """Particles as a VTK unstructured grid of vertices (.vtu) with radius, velocity, ids and loads
-    as point data; in ParaView show them with the Point Gaussian representation scaled by radius."""
+    as point data (members of multisphere grains also with their `grain` id, -1 for free spheres,
+    and the grain's `grain_orientation` quaternion); in ParaView show them with the Point Gaussian
+    representation scaled by radius."""
     p = sim.particles
     n = p.count
     order = np.argsort(p.ids, kind="stable")  # the same particle keeps its row across frames
@@ -93,9 +95,23 @@ def write_particles_vtk(sim: Simulation, path: str | Path) -> None:
             "angular_velocity": p.angular_velocity[order], "force": p.force[order],
             "id": p.ids[order].astype(np.int64), "material": p.material[order].astype(np.int32),
             "speed": np.linalg.norm(p.velocity[order], axis=1) if n else np.zeros(0),
+            "grain": p.clump[order].astype(np.int64),
+            "grain_orientation": _grain_orientations(sim)[order],
         },
     )
     _write_vtu(mesh, path)
+
+
+def _grain_orientations(sim: Simulation) -> np.ndarray:
+    """Per particle row the quaternion (w, x, y, z) of its multisphere grain's principal frame
+    (1, 0, 0, 0 for free spheres) [n, 4]."""
+    p = sim.particles
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (p.count, 1))
+    clumps = sim.state.clumps
+    if clumps.count:
+        rows, grain = clumps.member_rows(p)
+        q[rows] = clumps.quaternion[grain]
+    return q
 
 
 def write_collection(path: str | Path, entries: list[tuple[float, str]], comment: str | None = None) -> None:

@@ -194,3 +194,23 @@ def line_template(count: int, radius: float, spacing: float, name: str = "line")
 #: about 3-3.5 mm). The shape is ours (the text gives no template); see docs/rigid_bodies.md.
 WHEAT = Template(np.array([[-2.2e-3, 0, 0], [-1.1e-3, 0, 0], [0.0, 0, 0], [1.1e-3, 0, 0], [2.2e-3, 0, 0]]),
                  np.array([1.2e-3, 1.6e-3, 1.6e-3, 1.6e-3, 1.2e-3]), "wheat")
+
+
+def aspect_template(length: float, aspect: float, members: int = 3, name: str | None = None) -> Template:
+    """`line_template` of `members` equal overlapping spheres `length` [m] long end to end with
+    `aspect` = length / width (>= 1; the width is the spheres' diameter)."""
+    if not (math.isfinite(length) and length > 0):
+        raise ValueError(f"length = {length!r} m; allowed: finite, > 0")
+    if not (math.isfinite(aspect) and aspect >= 1.0):
+        raise ValueError(f"aspect = {aspect!r}; allowed: >= 1 (length over width)")
+    if int(members) != members or members < 1 or (members == 1 and aspect != 1.0):
+        raise ValueError(f"members = {members!r} with aspect {aspect:g}; allowed: an integer >= 1 (1 only for "
+                         "aspect 1)")
+    r = 0.5 * length / aspect
+    spacing = (length - 2.0 * r) / (members - 1) if members > 1 else 0.0
+    return line_template(int(members), r, spacing, name or f"line{int(members)}_aspect{aspect:g}")
+
+
+def equal_volume_diameter(template: Template) -> float:
+    """Diameter [m] of the sphere with the volume of the template's union of spheres."""
+    return float((6.0 * mass_properties(template, 1.0).volume / math.pi) ** (1.0 / 3.0))

@@ -3,8 +3,9 @@
 Every field is one array over particles (vectors as [capacity, 3]); the first `count` rows are live.
 Deletion compacts the arrays, so kernels loop over 0..count-1 without alive checks. Each particle
 keeps a persistent `ids` entry: contact history is keyed by partner id, so it survives reordering
-and deletion. Multisphere particles will join as element spheres carrying a `clump` index into a
-separate clump state (centre of mass, quaternion); the sphere arrays stay as they are.
+and deletion. Members of multisphere grains are ordinary rows that also carry their grain's id
+(`clump`, -1 for a free sphere), their centre in the grain frame and the grain's mass for the contact
+laws (`contact_mass`; `mass` is their share of the grain): dembody/engine/clumps.py.
 """
 
 from __future__ import annotations
@@ -24,7 +25,13 @@ FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
     "inertia": ((), np.float64),             # kg m^2 (sphere: 2/5 m r^2)
     "material": ((), np.int32),              # index into the material table
     "ids": ((), np.int64),                   # persistent id
+    "contact_mass": ((), np.float64),        # kg: the mass the contact laws use (a grain's for its members)
+    "clump": ((), np.int64),                 # persistent id of the multisphere grain, -1: a free sphere
+    "clump_offset": ((3,), np.float64),      # m: centre in the grain's principal frame
 }
+
+# Fields a checkpoint written before them lacks, and their value there (None: the particle's mass).
+DEFAULTS = {"contact_mass": None, "clump": -1, "clump_offset": 0.0}
 
 
 @njit(cache=True, parallel=True)
@@ -96,6 +103,9 @@ class ParticleState:
         mass = density * 4.0 / 3.0 * np.pi * radii ** 3
         a["mass"][rows] = mass
         a["inertia"][rows] = 0.4 * mass * radii ** 2
+        a["contact_mass"][rows] = mass
+        a["clump"][rows] = -1
+        a["clump_offset"][rows] = 0.0
         a["material"][rows] = material
         a["ids"][rows] = np.arange(self.next_id, self.next_id + k)
         self.next_id += k
@@ -128,7 +138,11 @@ class ParticleState:
         count = len(d["particles/radius"])
         state = cls(capacity=max(count, 1024))
         for name in FIELDS:
-            state.arrays[name][:count] = d[f"particles/{name}"]
+            key = f"particles/{name}"
+            if key in d:
+                state.arrays[name][:count] = d[key]
+            else:
+                state.arrays[name][:count] = d["particles/mass"] if DEFAULTS[name] is None else DEFAULTS[name]
         state.count = count
         state.next_id = int(d["particles/next_id"])
         return state

@@ -63,3 +63,36 @@ def test_templates_that_fall_apart_or_have_bad_radii_are_refused():
         Template([[0, 0, 0], [R, 0, 0]], [R])
     with pytest.raises(ValueError, match="overlapping spheres; allowed: 'qmc'"):
         mass_properties(WHEAT, 1400.0, method="exact")
+
+
+def test_aspect_template_has_its_length_width_and_volume_equal_sphere():
+    """Three spheres on a line, 4 mm end to end, aspect 2: radius 1 mm, centres 1 mm apart; aspect
+    ratio from the principal axes 2 (QMC axes, 1e-3); the sphere of equal volume has the union's
+    volume: 3 spheres less two lenses, V = 4 pi r^3 - 2 pi (4 r + d)(2 r - d)^2 / 12 (1e-3)."""
+    from dembody.particles.multisphere import aspect_template, equal_volume_diameter
+
+    t = aspect_template(4e-3, 2.0, 3)
+    assert np.allclose(t.radii, 1e-3) and np.allclose(t.offsets[:, 0], [-1e-3, 0.0, 1e-3])
+    assert t.aspect_ratio() == pytest.approx(2.0, rel=1e-3)
+    r, d = 1e-3, 1e-3
+    union = 3 * 4 / 3 * math.pi * r ** 3 - 2 * math.pi * (4 * r + d) * (2 * r - d) ** 2 / 12
+    assert math.pi / 6 * equal_volume_diameter(t) ** 3 == pytest.approx(union, rel=1e-3)
+    for bad in ({"aspect": 0.5}, {"length": -1.0}, {"members": 1}):
+        with pytest.raises(ValueError, match="allowed"):
+            aspect_template(**({"length": 4e-3, "aspect": 2.0, "members": 3} | bad))
+
+
+def test_a_cylinder_lift_of_grains_fills_the_column_with_whole_grains():
+    """`grain_aspect` swaps the spheres for grains: as many as fill the column to its fill height at
+    the packing fraction (volume pi R^2 H phi over the grain volume), in a packing region tall enough
+    for their bounding spheres; an aspect below 1 is refused before anything runs."""
+    from dembody.calibration.common import BulkParameters
+    from dembody.calibration.cylinder_lift import config_for, cylinder_lift_case
+
+    config = config_for("quick", grain_aspect=2.0)
+    case = cylinder_lift_case(BulkParameters(), config)
+    volume = mass_properties(config.grain_template(), 1.0).volume
+    radius, height = 0.5 * config.cylinder_diameter, config.fill_ratio * config.cylinder_diameter
+    assert not case.particles and case.grains[0].count == round(math.pi * radius ** 2 * height * 0.6 / volume)
+    with pytest.raises(ValueError, match="aspect"):
+        config_for("quick", grain_aspect=0.5)

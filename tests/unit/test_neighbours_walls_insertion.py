@@ -19,25 +19,33 @@ from dembody.particles.distributions import SizeSieve, SizeUniform
 from dembody.particles.insertion import RegionBox, RegionCylinder, diameters_for_target, pack_region
 
 
-def test_verlet_list_equals_brute_force(rng):
-    """Every pair closer than r_i + r_j + skin is listed exactly once, and nothing else."""
+@pytest.mark.parametrize("grouped", [False, True])
+def test_verlet_list_equals_brute_force(rng, grouped):
+    """Every pair closer than r_i + r_j + skin is listed exactly once, and nothing else; pairs of
+    members of one multisphere grain (`clump` ids; here a grain of every four ids in the first
+    half, the rest free) are never listed."""
     n = 400
     x = rng.random((n, 3)) * 0.05
     r = rng.uniform(0.001, 0.003, n)
     ids = rng.permutation(n).astype(np.int64)
+    clump = np.where(ids < n // 2, ids // 4, -1) if grouped else np.full(n, -1, np.int64)
     skin = 0.0008
     origin, cell, dims = neighbours.grid_for(x, (2 * r.max() + skin) / neighbours.CELL_REACH)
     cells = neighbours.cell_indices(x, origin, cell, dims)
     order, start = neighbours.counting_sort(cells, np.ones(n, bool), int(np.prod(dims)))
     xs, rs, idss = x[order], r[order], ids[order]
-    offsets, partners = neighbours.build_pairs(xs, rs, idss, cells[order], start, dims, skin)
+    offsets, partners = neighbours.build_pairs(xs, rs, idss, clump[order], cells[order], start, dims, skin)
     listed = {(min(idss[i], idss[j]), max(idss[i], idss[j]))
               for i in range(n) for j in partners[offsets[i]:offsets[i + 1]]}
     assert len(listed) == len(partners)
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     cut = r[:, None] + r[None] + skin
-    brute = {(min(ids[i], ids[j]), max(ids[i], ids[j])) for i in range(n) for j in range(i + 1, n) if d[i, j] < cut[i, j]}
+    same = (clump[:, None] == clump[None]) & (clump[:, None] >= 0)
+    brute = {(min(ids[i], ids[j]), max(ids[i], ids[j])) for i in range(n) for j in range(i + 1, n)
+             if d[i, j] < cut[i, j] and not same[i, j]}
     assert listed == brute
+    if grouped:
+        assert any(d[i, j] < cut[i, j] and same[i, j] for i in range(n) for j in range(i + 1, n))
     # Owner is the smaller id.
     for i in range(n):
         assert np.all(idss[partners[offsets[i]:offsets[i + 1]]] > idss[i])
