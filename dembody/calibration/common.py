@@ -50,6 +50,19 @@ class BulkParameters:
             raise ValueError(f"density = {self.density} is invalid; allowed: > 0 kg/m^3")
         self.contact_settings()  # checks friction_convention
 
+    @classmethod
+    def wheat(cls, **changes) -> "BulkParameters":
+        """Wheat of Table 5-5 (REFERENCE.md section 5): particle friction 0.5, rolling friction 0.3, wall
+        friction 0.47, solid density 743 / (1 - 0.402) kg/m^3 (bulk density over the porosity), and the
+        `wheat` preset's Young's modulus 1e7 Pa and restitution 0.5 (not in the table); `changes`
+        override fields."""
+        from dembody.materials import preset
+
+        m = preset("wheat")
+        base = {"friction": 0.5, "rolling_friction": 0.3, "wall_friction": 0.47, "density": m.density,
+                "youngs_modulus": m.youngs_modulus, "restitution": m.restitution}
+        return cls(**(base | changes))
+
     def contact_settings(self) -> ContactSettings:
         """The contact model of the calibration studies: Hertz-Mindlin with EPSD2 rolling friction."""
         return ContactSettings(rolling="epsd2", friction_convention=self.friction_convention)

@@ -76,11 +76,22 @@ class CylinderLiftConfig:
     # overlapping spheres on a line, `max_diameter` long (`multisphere.aspect_template`); None: spheres.
     grain_aspect: float | None = None
     grain_members: int = 3
+    # Or a named template: 'wheat' (`multisphere.WHEAT`, 6.8 mm long; min/max_diameter then only set
+    # the heap fit's bin width and the cylinder-size check).
+    grain: str | None = None
+    # Domain half-width / the foot radius of a 25 deg heap: particles beyond are lost (and more than
+    # 1 % lost counts as a blow-up); widen it for bulk that rolls far (spheres without rolling friction).
+    domain_factor: float = 1.5
 
     def grain_template(self):
         """The grains' template, or None for spheres."""
-        from dembody.particles.multisphere import aspect_template
+        from dembody.particles.multisphere import WHEAT, aspect_template
 
+        if self.grain is not None:
+            if self.grain != "wheat" or self.grain_aspect is not None:
+                raise ValueError(f"grain = {self.grain!r} with grain_aspect = {self.grain_aspect!r}; allowed: "
+                                 "grain 'wheat' (no grain_aspect), or grain_aspect alone")
+            return WHEAT
         if self.grain_aspect is None:
             return None
         return aspect_template(self.max_diameter, self.grain_aspect, self.grain_members)
@@ -92,11 +103,11 @@ class CylinderLiftConfig:
                              f"{MIN_CYLINDER_DIAMETERS:g} particle diameters, i.e. >= "
                              f"{MIN_CYLINDER_DIAMETERS * self.max_diameter:.4g} m for max_diameter "
                              f"{self.max_diameter} m")
-        for name in ("fill_ratio", "lift_speed", "dt", "settle_max", "rest_speed", "rest_max"):
+        for name in ("fill_ratio", "lift_speed", "dt", "settle_max", "rest_speed", "rest_max", "domain_factor"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)} is invalid; allowed: > 0")
-        if self.grain_aspect is not None:
-            self.grain_template()   # refuses an aspect below 1 or a member count that does not fit
+        if self.grain_aspect is not None or self.grain is not None:
+            self.grain_template()   # refuses an unknown grain, an aspect below 1, a bad member count
         if not (0.05 <= self.insertion_fraction <= 0.35):
             raise ValueError(f"insertion_fraction = {self.insertion_fraction} is invalid; allowed: 0.05 ... 0.35")
 
@@ -179,7 +190,7 @@ def cylinder_lift_case(params: BulkParameters, config: CylinderLiftConfig) -> Ca
     # Heap foot for a 25 deg heap of the bulk volume, with margin: the domain (particles leaving it are lost).
     bulk_volume = math.pi * radius ** 2 * fill_height
     foot = (3.0 * bulk_volume / (math.pi * math.tan(math.radians(25.0)))) ** (1.0 / 3.0)
-    half = 1.5 * foot + 2 * config.max_diameter
+    half = config.domain_factor * foot + 2 * config.max_diameter
     top = region_height + 4 * config.max_diameter
     end = config.settle_max + top / config.lift_speed + config.rest_max
     return parse_case({

@@ -57,11 +57,14 @@ HALVINGS = typer.Option(2, "--dt-halvings", help="Restarts at half the step when
 
 
 @app.command()
-def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = ROLLING,
+def aor(ctx: typer.Context, mode: str = MODE, friction: float = FRICTION, rolling_friction: float = ROLLING,
         youngs_modulus: float = YOUNG, restitution: float = RESTITUTION, wall_friction: float = WALL,
         cylinder_diameter: Optional[float] = typer.Option(None, "--cylinder-diameter", help="[m] (mode default)."),
         fill_ratio: Optional[float] = typer.Option(None, "--fill-ratio", help="Fill height / cylinder diameter."),
         lift_speed: Optional[float] = typer.Option(None, "--lift-speed", help="[m/s] (mode default)."),
+        domain_factor: Optional[float] = typer.Option(None, "--domain-factor",
+                                                      help="domain half-width over a 25 deg heap's foot radius "
+                                                           "(default 1.5; wider for bulk that rolls far)"),
         seed: int = typer.Option(1, "--seed", help="Packing seed."),
         min_diameter: Optional[float] = typer.Option(None, "--min-diameter", help="[m] smallest sphere (mode default)."),
         max_diameter: Optional[float] = typer.Option(None, "--max-diameter",
@@ -70,6 +73,9 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
                                                      help="multisphere grains of this aspect ratio (length / width, "
                                                           ">= 1), --max-diameter long, instead of spheres"),
         grain_members: int = typer.Option(3, "--grain-members", help="spheres per grain (with --grain-aspect)"),
+        material: str = typer.Option("pvc", "--material",
+                                     help="pvc (spheres, the calibrated set) | wheat (WHEAT multisphere grains, Table "
+                                          "5-5: friction 0.5, rolling 0.3, wall 0.47; options typed on the line win)"),
         dt: Optional[float] = DT, dt_halvings: int = HALVINGS, friction_convention: str = CONVENTION,
         out: Optional[Path] = OUT, quiet: bool = QUIET) -> None:
     """Cylinder-lift test: heap angle over 32 directions (spheres, or multisphere grains with --grain-aspect)."""
@@ -78,11 +84,30 @@ def aor(mode: str = MODE, friction: float = FRICTION, rolling_friction: float = 
     warnings.simplefilter("ignore")
     changes = {k: v for k, v in (("cylinder_diameter", cylinder_diameter), ("fill_ratio", fill_ratio),
                                  ("lift_speed", lift_speed), ("dt", dt), ("min_diameter", min_diameter),
+                                 ("domain_factor", domain_factor),
                                  ("max_diameter", max_diameter), ("grain_aspect", grain_aspect)) if v is not None}
     if grain_aspect is not None:
         changes["grain_members"] = grain_members
-    params, config = _study_inputs(config_for, mode, seed, changes, dt_halvings, friction, rolling_friction,
-                                   youngs_modulus, restitution, wall_friction, friction_convention)
+    if material not in ("pvc", "wheat"):
+        fail(f"--material = {material!r}; allowed: pvc, wheat")
+    if material == "wheat":
+        from dembody.calibration.common import BulkParameters
+        from dembody.particles.multisphere import WHEAT
+
+        typed = {name: value for name, value in (("friction", friction), ("rolling_friction", rolling_friction),
+                                                 ("youngs_modulus", youngs_modulus), ("restitution", restitution),
+                                                 ("wall_friction", wall_friction))
+                 if ctx.get_parameter_source(name).name == "COMMANDLINE"}
+        length = float((WHEAT.offsets[:, 0] + WHEAT.radii).max() - (WHEAT.offsets[:, 0] - WHEAT.radii).min())
+        changes = {"grain": "wheat", "min_diameter": length, "max_diameter": length} | changes
+        try:
+            params = BulkParameters.wheat(friction_convention=friction_convention, **typed)
+            config = config_for(mode, seed=seed, **changes)
+        except ValueError as err:
+            fail(str(err))
+    else:
+        params, config = _study_inputs(config_for, mode, seed, changes, dt_halvings, friction, rolling_friction,
+                                       youngs_modulus, restitution, wall_friction, friction_convention)
     result = run_cylinder_lift(params, mode=mode, config=config, progress=_Progress(quiet), dt_halvings=dt_halvings)
     typer.echo(f"cylinder lift ({mode}): angle {result.angle:.2f} +- {result.angle_std:.2f} deg over "
                f"{len(result.fit.angles)} directions; {result.particles} particles, heap {result.heap_height * 1e3:.1f} mm "

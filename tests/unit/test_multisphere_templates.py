@@ -96,3 +96,24 @@ def test_a_cylinder_lift_of_grains_fills_the_column_with_whole_grains():
     assert not case.particles and case.grains[0].count == round(math.pi * radius ** 2 * height * 0.6 / volume)
     with pytest.raises(ValueError, match="aspect"):
         config_for("quick", grain_aspect=0.5)
+
+
+def test_wheat_parameters_and_the_wheat_cylinder_lift_are_those_of_table_5_5():
+    """BulkParameters.wheat: friction 0.5, rolling 0.3, wall 0.47, solid density 743 / (1 - 0.402);
+    a cylinder-lift config of WHEAT grains uses the template and is refused in a cylinder narrower
+    than 10 grain lengths (6.8 mm: 68 mm), naming the field; grain and grain_aspect together are refused."""
+    from dembody.calibration.common import BulkParameters
+    from dembody.calibration.cylinder_lift import config_for
+
+    w = BulkParameters.wheat()
+    assert (w.friction, w.rolling_friction, w.wall_friction) == (0.5, 0.3, 0.47)
+    assert w.density == pytest.approx(743.0 / (1 - 0.402), rel=1e-12)
+    assert BulkParameters.wheat(friction=0.6).friction == 0.6
+    c = config_for("full", grain="wheat", min_diameter=0.0068, max_diameter=0.0068, cylinder_diameter=0.07)
+    assert c.grain_template() is WHEAT
+    with pytest.raises(ValueError, match="cylinder_diameter = 0.06 m is invalid.*0.068 m"):
+        config_for("reduced", grain="wheat", min_diameter=0.0068, max_diameter=0.0068)
+    with pytest.raises(ValueError, match="grain = 'wheat' with grain_aspect = 2"):
+        config_for("full", grain="wheat", grain_aspect=2.0, min_diameter=0.0068, max_diameter=0.0068)
+    with pytest.raises(ValueError, match="grain = 'rice'"):
+        config_for("full", grain="rice", min_diameter=0.0068, max_diameter=0.0068)
