@@ -104,7 +104,7 @@ def discharge(
     speed: float = typer.Option(4.22, "--speed", help="belt speed v [m/s]"),
     stiffness: float = typer.Option(4e5, "--stiffness", help="bucket-belt joint stiffness k [N m/rad] (> 0)"),
     fill: float = typer.Option(0.7, "--fill", help="fill grade of the loaded buckets, 0 < fill <= 1 (of 0.9 dm^3)"),
-    material: str = typer.Option("pvc", "--material", help="pvc | wheat (wheat needs the multisphere grains: not yet)"),
+    material: str = typer.Option("pvc", "--material", help="pvc (spheres) | wheat (WHEAT multisphere grains, scaled by F, Table 5-5)"),
     buckets: Optional[int] = typer.Option(None, "--buckets", help="loaded buckets (default 4; --quick 2)"),
     coarse_grain: Optional[float] = typer.Option(None, "--coarse-grain", help="grain scale factor F (default 2; --quick 3)"),
     quick: bool = typer.Option(False, "--quick", help="a first look: F = 3, 2 buckets, 0.3 s of flight (about a minute)"),

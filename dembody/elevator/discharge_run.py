@@ -27,8 +27,11 @@ from dembody.particles.coarse_grain import MAX_FACTOR, CoarseGrain
 from dembody.studies.common import mesh_entry, pvc_steel_case_part
 
 REAL_GRAIN_DIAMETERS_M = (0.0025, 0.006)      # PVC, as the boot study (Table 4-2)
-BULK_DENSITY = 675.0                          # kg/m^3, PVC (docs/reference_dissertation.md section 5)
+# kg/m^3: PVC (docs/reference_dissertation.md section 5), wheat (Table 5-5)
+BULK_DENSITIES = {"pvc": 675.0, "wheat": 743.0}
 SAMPLE_INTERVAL_S = 1e-3                      # release checks and throw samples
+IN_FLIGHT_SHARE = 0.01                        # run on until less than this mass share is in flight,
+FLIGHT_EXTRA_S = 1.0                          # for at most this long after the spec's end [s]
 
 
 class DischargeSpec(Strict):
@@ -45,9 +48,19 @@ class DischargeSpec(Strict):
     seed: int = Field(1, ge=0, le=2**31 - 1)
 
     def grain_diameters(self) -> tuple[float, float]:
-        """(min, max) parcel diameter [m]."""
+        """(min, max) parcel diameter [m]: PVC spheres, or the members of the wheat grains."""
         cg = CoarseGrain(self.coarse_grain)
+        if self.material == "wheat":
+            radii = self.wheat_template().radii
+            return 2.0 * float(radii.min()), 2.0 * float(radii.max())
         return cg.diameter(REAL_GRAIN_DIAMETERS_M[0]), cg.diameter(REAL_GRAIN_DIAMETERS_M[1])
+
+    def wheat_template(self):
+        """`multisphere.WHEAT` scaled by the coarse-graining factor (offsets and radii x F)."""
+        from dembody.particles.multisphere import WHEAT, Template
+
+        f = self.coarse_grain
+        return Template(WHEAT.offsets * f, WHEAT.radii * f, f"wheat_F{f:g}")
 
     def label(self) -> str:
         return f"v{self.speed_m_per_s:g}_k{self.stiffness_n_m_per_rad:g}_fill{self.fill:g}_{self.material}"
@@ -68,10 +81,7 @@ def spec_from(fields: dict) -> DischargeSpec:
 
 
 def check_spec(spec: DischargeSpec) -> None:
-    """What is refused before a run: wheat (the multisphere grains of issue 20 are not built yet)."""
-    if spec.material == "wheat":
-        raise ValueError("material = 'wheat' is not available yet (wheat is a multisphere grain: issue 20); "
-                         "allowed: 'pvc'")
+    """What is refused before a run beyond the field ranges: nothing yet (kept as the one place)."""
 
 
 @dataclass
@@ -85,6 +95,8 @@ class GrainRecord:
     release_angle: np.ndarray
     release_state: np.ndarray           # [n, 4] x, z, vx, vz
     destination: list = field(default_factory=list)
+    settled: np.ndarray | None = None    # inside its bucket's outline once, or past the settling time
+    #                                      (grains packed above the rim fall in first: no release before)
 
 
 class DischargeRun:
@@ -113,6 +125,7 @@ class DischargeRun:
         self.grains = GrainRecord(np.full(n, -1), np.zeros(n, bool), np.full(n, np.nan), np.full(n, np.nan),
                                   np.full((n, 4), np.nan), [""] * n)
         self.grains.bucket[:] = self._owner
+        self.grains.settled = np.zeros(n, bool)
         self.mass = self.sim.particles.mass.copy()
         self.initial_kg = float(self.mass.sum())
         self.throw_samples: list[np.ndarray] = []
@@ -121,6 +134,10 @@ class DischargeRun:
         head_arc_end = self._head_arc_end()
         last = float(self.machine.belt_position()[self.buckets].min())
         self.end_time_s = (head_arc_end - last) / spec.speed_m_per_s + spec.flight_time_s
+        # Half the way of the highest bucket to the head drum: grains above the rim have fallen in.
+        first = float(self.machine.belt_position()[self.buckets].max())
+        self.settle_time_s = 0.5 * (float(self.machine.trajectory.starts[self.machine.trajectory.names.index(
+            "head_arc")]) - first) / spec.speed_m_per_s
 
     # ------------------------------------------------------------------ set-up
     def _head_arc_end(self) -> float:
@@ -175,7 +192,7 @@ class DischargeRun:
         return parse_case({
             "name": f"discharge_{spec.label()}",
             "description": f"discharge at the head: {v} m/s, k = {spec.stiffness_n_m_per_rad:g} N m/rad, fill {spec.fill}",
-            "domain": {"min": lo, "max": hi}, **pvc_steel_case_part(), "bodies": bodies, "walls": walls,
+            "domain": {"min": lo, "max": hi}, **_materials_part(spec.material), "bodies": bodies, "walls": walls,
             "deletion": deletion, "neighbour": {"skin": 0.7 * 0.5 * d_max},
             "time": {"step": dt, "end": 10.0, "max_impact_speed": v + 2.0}}, "discharge case")
 
@@ -200,8 +217,11 @@ class DischargeRun:
 
         spec, sim = self.spec, self.sim
         d_min, d_max = spec.grain_diameters()
-        rho = sim.materials.materials[sim.materials.index("pvc")].density
-        target = spec.fill * water_fill_volume(COUPLED_BUCKET_GEOMETRY) * BULK_DENSITY
+        rho = sim.materials.materials[sim.materials.index(spec.material)].density
+        target = spec.fill * water_fill_volume(COUPLED_BUCKET_GEOMETRY) * BULK_DENSITIES[spec.material]
+        if spec.material == "wheat":
+            self._pack_grains(rho, target)
+            return
         half_w = 0.5 * COUPLED_BUCKET_GEOMETRY.width_m - COUPLED_BUCKET_GEOMETRY.wall_thickness_m
         rng = np.random.default_rng([spec.seed, 11])
         owner = []
@@ -219,9 +239,10 @@ class DischargeRun:
                 x, ok = pack_region(region, d, seed + 1000 * k, sim.particles.position, sim.particles.radius,
                                     max_attempts=2000, allow_partial=True)
                 d = d[ok]                    # x holds the placed ones only
-                keep = ~outside_convex(x[:, [0, 2]], poly, -0.5 * d - COUPLED_BUCKET_GEOMETRY.wall_thickness_m)
                 if z > hi[1] - 1e-9:          # above the rim: over the bucket's plan only
-                    keep &= (x[:, 0] > lo[0] + d_max) & (x[:, 0] < hi[0] - d_max)
+                    keep = (x[:, 0] > lo[0] + d_max) & (x[:, 0] < hi[0] - d_max)
+                else:
+                    keep = ~outside_convex(x[:, [0, 2]], poly, -0.5 * d - COUPLED_BUCKET_GEOMETRY.wall_thickness_m)
                 mass = rho * math.pi / 6 * d[keep] ** 3
                 take = int(np.searchsorted(np.cumsum(mass), target - placed)) + 1
                 idx = np.flatnonzero(keep)[:take]
@@ -231,6 +252,53 @@ class DischargeRun:
                     placed += float(mass[:take].sum())
                     owner += [k] * len(idx)
                 z = z_top
+            self.fill_placed_kg.append(placed)
+        self._owner = np.array(owner, int)
+        self.fill_target_kg = target
+
+    def _pack_grains(self, rho: float, target: float) -> None:
+        """Wheat grains (`spec.wheat_template`) in each loaded bucket up to the fill grade's mass, on a
+        lattice inside the bucket's outline from its bottom up: their long axes across the belt (y),
+        5 % apart (random bounding-sphere packing would fill a bucket to a tenth); they settle on
+        the way up. Above the rim only over the bucket's plan."""
+        from scipy.spatial.transform import Rotation
+
+        from dembody.particles.multisphere import mass_properties
+
+        spec, sim = self.spec, self.sim
+        grain = spec.wheat_template()
+        props = mass_properties(grain, rho)
+        length = float((grain.offsets[:, 0] + grain.radii).max() - (grain.offsets[:, 0] - grain.radii).min())
+        thick = 2.0 * float(grain.radii.max())
+        wall = COUPLED_BUCKET_GEOMETRY.wall_thickness_m
+        half_w = 0.5 * COUPLED_BUCKET_GEOMETRY.width_m - wall
+        across = np.arange(-half_w + 0.525 * length, half_w - 0.5 * length + 1e-12, 1.05 * length)
+        turn = Rotation.from_euler("z", 90.0, degrees=True)      # template x (the long axis) -> world y
+        quaternion = np.tile(turn.as_quat()[[3, 0, 1, 2]], (len(across), 1))
+        owner: list[int] = []
+        self.fill_placed_kg = []
+        for k, poly in zip(self.buckets, self.head.bucket_outlines(self.machine, self.buckets)):
+            lo, hi = poly.min(axis=0), poly.max(axis=0)
+            v = self.machine.body_state_arrays()[2][k]
+            placed = 0.0
+            step = 1.05 * thick
+            for z in np.arange(lo[1] + 0.5 * step, hi[1] + 0.3, step):
+                if placed >= target:
+                    break
+                xs = np.arange(lo[0] + 0.5 * step, hi[0], step)
+                pts = np.c_[xs, np.full(len(xs), z)]
+                if z > hi[1]:
+                    keep = (xs > lo[0] + length) & (xs < hi[0] - length)
+                else:
+                    keep = ~outside_convex(pts, poly, np.full(len(xs), -0.5 * thick - wall))
+                for xk in xs[keep]:
+                    if placed >= target:
+                        break
+                    centres = np.c_[np.full(len(across), xk), across, np.full(len(across), z)]
+                    com = centres + turn.apply(props.centre_of_mass)
+                    sim.insert_clumps(grain, com, spec.material, quaternion, v)
+                    placed += props.mass * len(across)
+                    owner += [k] * (len(across) * grain.count)
             self.fill_placed_kg.append(placed)
         self._owner = np.array(owner, int)
         self.fill_target_kg = target
@@ -274,6 +342,10 @@ class DischargeRun:
                     continue
                 xz = p.position[mine][:, [0, 2]]
                 out = outside_convex(xz, poly, p.radius[mine] + 0.5 * self.spec.grain_diameters()[1])
+                g.settled[ids[mine[~out]]] = True
+                if self.sim.time >= self.settle_time_s:
+                    g.settled[ids[mine]] = True
+                out &= g.settled[ids[mine]]
                 if out.any():
                     r = mine[out]
                     gid = ids[r]
@@ -295,6 +367,12 @@ class DischargeRun:
             self.wall_seconds += time.perf_counter() - w0
 
     # ------------------------------------------------------------------ result
+    def in_flight_share(self) -> float:
+        """Mass share of the grains released and not yet at a destination [-]."""
+        dest = self.finish_destinations()
+        flying = np.array([d == "in flight" for d in dest])
+        return float(self.mass[flying].sum() / self.initial_kg) if len(dest) else 0.0
+
     def finish_destinations(self) -> list[str]:
         """Destinations of all grains now: the removed ones as found, the others in bucket / in flight."""
         g = self.grains
@@ -314,8 +392,13 @@ class DischargeRun:
         per_bucket = []
         for k in self.buckets:
             mine = (g.bucket == k) & g.released
-            start, end = dg.release_angles(g.release_angle[mine])
+            # Grains that left before the bucket reached the head drum (-90 deg) spilled on the way up
+            # (an overfilled heap settling): counted apart, not part of the discharge angles.
+            early = mine & (g.release_angle < -0.5 * math.pi)
+            start, end = dg.release_angles(g.release_angle[mine & ~early])
             per_bucket.append({"bucket": k, "grains": int((g.bucket == k).sum()), "released": int(mine.sum()),
+                               "spilled_before_head": int(early.sum()),
+                               "spilled_before_head_kg": float(self.mass[early].sum()),
                                "start_angle_deg": None if start is None else math.degrees(start),
                                "end_angle_deg": None if end is None else math.degrees(end)})
         starts = [b["start_angle_deg"] for b in per_bucket if b["start_angle_deg"] is not None]
@@ -337,14 +420,24 @@ class DischargeRun:
                 "wall_seconds": self.wall_seconds, "grains": len(dest), "loaded_buckets": self.buckets,
                 "initial_kg": self.initial_kg, "destinations": counts,
                 "fill": {"target_kg_per_bucket": self.fill_target_kg, "placed_kg": self.fill_placed_kg,
-                         "bucket_volume_m3": float(self.fill_target_kg / (spec.fill * BULK_DENSITY)),
-                         "bulk_density_kg_per_m3": BULK_DENSITY},
+                         "bucket_volume_m3": float(self.fill_target_kg / (spec.fill * BULK_DENSITIES[spec.material])),
+                         "bulk_density_kg_per_m3": BULK_DENSITIES[spec.material]},
                 "mass_balance": {"initial_kg": self.initial_kg, "accounted_kg": accounted,
                                  "relative_error": abs(accounted - self.initial_kg) / self.initial_kg},
                 "buckets": per_bucket, "discharge_start_deg_mean": float(np.mean(starts)) if starts else None,
                 "by_release_angle": by_angle,
                 "pole_height": dg.pole_height_class(spec.speed_m_per_s, r_t, r_t, r_t + geo.projection_m),
                 "throw_envelope": envelope(pts)}
+
+
+def _materials_part(material: str) -> dict:
+    """The case's materials: the calibrated PVC on steel, or the `wheat` preset (Table 5-5) on steel
+    (wall friction 0.47) with the same contact model."""
+    if material == "pvc":
+        return pvc_steel_case_part()
+    return {"materials": {"wheat": {"preset": "wheat"}, "steel": {"preset": "steel"}},
+            "interactions": [{"materials": ["wheat", "steel"], "friction": 0.47}],
+            "contact": {"rolling": "epsd2"}}
 
 
 def envelope(points_xz: np.ndarray, bins: int = 40) -> dict:
@@ -409,6 +502,13 @@ def run_discharge(spec: DischargeSpec, out: str | Path | None = None, command: s
     run = DischargeRun(spec)
     while run.time < run.end_time_s:
         run.advance(min(0.05, run.end_time_s - run.time))
+        if progress is not None:
+            progress(run)
+    # Grains bounce about the hood for a while: run on (at most FLIGHT_EXTRA_S) until less than
+    # IN_FLIGHT_SHARE of the mass is in flight, so that the destinations are final.
+    limit = run.end_time_s + FLIGHT_EXTRA_S
+    while run.in_flight_share() > IN_FLIGHT_SHARE and run.time < limit - 1e-12:
+        run.advance(min(0.05, limit - run.time))
         if progress is not None:
             progress(run)
     result = run.result() | {"command": command}

@@ -34,11 +34,37 @@ def test_quick_discharge_accounts_for_every_grain(tmp_path):
         assert (tmp_path / "d" / name).exists()
 
 
+def test_wheat_grains_leave_the_buckets_whole_and_every_one_is_accounted_for():
+    """WHEAT multisphere grains (F = 3: 20 mm long) on a lattice in one bucket at fill 0.3: the
+    bucket gets its fill grade's mass (0.3 x 0.9 dm^3 x 743 kg/m^3, to one grain row); at the end
+    every member has a destination, the masses add up exactly, and the members of each grain share
+    one destination (the deletion regions decide per grain at its centre of mass)."""
+    import numpy as np
+
+    from dembody.elevator.discharge_run import QUICK, DischargeRun, spec_from
+
+    run = DischargeRun(spec_from({**QUICK, "material": "wheat", "loaded_buckets": 1, "fill": 0.3,
+                                  "flight_time_s": 0.5}))
+    grain_row = 5 * run.sim.state.clumps.mass[0]   # five grains across the bucket per lattice point
+    assert abs(run.fill_placed_kg[0] - run.fill_target_kg) < grain_row + 1e-12
+    clump = {int(i): int(c) for i, c in zip(run.sim.particles.ids, run.sim.particles.clump)}
+    run.advance(run.end_time_s)
+    r = run.result()
+    assert r["mass_balance"]["relative_error"] < 1e-12
+    assert r["destinations"]["in flight"]["count"] + r["destinations"]["in bucket"]["count"] == 0
+    dest = run.finish_destinations()
+    by_grain: dict[int, set] = {}
+    for pid, c in clump.items():
+        by_grain.setdefault(c, set()).add(dest[pid])
+    assert all(len(v) == 1 for v in by_grain.values())
+    assert np.isfinite(r["discharge_start_deg_mean"])
+
+
 @pytest.mark.parametrize("args, words", [
     (["--fill", "0"], ["fill", "0", "greater than 0"]),
     (["--fill", "1.2"], ["fill", "1.2", "less than or equal to 1"]),
     (["--stiffness", "-5"], ["stiffness_n_m_per_rad", "-5"]),
-    (["--material", "wheat"], ["wheat", "issue 20", "allowed: 'pvc'"]),
+    (["--material", "rice"], ["material", "rice", "'pvc' or 'wheat'"]),
 ])
 def test_bad_discharge_input_is_refused_before_any_run(tmp_path, args, words):
     result = runner.invoke(app, ["elevator", "discharge", "--out", str(tmp_path / "d"), *args])
