@@ -46,6 +46,8 @@ class DischargeSpec(Strict):
     time_step_s: float | None = Field(None, gt=0, le=1e-3)
     flight_time_s: float = Field(0.5, gt=0, le=10.0, description="run on after the last bucket leaves the head [s]")
     seed: int = Field(1, ge=0, le=2**31 - 1)
+    single_sphere: bool = Field(False, description="one sphere of the largest parcel size at the bottom of each "
+                                                     "loaded bucket instead of the fill (the closed-form checks)")
 
     def grain_diameters(self) -> tuple[float, float]:
         """(min, max) parcel diameter [m]: PVC spheres, or the members of the wheat grains."""
@@ -219,6 +221,9 @@ class DischargeRun:
         d_min, d_max = spec.grain_diameters()
         rho = sim.materials.materials[sim.materials.index(spec.material)].density
         target = spec.fill * water_fill_volume(COUPLED_BUCKET_GEOMETRY) * BULK_DENSITIES[spec.material]
+        if spec.single_sphere:
+            self._pack_single(d_max)
+            return
         if spec.material == "wheat":
             self._pack_grains(rho, target)
             return
@@ -255,6 +260,27 @@ class DischargeRun:
             self.fill_placed_kg.append(placed)
         self._owner = np.array(owner, int)
         self.fill_target_kg = target
+
+    def _pack_single(self, d: float) -> None:
+        """One sphere of diameter d [m] in each loaded bucket, at the lowest place inside its outline
+        (1 mm clear of the wall), in the middle of its width, moving with the bucket."""
+        wall = COUPLED_BUCKET_GEOMETRY.wall_thickness_m
+        owner, self.fill_placed_kg = [], []
+        rho = self.sim.materials.materials[self.sim.materials.index(self.spec.material)].density
+        for k, poly in zip(self.buckets, self.head.bucket_outlines(self.machine, self.buckets)):
+            lo, hi = poly.min(axis=0), poly.max(axis=0)
+            gx, gz = np.meshgrid(np.linspace(lo[0], hi[0], 81), np.linspace(lo[1], hi[1], 81))
+            pts = np.c_[gx.ravel(), gz.ravel()]
+            inside = ~outside_convex(pts, poly, np.full(len(pts), -(0.5 * d + wall + 1e-3)))
+            if not inside.any():
+                raise ValueError(f"single_sphere: a sphere of {d * 1e3:.1f} mm does not fit into bucket {k}")
+            x, z = pts[inside][np.argmin(pts[inside][:, 1])]
+            v = self.machine.body_state_arrays()[2][k]
+            self.sim.insert_spheres([[x, 0.0, z]], [d], self.spec.material, velocity=[v])
+            owner.append(k)
+            self.fill_placed_kg.append(rho * math.pi / 6 * d ** 3)
+        self._owner = np.array(owner, int)
+        self.fill_target_kg = float(self.fill_placed_kg[0])
 
     def _pack_grains(self, rho: float, target: float) -> None:
         """Wheat grains (`spec.wheat_template`) in each loaded bucket up to the fill grade's mass, on a

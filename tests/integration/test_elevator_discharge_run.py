@@ -72,3 +72,21 @@ def test_bad_discharge_input_is_refused_before_any_run(tmp_path, args, words):
     for w in words:
         assert w in result.output, result.output
     assert not (tmp_path / "d" / "result.json").exists()
+
+
+def test_single_sphere_sits_at_the_bottom_of_its_bucket():
+    """`single_sphere`: one sphere of the largest parcel size per loaded bucket, inside the bucket's
+    outline with 1 mm clearance, at the lowest such place, moving with the bucket."""
+    import numpy as np
+
+    from dembody.elevator.boot import outside_convex
+    from dembody.elevator.discharge_run import DischargeRun, spec_from
+
+    run = DischargeRun(spec_from({"coarse_grain": 3.0, "loaded_buckets": 2, "single_sphere": True}))
+    p = run.sim.particles
+    assert p.count == 2
+    for row, (k, poly) in enumerate(zip(run.buckets, run.head.bucket_outlines(run.machine, run.buckets))):
+        xz = p.position[row, [0, 2]][None]
+        assert not outside_convex(xz, poly, np.array([-p.radius[row]]))[0]
+        assert xz[0, 1] < poly[:, 1].min() + p.radius[row] + 0.01
+        assert np.allclose(p.velocity[row], run.machine.body_state_arrays()[2][k])
