@@ -392,6 +392,17 @@ class DischargeRun:
             self._sample()
             self.wall_seconds += time.perf_counter() - w0
 
+    def run_to_end(self, progress=None) -> None:
+        """Step to `end_time_s`, then on (at most FLIGHT_EXTRA_S [s]) until less than IN_FLIGHT_SHARE
+        of the mass is in flight: grains bounce about the hood for a while, and the destinations
+        are final only once they have landed. `progress(run)` after every 0.05 s."""
+        limit = self.end_time_s + FLIGHT_EXTRA_S
+        while self.time < self.end_time_s or (self.in_flight_share() > IN_FLIGHT_SHARE and self.time < limit - 1e-12):
+            end = self.end_time_s if self.time < self.end_time_s else limit
+            self.advance(min(0.05, end - self.time))
+            if progress is not None:
+                progress(self)
+
     # ------------------------------------------------------------------ result
     def in_flight_share(self) -> float:
         """Mass share of the grains released and not yet at a destination [-]."""
@@ -526,17 +537,7 @@ def run_discharge(spec: DischargeSpec, out: str | Path | None = None, command: s
     """Run one discharge case to its end and return the result dict; with `out` also result.json,
     discharge.png, case.yaml and VTK of the end state."""
     run = DischargeRun(spec)
-    while run.time < run.end_time_s:
-        run.advance(min(0.05, run.end_time_s - run.time))
-        if progress is not None:
-            progress(run)
-    # Grains bounce about the hood for a while: run on (at most FLIGHT_EXTRA_S) until less than
-    # IN_FLIGHT_SHARE of the mass is in flight, so that the destinations are final.
-    limit = run.end_time_s + FLIGHT_EXTRA_S
-    while run.in_flight_share() > IN_FLIGHT_SHARE and run.time < limit - 1e-12:
-        run.advance(min(0.05, limit - run.time))
-        if progress is not None:
-            progress(run)
+    run.run_to_end(progress)
     result = run.result() | {"command": command}
     if out is not None:
         from dembody.io.files import atomic_write_text, ensure_writable_folder

@@ -67,7 +67,8 @@ def test_a_free_plate_sliding_on_a_bed_slows_down_and_stops():
     speeds = np.array(speeds)
     assert speeds[-1] < 0.01 * v0 and speeds[0] < v0
     moving = speeds > 0.05 * v0
-    assert np.all(np.diff(speeds[moving]) < 1e-3)          # slowing down while it slides
+    assert np.all(np.diff(speeds[moving]) < 0.02 * v0)     # slowing down while it slides (grain knocks aside)
+    assert np.all(np.diff(speeds[moving][::10]) < 0)        # and over every 100 steps
     slide = xs[-1] + 0.035
     coulomb = v0 ** 2 / (2 * MU * 9.81)
     assert 0.5 * coulomb < slide < 2.0 * coulomb
