@@ -98,7 +98,7 @@ def aor(ctx: typer.Context, mode: str = MODE, friction: float = FRICTION, rollin
                                                  ("youngs_modulus", youngs_modulus), ("restitution", restitution),
                                                  ("wall_friction", wall_friction))
                  if ctx.get_parameter_source(name).name == "COMMANDLINE"}
-        length = float((WHEAT.offsets[:, 0] + WHEAT.radii).max() - (WHEAT.offsets[:, 0] - WHEAT.radii).min())
+        length = WHEAT.extent(0)
         changes = {"grain": "wheat", "min_diameter": length, "max_diameter": length} | changes
         try:
             params = BulkParameters.wheat(friction_convention=friction_convention, **typed)

@@ -294,7 +294,7 @@ class DischargeRun:
         spec, sim = self.spec, self.sim
         grain = spec.wheat_template()
         props = mass_properties(grain, rho)
-        length = float((grain.offsets[:, 0] + grain.radii).max() - (grain.offsets[:, 0] - grain.radii).min())
+        length = grain.extent(0)
         thick = 2.0 * float(grain.radii.max())
         wall = COUPLED_BUCKET_GEOMETRY.wall_thickness_m
         half_w = 0.5 * COUPLED_BUCKET_GEOMETRY.width_m - wall

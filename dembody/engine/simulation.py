@@ -282,7 +282,8 @@ class Simulation:
         s = self.state
         self.nonfinite_deleted += stability.count_nonfinite_rows(s.particles.position)
         n_keep, r_max = s.rebuild_lists(self.domain, self.deletion_regions, self._lists_valid, bool(self.bodies))
-        s.clumps.prune(s.particles)   # grains deleted or lost whole; the member rows were sorted
+        if s.clumps.count:
+            s.clumps.prune(s.particles)   # grains deleted or lost whole; the member rows were sorted
         self._index_pairs(n_keep)
         self._update_wall_near()
         self._lists_valid = True

@@ -78,6 +78,11 @@ class Template:
         np.fill_diagonal(gap, np.inf)
         return bool(np.any(gap < -TOUCH_TOL * (self.radii[:, None] + self.radii[None])))
 
+    def extent(self, axis: int = 0) -> float:
+        """Length [m] of the grain along its template axis `axis` (0, 1, 2), end to end."""
+        x = self.offsets[:, axis]
+        return float((x + self.radii).max() - (x - self.radii).min())
+
     def bounding_radius(self) -> float:
         """Radius [m] of the smallest sphere about the body origin holding all members."""
         return float(np.max(np.linalg.norm(self.offsets, axis=1) + self.radii))
