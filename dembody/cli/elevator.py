@@ -99,15 +99,29 @@ def speeds(
 
 @app.command()
 def discharge(
+    ctx: typer.Context,
     out: Path = typer.Option(Path("runs/discharge"), "--out", "-o", help="output folder (result.json, discharge.png, "
-                                                                          "case.yaml, VTK, command.txt)"),
+                                                                          "case.yaml, VTK, command.txt); with --all "
+                                                                          "one sub-folder per case"),
     speed: float = typer.Option(4.22, "--speed", help="belt speed v [m/s]"),
     stiffness: float = typer.Option(4e5, "--stiffness", help="bucket-belt joint stiffness k [N m/rad] (> 0)"),
     fill: float = typer.Option(0.7, "--fill", help="fill grade of the loaded buckets, 0 < fill <= 1 (of 0.9 dm^3)"),
     material: str = typer.Option("pvc", "--material", help="pvc (spheres) | wheat (WHEAT multisphere grains, scaled by F, Table 5-5)"),
     buckets: Optional[int] = typer.Option(None, "--buckets", help="loaded buckets (default 4; --quick 2)"),
     coarse_grain: Optional[float] = typer.Option(None, "--coarse-grain", help="grain scale factor F (default 2; --quick 3)"),
+    dt: Optional[float] = typer.Option(None, "--dt", help="time step [s] (default: the engine's check for the grains)"),
+    single_sphere: bool = typer.Option(False, "--single-sphere", help="one sphere per bucket instead of the fill "
+                                                                      "(the closed-form checks: release, free flight)"),
+    smooth: bool = typer.Option(False, "--smooth", help="grains frictionless on the steel (friction, rolling friction 0)"),
+    open_head: bool = typer.Option(False, "--open-head", help="no head housing: nothing in the way of a throw"),
+    case_file: Optional[Path] = typer.Option(None, "--case", help="discharge case file (YAML with a 'discharge:' "
+                                                                   "section); options typed on the line override it"),
     quick: bool = typer.Option(False, "--quick", help="a first look: F = 3, 2 buckets, 0.3 s of flight (about a minute)"),
+    all_cases: bool = typer.Option(False, "--all", help="the study: speeds 1, 2, 4, 4.22 m/s x k 5e4, 4e5, 4e6 x fill "
+                                                        "0.5, 0.9 x pvc, wheat as independent Dask tasks"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)"),
+    workers: int = typer.Option(2, "--workers", min=1, help="local cluster worker processes (--all)"),
+    fresh: bool = typer.Option(False, "--fresh", help="--all: run every case again (default: finished cases are kept)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress lines"),
     as_json: bool = typer.Option(False, "--json", help="print the result as JSON on stdout"),
 ) -> None:
@@ -122,17 +136,39 @@ def discharge(
     from dembody.io.progress import RateWindow, format_eta
     from dembody.io.schema import CaseError
 
-    fields = dict(dr.QUICK) if quick else {}
-    fields |= {"speed_m_per_s": speed, "stiffness_n_m_per_rad": stiffness, "fill": fill, "material": material}
-    if buckets is not None:
-        fields["loaded_buckets"] = buckets
-    if coarse_grain is not None:
-        fields["coarse_grain"] = coarse_grain
+    given = {"speed_m_per_s": speed, "stiffness_n_m_per_rad": stiffness, "fill": fill, "material": material,
+             "loaded_buckets": buckets, "coarse_grain": coarse_grain, "time_step_s": dt,
+             "single_sphere": single_sphere or None, "smooth": smooth or None, "housing": False if open_head else None}
+    with_default = {"speed_m_per_s": "speed", "stiffness_n_m_per_rad": "stiffness", "fill": "fill", "material": "material"}
     try:
+        from dembody.studies.common import load_study_section
+        fields = load_study_section(case_file, "discharge") if case_file is not None else {}
+        if quick:
+            fields = {**fields, **dr.QUICK}
+        for k, v in given.items():
+            typed = k not in with_default or ctx.get_parameter_source(with_default[k]).name == "COMMANDLINE"
+            if v is None or (not typed and k in fields):
+                continue
+            fields[k] = v
         spec = dr.spec_from(fields)
         dr.check_spec(spec)
+        specs = dr.study_specs(spec) if all_cases else None
     except (CaseError, ValueError) as err:
         fail(str(err))
+    folder = output_folder(out)
+    if specs is not None:
+        study = dr.run_all(specs, folder, scheduler=scheduler, workers=workers, fresh=fresh, progress=not quiet,
+                           command=command_line())
+        if as_json:
+            echo_json(study)
+        else:
+            typer.echo(dr.format_findings(study["findings"]))
+        if study["failed"]:
+            for label, err in study["failed"].items():
+                typer.echo(f"failed: {label}: {err}", err=True)
+            raise typer.Exit(code=1)
+        typer.echo(f"results in {folder} (table.md, study.json)", err=True)
+        return
     window, last = RateWindow(30.0), [-1e9]
 
     def progress(run) -> None:
@@ -143,7 +179,6 @@ def discharge(
         last[0] = now
         print(f"  {spec.label()}: t = {run.time:.3f} / {run.end_time_s:.3f} s, {run.sim.particles.count} grains, "
               f"{format_eta(window.eta(run.end_time_s - run.time))}", file=sys.stderr, flush=True)
-    folder = output_folder(out)
     result = dr.run_discharge(spec, folder, command=command_line(), progress=progress)
     if as_json:
         echo_json(result)
@@ -156,6 +191,12 @@ def discharge(
     start = result["discharge_start_deg_mean"]
     typer.echo(f"discharge start {'-' if start is None else f'{start:.1f}'} deg from the top (mean over the buckets); "
                f"pole height {ph['pole_height_m']:.3f} m, Fr^2 {ph['froude_squared']:.2f}: {ph['class']}")
+    for k, sphere in enumerate(result.get("single_sphere", [])):
+        lc, fl = sphere.get("last_contact"), sphere.get("flight")
+        if lc:
+            typer.echo(f"sphere {k}: last contact at {lc['drum_angle_deg']:.1f} deg, {1e3 * lc['distance_from_lip_m']:.1f} mm "
+                       f"from the lip, {lc['speed_m_per_s']:.2f} m/s; off the parabola {fl['max_deviation_m']:.2e} m "
+                       f"over {fl['path_m']:.3f} m")
     typer.echo(f"results in {folder}", err=True)
 
 

@@ -48,6 +48,10 @@ class DischargeSpec(Strict):
     seed: int = Field(1, ge=0, le=2**31 - 1)
     single_sphere: bool = Field(False, description="one sphere of the largest parcel size at the bottom of each "
                                                      "loaded bucket instead of the fill (the closed-form checks)")
+    smooth: bool = Field(False, description="grains frictionless on the steel (friction and rolling friction 0): "
+                                            "a sphere that slides out as the closed form of a bead on the wall")
+    housing: bool = Field(True, description="the head housing (hood, chute floor, leg walls); off: an open head, "
+                                            "nothing in the way of a throw (the free-flight check)")
 
     def grain_diameters(self) -> tuple[float, float]:
         """(min, max) parcel diameter [m]: PVC spheres, or the members of the wheat grains."""
@@ -65,7 +69,9 @@ class DischargeSpec(Strict):
         return Template(WHEAT.offsets * f, WHEAT.radii * f, f"wheat_F{f:g}")
 
     def label(self) -> str:
-        return f"v{self.speed_m_per_s:g}_k{self.stiffness_n_m_per_rad:g}_fill{self.fill:g}_{self.material}"
+        flags = "".join(f"_{name}" for name, on in (("single", self.single_sphere), ("smooth", self.smooth),
+                                                     ("open", not self.housing)) if on)
+        return f"v{self.speed_m_per_s:g}_k{self.stiffness_n_m_per_rad:g}_fill{self.fill:g}_{self.material}{flags}"
 
 
 QUICK = {"coarse_grain": 3.0, "loaded_buckets": 2, "flight_time_s": 0.3}
@@ -131,6 +137,7 @@ class DischargeRun:
         self.mass = self.sim.particles.mass.copy()
         self.initial_kg = float(self.mass.sum())
         self.throw_samples: list[np.ndarray] = []
+        self.tracks: dict[int, list] = {}     # single sphere: per grain id the samples (t, x, z, vx, vz)
         self.wall_seconds = 0.0
         self.sample_steps = max(1, int(round(SAMPLE_INTERVAL_S / self.sim.dt)))
         head_arc_end = self._head_arc_end()
@@ -169,7 +176,8 @@ class DischargeRun:
                    "position": b.position.tolist(), "quaternion": b.quaternion.tolist(),
                    "velocity": b.velocity.tolist(), "angular_velocity": b.angular_velocity.tolist()}
                   for b in self.machine.bucket_bodies(COUPLED_BUCKET_GEOMETRY)]
-        bodies.append({"name": "head_housing", "material": "steel", "meshes": [mesh_entry(self.housing_mesh())]})
+        if spec.housing:
+            bodies.append({"name": "head_housing", "material": "steel", "meshes": [mesh_entry(self.housing_mesh())]})
         w = head.inner_half_width_m
         v, r = spec.speed_m_per_s, head.r_t
         walls = [{"type": "plane", "name": "side_plus_y", "material": "steel", "point": [0, w, 0], "normal": [0, -1, 0]},
@@ -194,7 +202,7 @@ class DischargeRun:
         return parse_case({
             "name": f"discharge_{spec.label()}",
             "description": f"discharge at the head: {v} m/s, k = {spec.stiffness_n_m_per_rad:g} N m/rad, fill {spec.fill}",
-            "domain": {"min": lo, "max": hi}, **_materials_part(spec.material), "bodies": bodies, "walls": walls,
+            "domain": {"min": lo, "max": hi}, **_materials_part(spec.material, spec.smooth), "bodies": bodies, "walls": walls,
             "deletion": deletion, "neighbour": {"skin": 0.7 * 0.5 * d_max},
             "time": {"step": dt, "end": 10.0, "max_impact_speed": v + 2.0}}, "discharge case")
 
@@ -379,10 +387,25 @@ class DischargeRun:
                     g.release_time[gid] = self.sim.time
                     g.release_angle[gid] = float(self.head.drum_angle(joints[j]))
                     g.release_state[gid] = np.c_[p.position[r][:, [0, 2]], p.velocity[r][:, [0, 2]]]
+        if self.spec.single_sphere:
+            self._track(ids)
         flying = g.released[ids]
         if flying.any() and len(self.throw_samples) < 4000:
             self.throw_samples.append(p.position[flying][::max(1, int(flying.sum()) // 200)][:, [0, 2]].copy())
         self._drain()
+
+    def _track(self, ids: np.ndarray) -> None:
+        """Single spheres: a sample (t, x, z, vx, vz, drum angle of the bucket [rad], its lip x, z) each."""
+        p = self.sim.particles
+        outlines = self.head.bucket_outlines(self.machine, self.buckets)
+        joints = self.machine.body_state_arrays()[0][self.buckets][:, [0, 2]]
+        # the lip: the outline's point farthest from the joint (the front wall's top edge)
+        lips = [poly[np.argmax(np.linalg.norm(poly - joint, axis=1))] for poly, joint in zip(outlines, joints)]
+        which = {k: j for j, k in enumerate(self.buckets)}
+        for row, i in enumerate(ids):
+            j = which[int(self.grains.bucket[i])]
+            self.tracks.setdefault(int(i), []).append(np.r_[self.sim.time, p.position[row, [0, 2]], p.velocity[row, [0, 2]],
+                                                            float(self.head.drum_angle(joints[j])), lips[j]])
 
     def advance(self, seconds: float) -> None:
         """Step for `seconds` [s] (whole sample intervals), following the grains."""
@@ -395,9 +418,10 @@ class DischargeRun:
     def run_to_end(self, progress=None) -> None:
         """Step to `end_time_s`, then on (at most FLIGHT_EXTRA_S [s]) until less than IN_FLIGHT_SHARE
         of the mass is in flight: grains bounce about the hood for a while, and the destinations
-        are final only once they have landed. `progress(run)` after every 0.05 s."""
+        are final only once they have landed. Ends early once every grain has its destination. `progress(run)` after every 0.05 s."""
         limit = self.end_time_s + FLIGHT_EXTRA_S
-        while self.time < self.end_time_s or (self.in_flight_share() > IN_FLIGHT_SHARE and self.time < limit - 1e-12):
+        while self.sim.particles.count and (self.time < self.end_time_s or (
+                self.in_flight_share() > IN_FLIGHT_SHARE and self.time < limit - 1e-12)):
             end = self.end_time_s if self.time < self.end_time_s else limit
             self.advance(min(0.05, end - self.time))
             if progress is not None:
@@ -464,16 +488,40 @@ class DischargeRun:
                 "buckets": per_bucket, "discharge_start_deg_mean": float(np.mean(starts)) if starts else None,
                 "by_release_angle": by_angle,
                 "pole_height": dg.pole_height_class(spec.speed_m_per_s, r_t, r_t, r_t + geo.projection_m),
-                "throw_envelope": envelope(pts)}
+                "throw_envelope": envelope(pts)} | ({"single_sphere": self.single_sphere_result()}
+                                                    if spec.single_sphere else {})
+
+    def single_sphere_result(self) -> list[dict]:
+        """Per single sphere: the drum angle [deg] at its release (the outline test); its track
+        against the free-flight parabola from the release state over 0.3 m of path
+        (`discharge.flight_check`); its last contact: the time [s], its bucket's drum angle [deg] and
+        the sphere's distance [m] from the bucket's lip at the first sample of the free flight that
+        contains the release."""
+        g, out = self.grains, []
+        for i in range(len(g.bucket)):
+            track = np.array(self.tracks.get(i, np.zeros((0, 8))))
+            entry = {"bucket": int(g.bucket[i]), "released": bool(g.released[i]),
+                     "release_angle_deg": math.degrees(g.release_angle[i]) if g.released[i] else None}
+            if g.released[i] and len(track) > 1:
+                start = int(np.searchsorted(track[:, 0], g.release_time[i] - 1e-12))
+                entry["flight"] = dg.flight_check(track[:, :5], start)
+                first = dg.last_contact(track[:, :5], start)
+                entry["last_contact"] = {"time_s": float(track[first, 0]), "drum_angle_deg": math.degrees(track[first, 5]),
+                                         "distance_from_lip_m": float(np.hypot(*(track[first, 1:3] - track[first, 6:8]))),
+                                         "speed_m_per_s": float(np.hypot(*track[first, 3:5]))}
+            out.append(entry)
+        return out
 
 
-def _materials_part(material: str) -> dict:
+def _materials_part(material: str, smooth: bool = False) -> dict:
     """The case's materials: the calibrated PVC on steel, or the `wheat` preset (Table 5-5) on steel
-    (wall friction 0.47) with the same contact model."""
+    (wall friction 0.47) with the same contact model; `smooth`: friction and rolling friction 0 on
+    the steel."""
+    off = {"friction": 0.0, "rolling_friction": 0.0} if smooth else {}
     if material == "pvc":
-        return pvc_steel_case_part()
+        return pvc_steel_case_part(pair=off or None)
     return {"materials": {"wheat": {"preset": "wheat"}, "steel": {"preset": "steel"}},
-            "interactions": [{"materials": ["wheat", "steel"], "friction": 0.47}],
+            "interactions": [{"materials": ["wheat", "steel"], "friction": 0.47} | off],
             "contact": {"rolling": "epsd2"}}
 
 
@@ -553,3 +601,181 @@ def run_discharge(spec: DischargeSpec, out: str | Path | None = None, command: s
         if command:
             atomic_write_text(folder / "command.txt", command + "\n")
     return result
+
+
+# ---------------------------------------------------------------------- the study (--all)
+#: The study of the issue: speeds x joint stiffness x fill x material (REFERENCE.md section 7, 5.2.4).
+STUDY = {"speed_m_per_s": (1.0, 2.0, 4.0, 4.22), "stiffness_n_m_per_rad": (5e4, 4e5, 4e6), "fill": (0.5, 0.9),
+         "material": ("pvc", "wheat")}
+
+
+def study_specs(base: DischargeSpec, study: dict | None = None) -> list[DischargeSpec]:
+    """The cases of `study` (default `STUDY`: a tuple of values per field) with the other fields of `base`."""
+    import itertools
+
+    study = STUDY if study is None else study
+    names = list(study)
+    return [spec_from(base.model_dump() | dict(zip(names, values)))
+            for values in itertools.product(*(study[n] for n in names))]
+
+
+def summary_of(result: dict) -> dict:
+    """One row of the study table from a result dict (`DischargeRun.result`)."""
+    spec, d = result["spec"], result["destinations"]
+    buckets = result["buckets"]
+    ends = [b["end_angle_deg"] for b in buckets if b["end_angle_deg"] is not None]
+    spilled = sum(b["spilled_before_head_kg"] for b in buckets)
+    return {"case": result["label"], "speed_m_per_s": spec["speed_m_per_s"],
+            "stiffness_n_m_per_rad": spec["stiffness_n_m_per_rad"], "fill": spec["fill"], "material": spec["material"],
+            "coarse_grain": spec["coarse_grain"], "loaded_buckets": spec["loaded_buckets"],
+            "start_deg": result["discharge_start_deg_mean"], "end_deg": float(np.mean(ends)) if ends else None,
+            "fractions": {k: v["fraction"] for k, v in d.items()},
+            "spilled_before_head_fraction": spilled / result["initial_kg"],
+            "class": result["pole_height"]["class"], "froude_squared": result["pole_height"]["froude_squared"],
+            "mass_balance_error": result["mass_balance"]["relative_error"], "grains": result["grains"],
+            "simulated_time_s": result["simulated_time_s"], "wall_seconds": result["wall_seconds"],
+            "time_step_s": result["time_step_s"]}
+
+
+def _run_case_task(fields: dict, folder: str, command: str | None) -> dict:
+    return summary_of(run_discharge(DischargeSpec(**fields), folder, command=command))
+
+
+def run_all(specs: list[DischargeSpec], folder: Path, scheduler: str | None = None, workers: int = 2,
+            fresh: bool = False, progress: bool = True, command: str | None = None, timeout: float = 10.0) -> dict:
+    """Run `specs` as independent Dask tasks, each into folder/<label>/ (resumable by case: one with a
+    result.json of the same spec is skipped; a case runs minutes, so it restarts whole); writes
+    folder/table.md and folder/study.json (rows, the findings of `study_findings`, the command).
+    Returns {"cases": rows, "failed": {label: error}, "skipped": labels, "findings": ...}."""
+    from dembody.io.files import atomic_write_text
+    from dembody.studies.tasks import run_tasks
+
+    labels = [s.label() for s in specs]
+    if len(set(labels)) != len(labels):
+        raise ValueError("discharge study: two cases share a label (speed, stiffness, fill, material)")
+    todo, done = {}, {}
+    for spec in specs:
+        res = folder / spec.label() / "result.json"
+        if not fresh and res.exists():
+            data = json.loads(res.read_text())
+            if data.get("spec") == spec.model_dump(mode="json"):
+                done[spec.label()] = summary_of(data)
+                continue
+        todo[spec.label()] = (spec.model_dump(), str(folder / spec.label()), command)
+    skipped = list(done)
+    ran, failed = run_tasks(todo, _run_case_task, scheduler, workers, timeout, progress, "discharge cases",
+                            total=len(specs), key_prefix="discharge")
+    done |= ran
+    rows = [done[label] for label in labels if label in done]
+    findings = study_findings(rows)
+    atomic_write_text(folder / "table.md", format_table(rows) + "\n\n" + format_findings(findings) + "\n")
+    atomic_write_text(folder / "study.json", json.dumps({"cases": rows, "failed": failed, "findings": findings,
+                                                         "command": command}, indent=2) + "\n")
+    return {"cases": rows, "failed": failed, "skipped": skipped, "findings": findings}
+
+
+def _pairs(rows: list[dict], field_name: str, a, b, where=None) -> list[tuple[dict, dict]]:
+    """Rows that differ only in `field_name` (value a against value b), optionally filtered by `where(row)`."""
+    keys = ("speed_m_per_s", "stiffness_n_m_per_rad", "fill", "material")
+    index = {tuple(r[k] for k in keys): r for r in rows}
+    out = []
+    for r in rows:
+        if r[field_name] != a or (where is not None and not where(r)):
+            continue
+        other = index.get(tuple(b if k == field_name else r[k] for k in keys))
+        if other is not None:
+            out.append((r, other))
+    return out
+
+
+def study_findings(rows: list[dict]) -> dict:
+    """The dissertation's observations (section 5.2.4) tested on the study rows, with the numbers:
+    soft joints (5e4) start earlier and spill more into the return strand than stiff ones (4e5,
+    4e6); the fill grade has no visible effect at 4 m/s (start within 5 deg, chute share within 5
+    points); wheat starts later than PVC; the pole-height class against the start angle (centrifugal:
+    emptying starts before the top, gravity: after it)."""
+    def diffs(pairs, key):
+        return [a[key] - b[key] for a, b in pairs if a[key] is not None and b[key] is not None]
+
+    def frac(pairs, name):
+        return [a["fractions"][name] - b["fractions"][name] for a, b in pairs]
+
+    def stats(values):
+        return {"n": len(values), "mean": float(np.mean(values)) if values else None,
+                "min": float(np.min(values)) if values else None, "max": float(np.max(values)) if values else None}
+
+    out = {}
+    for stiff in (4e5, 4e6):
+        pairs = _pairs(rows, "stiffness_n_m_per_rad", 5e4, stiff)
+        start, ret = diffs(pairs, "start_deg"), frac(pairs, "return strand")
+        out[f"soft_vs_{stiff:g}"] = {
+            "start_soft_minus_stiff_deg": stats(start), "return_share_soft_minus_stiff": stats(ret),
+            "soft_starts_earlier": sum(d < 0 for d in start), "soft_spills_more": sum(d > 0 for d in ret),
+            "pairs": len(pairs)}
+    at4 = _pairs(rows, "fill", 0.9, 0.5, where=lambda r: r["speed_m_per_s"] == 4.0)
+    start, chute = diffs(at4, "start_deg"), frac(at4, "chute")
+    out["fill_at_4_m_per_s"] = {"start_0.9_minus_0.5_deg": stats(start), "chute_share_0.9_minus_0.5": stats(chute),
+                                "no_visible_effect": bool(start) and max(map(abs, start)) <= 5.0
+                                and max(map(abs, chute)) <= 0.05, "pairs": len(at4)}
+    pairs = _pairs(rows, "material", "wheat", "pvc")
+    start = diffs(pairs, "start_deg")
+    out["wheat_vs_pvc"] = {"start_wheat_minus_pvc_deg": stats(start), "wheat_starts_later": sum(d > 0 for d in start),
+                           "pairs": len(pairs)}
+    classes = []
+    for v in sorted({r["speed_m_per_s"] for r in rows}):
+        sel = [r for r in rows if r["speed_m_per_s"] == v and r["start_deg"] is not None]
+        if not sel:
+            continue
+        cls = sel[0]["class"]
+        starts = [r["start_deg"] for r in sel]
+        agree = (all(s < 0 for s in starts) if cls == "centrifugal" else all(s > 0 for s in starts)
+                 if cls == "gravity" else None)
+        classes.append({"speed_m_per_s": v, "froude_squared": sel[0]["froude_squared"], "class": cls,
+                        "start_deg": stats(starts), "agrees_in_kind": agree})
+    out["pole_height_rule"] = classes
+    return out
+
+
+def format_findings(f: dict) -> str:
+    """The findings as Markdown lines."""
+    def s(st, unit="deg", scale=1.0):
+        if not st["n"]:
+            return "no pairs"
+        return (f"mean {scale * st['mean']:+.1f} {unit} ({scale * st['min']:+.1f} ... {scale * st['max']:+.1f}, "
+                f"{st['n']} pairs)")
+    lines = ["## Findings"]
+    for key in ("soft_vs_400000", "soft_vs_4e+06"):
+        g = f[key]
+        lines.append(f"- soft (5e4) against {key.split('_vs_')[1]}: start {s(g['start_soft_minus_stiff_deg'])}, soft earlier "
+                     f"in {g['soft_starts_earlier']} of {g['pairs']}; return-strand share "
+                     f"{s(g['return_share_soft_minus_stiff'], 'points', 100)}, more in {g['soft_spills_more']}")
+    g = f["fill_at_4_m_per_s"]
+    lines.append(f"- fill 0.9 against 0.5 at 4 m/s: start {s(g['start_0.9_minus_0.5_deg'])}; chute share "
+                 f"{s(g['chute_share_0.9_minus_0.5'], 'points', 100)}; no visible effect (5 deg, 5 points): "
+                 f"{'yes' if g['no_visible_effect'] else 'no'}")
+    g = f["wheat_vs_pvc"]
+    lines.append(f"- wheat against PVC: start {s(g['start_wheat_minus_pvc_deg'])}, wheat later in "
+                 f"{g['wheat_starts_later']} of {g['pairs']}")
+    for c in f["pole_height_rule"]:
+        agree = {True: "agrees", False: "does not agree", None: "mixed: either"}[c["agrees_in_kind"]]
+        lines.append(f"- {c['speed_m_per_s']:g} m/s, Fr^2 {c['froude_squared']:.2f}, {c['class']}: start "
+                     f"{c['start_deg']['min']:+.1f} ... {c['start_deg']['max']:+.1f} deg ({agree} in kind: "
+                     "centrifugal before the top, gravity after it)")
+    return "\n".join(lines)
+
+
+def format_table(rows: list[dict]) -> str:
+    """Markdown table of the study rows."""
+    head = ("| case | v [m/s] | k [N m/rad] | fill | material | F | start [deg] | end [deg] | chute | return | "
+            "loaded | carried over | spilled before head | class | grains | t_sim [s] | wall [s] |")
+    from dembody.studies.common import or_dash as f
+    from dembody.studies.common import table_head
+    lines = table_head(head)
+    for r in rows:
+        fr = r["fractions"]
+        lines.append(f"| {r['case']} | {r['speed_m_per_s']:g} | {r['stiffness_n_m_per_rad']:g} | {r['fill']:g} | "
+                     f"{r['material']} | {r['coarse_grain']:g} | {f(r['start_deg'], '.1f')} | {f(r['end_deg'], '.1f')} | "
+                     f"{fr['chute']:.3f} | {fr['return strand']:.3f} | {fr['loaded strand']:.3f} | "
+                     f"{fr['carried over']:.3f} | {r['spilled_before_head_fraction']:.3f} | {r['class']} | "
+                     f"{r['grains']} | {r['simulated_time_s']:.2f} | {r['wall_seconds']:.0f} |")
+    return "\n".join(lines)

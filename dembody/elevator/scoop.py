@@ -841,13 +841,8 @@ def spec_from(fields: dict) -> ScoopSpec:
 
 def load_scoop_case(path: str | Path) -> dict:
     """The `scoop:` section of a scoop case file (YAML) as plain fields (checked by `spec_from`)."""
-    from dembody.io.schema import CaseError, read_document
-
-    doc = read_document(path, "scoop case file")
-    if not isinstance(doc, dict) or set(doc) - {"scoop", "name", "description"} or not isinstance(doc.get("scoop"), dict):
-        raise CaseError(f"{path}: a scoop case file holds a 'scoop:' section (and optionally name, description); "
-                        f"found keys: {', '.join(map(str, doc)) if isinstance(doc, dict) else type(doc).__name__}")
-    return dict(doc["scoop"])
+    from dembody.studies.common import load_study_section
+    return load_study_section(path, "scoop")
 
 
 def check_spec(spec: ScoopSpec) -> Boot:
@@ -908,9 +903,9 @@ def run_all(specs: list[ScoopSpec], folder: Path, scheduler: str | None = None, 
     completed result.json is skipped, one with a checkpoint resumes); writes folder/table.md and
     folder/table.json. Returns {"cases": summaries, "failed": {label: error}, "skipped": labels}."""
     from dembody.io.files import atomic_write_text
-    from dembody.studies.tasks import TaskBar, connect
+    from dembody.studies.tasks import run_tasks
 
-    todo, done, failed = [], {}, {}
+    todo, done = {}, {}
     for spec in specs:
         sub = folder / spec.label()
         res = sub / "result.json"
@@ -919,26 +914,11 @@ def run_all(specs: list[ScoopSpec], folder: Path, scheduler: str | None = None, 
             if data.get("completed") and data.get("spec", {}).get("end_time_s") == spec.end_time_s:
                 done[spec.label()] = _summary_of(data)
                 continue
-        todo.append(spec)
+        todo[spec.label()] = (spec.model_dump(), str(sub), command, fresh)
     skipped = list(done)
-    with TaskBar(progress, len(specs), len(done), "scoop cases") as bar:
-        if todo:
-            client, cluster = connect(scheduler, workers, timeout)
-            try:
-                from dask.distributed import as_completed
-                futures = {client.submit(_run_case_task, s.model_dump(), str(folder / s.label()), command, fresh,
-                                         key=f"scoop-{s.label()}", pure=False): s for s in todo}
-                for fut in as_completed(list(futures)):
-                    s = futures[fut]
-                    try:
-                        done[s.label()] = fut.result()
-                    except Exception as err:  # noqa: BLE001 - one failed case is reported, the others go on
-                        failed[s.label()] = f"{type(err).__name__}: {err}"
-                    bar.advance(s.label())
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+    ran, failed = run_tasks(todo, _run_case_task, scheduler, workers, timeout, progress, "scoop cases",
+                            total=len(specs), key_prefix="scoop")
+    done |= ran
     cases = [done[s.label()] for s in specs if s.label() in done]
     atomic_write_text(folder / "table.md", format_table(cases) + "\n")
     atomic_write_text(folder / "table.json", json.dumps({"cases": cases, "failed": failed, "command": command},
@@ -956,10 +936,9 @@ def format_table(rows: list[dict]) -> str:
     """Markdown table of case summaries (the columns of the issue's table of all cases)."""
     head = ("| case | m_dot [kg/s] | W_S [J] | F_H [N] | m0 [kg] | eta | W_SS [J/kg] | buckets | steady | "
             "t_sim [s] | wall [s] | grains (peak) | F | dt [s] | stopped | boot |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
-
-    def f(v, fmt):
-        return "-" if v is None else format(v, fmt)
+    from dembody.studies.common import or_dash as f
+    from dembody.studies.common import table_head
+    lines = table_head(head)
     for r in rows:
         lines.append(f"| {r['case']} | {r['mass_flow_kg_per_s']:.3g} | {f(r['work_mean_j'], '.2f')} | "
                      f"{f(r['lifting_resistance_mean_n'], '.2f')} | {f(r['carried_mass_mean_kg'], '.3f')} | "

@@ -234,7 +234,8 @@ def table_5_3_comparison(results: list[dict]) -> dict:
 def format_table_5_3(comparison: dict) -> str:
     """Markdown of `table_5_3_comparison`: ours / the dissertation's (ratio) per column."""
     head = "| case | steady | " + " | ".join(label for _, label in TABLE_5_3_COLUMNS) + " | F_H/eta [N] | boot |"
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    from dembody.studies.common import table_head
+    lines = table_head(head)
 
     def cell(r, key):
         ours, ref, ratio = r["dembody"].get(key), r["dissertation"].get(key), r["ratio"].get(key)

@@ -226,28 +226,30 @@ class BodyMeshes:
             return
         if self.grid is not None and (self.grid_box is None or p.count == 0):
             return
-        if p.count:
-            x_lo, x_hi, r_max = body_poses.centre_box_and_largest_radius(p.position, p.radius)
-            box = self.grid_box
-            if self.grid is not None and np.all(x_lo >= box[0]) and np.all(x_hi <= box[1]):
-                return
-        r_max = float(r_max) if p.count else 1e-3
+        if p.count == 0:
+            # No particle, no mesh contact: one empty cell, and a box no particle is inside, so the
+            # first particle to arrive rebuilds it (binning every triangle took 37 ms per step).
+            self.grid = (np.zeros(3), 1.0, np.ones(3, np.int64), np.zeros(2, np.int64), np.zeros(0, np.int64))
+            self.grid_box = (np.full(3, np.inf), np.full(3, -np.inf))
+            return
+        x_lo, x_hi, r_max = body_poses.centre_box_and_largest_radius(p.position, p.radius)
+        box = self.grid_box
+        if self.grid is not None and np.all(x_lo >= box[0]) and np.all(x_hi <= box[1]):
+            return
+        r_max = float(r_max)
         cell_size = max(2.0 * r_max, 1e-6)
         tri = self.tri_world
         subset, box = None, None
-        if p.count:
-            margin = 2.0 * cell_size
-            lo, hi = x_lo - margin, x_hi + margin
-            if self._stale.any():
-                self._pose_near(lo - r_max, hi + r_max)
-            near = body_poses.triangles_near_box(tri, lo - r_max, hi + r_max)
-            if self._stale.any():
-                near &= ~self._stale[self.tri_body]     # far bodies: their triangles are not where they are
-                subset, box = np.flatnonzero(near), (lo, hi)
-            elif near.sum() < SUBSET_GRID_FRACTION * len(tri):
-                subset, box = np.flatnonzero(near), (lo, hi)
-        elif self._stale.any():
-            self.pose_all()
+        margin = 2.0 * cell_size
+        lo, hi = x_lo - margin, x_hi + margin
+        if self._stale.any():
+            self._pose_near(lo - r_max, hi + r_max)
+        near = body_poses.triangles_near_box(tri, lo - r_max, hi + r_max)
+        if self._stale.any():
+            near &= ~self._stale[self.tri_body]     # far bodies: their triangles are not where they are
+            subset, box = np.flatnonzero(near), (lo, hi)
+        elif near.sum() < SUBSET_GRID_FRACTION * len(tri):
+            subset, box = np.flatnonzero(near), (lo, hi)
         if subset is None:
             origin, cell, dims = mesh_contact.grid_for_triangles(tri, cell_size)
             start, items = mesh_contact.bin_triangles(tri, origin, cell, dims)

@@ -40,3 +40,25 @@ def write_case_yaml(case, folder: str | Path) -> Path:
     path = Path(folder) / "case.yaml"
     atomic_write_text(path, yaml.safe_dump(case.model_dump(mode="json"), sort_keys=False))
     return path
+
+
+def load_study_section(path: str | Path, section: str) -> dict:
+    """The `section:` of a study case file (YAML: that section, optionally name and description) as
+    plain fields for the study's spec (checked there); CaseError naming the keys found otherwise."""
+    from dembody.io.schema import CaseError, read_document
+
+    doc = read_document(path, f"{section} case file")
+    if not isinstance(doc, dict) or set(doc) - {section, "name", "description"} or not isinstance(doc.get(section), dict):
+        raise CaseError(f"{path}: a {section} case file holds a '{section}:' section (and optionally name, description); "
+                        f"found keys: {', '.join(map(str, doc)) if isinstance(doc, dict) else type(doc).__name__}")
+    return dict(doc[section])
+
+
+def table_head(head: str) -> list[str]:
+    """The first two lines of a Markdown table: `head` ('| a | b |') and its separator."""
+    return [head, "|" + "---|" * (head.count("|") - 1)]
+
+
+def or_dash(value, fmt: str) -> str:
+    """`value` formatted with `fmt`, or '-' when it is None (a measure a case did not reach)."""
+    return "-" if value is None else format(value, fmt)

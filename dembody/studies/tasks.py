@@ -75,3 +75,33 @@ class TaskBar:
         if self._progress is not None:
             self._progress.__exit__(*exc)
         return False
+
+
+def run_tasks(tasks: dict, function, scheduler: str | None, workers: int, timeout: float, progress: bool,
+              title: str, total: int | None = None, key_prefix: str = "task") -> tuple[dict, dict]:
+    """Run `function(*args)` for each `tasks[label] = args` as an independent Dask task (a local
+    cluster of `workers` processes, or the scheduler at `scheduler`), with a progress bar of
+    `total` (default: the task count; the finished ones before it count as done). Returns
+    (results by label, failures by label as 'Type: message'): one failed task does not stop the others."""
+    results, failed = {}, {}
+    total = len(tasks) if total is None else total
+    with TaskBar(progress, total, total - len(tasks), title) as bar:
+        if not tasks:
+            return results, failed
+        client, cluster = connect(scheduler, workers, timeout)
+        try:
+            from dask.distributed import as_completed
+            futures = {client.submit(function, *args, key=f"{key_prefix}-{label}", pure=False): label
+                       for label, args in tasks.items()}
+            for fut in as_completed(list(futures)):
+                label = futures[fut]
+                try:
+                    results[label] = fut.result()
+                except Exception as err:  # noqa: BLE001 - one failed task is reported, the others go on
+                    failed[label] = f"{type(err).__name__}: {err}"
+                bar.advance(label)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return results, failed

@@ -68,3 +68,28 @@ def test_release_angles_are_the_shares_of_the_releases():
 def test_bad_head_dimensions_are_refused():
     with pytest.raises(ValueError, match=r"head.chute_angle_deg = 85.*10 < value <= 80"):
         dg.HeadParams(chute_angle_deg=85.0)
+
+
+def test_flight_check_and_last_contact_on_a_synthetic_track():
+    """A track sampled every 1 ms: pushed along (a contact) until sample 10, then a free parabola
+    (x0 + v0 t - g t^2 / 2 in z). `last_contact` finds sample 10 as the first free one from any
+    release after it; `flight_check` from sample 10 is on the parabola (round-off), reaches 0.3 m
+    of path and sees no push; from sample 5 it sees the pushes and the track leaves the parabola."""
+    import numpy as np
+
+    from dembody.elevator.discharge import GRAVITY, flight_check, last_contact
+
+    t = np.arange(80) * 1e-3
+    x, z, vx, vz = np.zeros(80), np.zeros(80), np.zeros(80), np.zeros(80)
+    vx[:11], vz[:11] = np.linspace(0.0, 6.0, 11), 0.0            # pushed: the velocity grows, z fixed
+    x[:11] = np.cumsum(np.r_[0.0, 0.5 * (vx[1:11] + vx[:10]) * 1e-3])
+    dt = t[10:] - t[10]
+    x[10:], z[10:] = x[10] + 6.0 * dt, -0.5 * GRAVITY * dt ** 2
+    vx[10:], vz[10:] = 6.0, -GRAVITY * dt
+    track = np.c_[t, x, z, vx, vz]
+    assert last_contact(track, 30) == 10 and last_contact(track, 10) == 10
+    free = flight_check(track, 10)
+    assert free["max_deviation_m"] < 1e-12 and free["path_m"] >= 0.3 and free["free_from"] == 10
+    assert free["pushed_steps"] == 0
+    pushed = flight_check(track, 5)
+    assert pushed["free_from"] == 10 and pushed["pushed_steps"] == 5 and pushed["max_deviation_m"] > 1e-3
