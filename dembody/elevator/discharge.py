@@ -234,3 +234,41 @@ def last_contact(track: np.ndarray, release: int, gravity=(0.0, -GRAVITY), toler
     while i > 0 and free[i - 1]:
         i -= 1
     return i
+
+
+def bead_on_turning_wall(s0: float, v0: float, offset: float, omega: float, psi0: float, wall_angle: float,
+                         t, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """Closed form of a frictionless bead on a straight wall fixed to a bucket that turns with the
+    head drum at omega [rad/s] (clockwise in x-z, the joint's angle from the top psi = psi0 + omega t
+    [rad]): s'' = omega^2 (offset + s) + g sin(psi - wall_angle), the centrifugal and gravity loads
+    along the wall (the Coriolis load is normal to it). s [m] along the wall's direction u =
+    cos(wall_angle) e_t + sin(wall_angle) e_r (e_t the direction of travel, e_r outwards from the drum
+    centre at the joint), offset [m] = (a point of the line) . u; s0 [m], v0 [m/s] at t = 0.
+    Returns (s, ds/dt) at the times t [s]:
+    s = -offset + A cosh(omega t) + B sinh(omega t) - g / (2 omega^2) sin(omega t + delta),
+    delta = psi0 - wall_angle, A and B from s0, v0. Valid while the wall presses on the bead."""
+    t = np.asarray(t, float)
+    delta = psi0 - wall_angle
+    c = g / (2.0 * omega ** 2)
+    a = s0 + offset + c * math.sin(delta)
+    b = (v0 + c * omega * math.cos(delta)) / omega
+    wt = omega * t
+    s = -offset + a * np.cosh(wt) + b * np.sinh(wt) - c * np.sin(wt + delta)
+    v = omega * (a * np.sinh(wt) + b * np.cosh(wt)) - c * omega * np.cos(wt + delta)
+    return s, v
+
+
+def turning_frame(track: np.ndarray, centre, omega: float) -> tuple[np.ndarray, np.ndarray]:
+    """A single sphere's samples [n, >= 6] (t, x, z, vx, vz, the joint's drum angle psi [rad]) in the
+    frame of its bucket turning with the head drum at omega [rad/s]: positions (rho_t, rho_r) [m] from
+    the drum centre along e_t (travel) and e_r (outwards) at the joint, and the velocity relative to
+    the bucket [m/s] in the same basis (the world velocity less omega x rho)."""
+    tr = np.asarray(track, float)
+    psi = tr[:, 5]
+    e_t = np.c_[np.cos(psi), -np.sin(psi)]
+    e_r = np.c_[np.sin(psi), np.cos(psi)]
+    d = tr[:, 1:3] - np.asarray(centre, float)
+    rho = np.c_[np.sum(d * e_t, axis=1), np.sum(d * e_r, axis=1)]
+    v = tr[:, 3:5]
+    rel = np.c_[np.sum(v * e_t, axis=1) - omega * rho[:, 1], np.sum(v * e_r, axis=1) + omega * rho[:, 0]]
+    return rho, rel

@@ -93,3 +93,24 @@ def test_flight_check_and_last_contact_on_a_synthetic_track():
     assert free["pushed_steps"] == 0
     pushed = flight_check(track, 5)
     assert pushed["free_from"] == 10 and pushed["pushed_steps"] == 5 and pushed["max_deviation_m"] > 1e-3
+
+
+def test_bead_on_turning_wall_solves_its_equation():
+    """`bead_on_turning_wall` against a numerical solution (scipy's DOP853, rtol 1e-11) of
+    s'' = omega^2 (offset + s) + g sin(psi0 + omega t - wall_angle) over 0.1 s at 4.22 m/s on
+    r_T = 0.205 m: s within 1e-9 m, ds/dt within 1e-8 m/s."""
+    import math
+
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    from dembody.elevator.discharge import GRAVITY, bead_on_turning_wall
+
+    omega, psi0, beta, offset = 4.22 / 0.205, math.radians(-60.0), math.radians(30.0), 0.12
+
+    def rhs(t, y):
+        return [y[1], omega ** 2 * (offset + y[0]) + GRAVITY * math.sin(psi0 + omega * t - beta)]
+    t = np.linspace(0.0, 0.1, 41)
+    ref = solve_ivp(rhs, (0.0, 0.1), [0.02, 1.5], method="DOP853", t_eval=t, rtol=1e-11, atol=1e-13)
+    s, v = bead_on_turning_wall(0.02, 1.5, offset, omega, psi0, beta, t)
+    assert np.abs(s - ref.y[0]).max() < 1e-9 and np.abs(v - ref.y[1]).max() < 1e-8
