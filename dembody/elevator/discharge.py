@@ -62,7 +62,7 @@ class HeadParams:
     element_size_m: float = 0.05
 
     def __post_init__(self) -> None:
-        for name, lo, hi in (("wall_clearance_m", 0.0, 1.0), ("lip_drop_m", -0.5, 1.0), ("chute_angle_deg", 10.0, 80.0),
+        for name, lo, hi in (("wall_clearance_m", -1.0, 1.0), ("lip_drop_m", -0.5, 1.0), ("chute_angle_deg", 10.0, 80.0),
                              ("front_offset_m", 0.05, 5.0), ("front_angle_deg", 30.0, 90.0), ("chute_depth_m", 0.05, 3.0),
                              ("hood_clearance_m", 0.0, 2.0), ("leg_depth_m", 0.3, 5.0),
                              ("element_size_m", 1e-3, 1.0)):
@@ -90,9 +90,10 @@ class Head:
         self.x_loaded_wall = -(r_e + p.wall_clearance_m)
         self.x_lip = r_e + p.wall_clearance_m
         self.z_lip = h - p.lip_drop_m
-        if not self.x_lip > self.r_t:
-            raise ValueError(f"head: the lip at x = {self.x_lip:.4g} m lies inside the bucket path "
-                             f"(allowed: beyond the envelope, x > {r_e:.4g} m)")
+        if not p.wall_clearance_m > 0.0:
+            # checked here, not as a range, to say what it means: the buckets would hit the lip
+            raise ValueError(f"head.wall_clearance_m = {p.wall_clearance_m:g} puts the chute lip at x = {self.x_lip:.4g} m "
+                             f"inside the bucket path (the buckets' envelope reaches x = {r_e:.4g} m); allowed: > 0")
         a, f = math.radians(p.chute_angle_deg), math.radians(p.front_angle_deg)
         self.bottom_z = h - p.leg_depth_m
         # hood: a half circle from the loaded wall to the front plate's top, clear of the envelope

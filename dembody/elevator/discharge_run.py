@@ -50,6 +50,8 @@ class DischargeSpec(Strict):
                                                      "loaded bucket instead of the fill (the closed-form checks)")
     smooth: bool = Field(False, description="grains frictionless on the steel (friction and rolling friction 0): "
                                             "a sphere that slides out as the closed form of a bead on the wall")
+    head: dict[str, float] = Field(default_factory=dict, description="head housing dimensions, fields of "
+                                                                     "`discharge.HeadParams` (defaults there)")
     housing: bool = Field(True, description="the head housing (hood, chute floor, leg walls); off: an open head, "
                                             "nothing in the way of a throw (the free-flight check)")
 
@@ -88,8 +90,19 @@ def spec_from(fields: dict) -> DischargeSpec:
         raise CaseError(format_validation_error(err, "discharge")) from None
 
 
-def check_spec(spec: DischargeSpec) -> None:
-    """What is refused before a run beyond the field ranges: nothing yet (kept as the one place)."""
+def check_spec(spec: DischargeSpec) -> dg.HeadParams:
+    """What is refused before a run beyond the field ranges: head dimensions (unknown names, values
+    out of range, a chute lip inside the bucket path), as ValueError naming the field. Returns the
+    head's parameters."""
+    import dataclasses
+
+    known = {f.name for f in dataclasses.fields(dg.HeadParams)}
+    unknown = sorted(set(spec.head) - known)
+    if unknown:
+        raise ValueError(f"discharge.head: {unknown} are not known; allowed: {', '.join(sorted(known))}")
+    params = dg.HeadParams(**spec.head)
+    dg.Head(params, MachineBucketBelt(BucketBeltParams(belt_speed_m_per_s=spec.speed_m_per_s)))
+    return params
 
 
 @dataclass
@@ -114,11 +127,11 @@ class DischargeRun:
         from dembody.coupling import CoupledSimulation
         from dembody.io.build import build_simulation
 
-        check_spec(spec)
+        head = check_spec(spec)
         self.spec = spec
         params = BucketBeltParams(belt_speed_m_per_s=spec.speed_m_per_s, stiffness_n_m_per_rad=spec.stiffness_n_m_per_rad)
         self.machine = MachineBucketBelt(params)
-        self.head = dg.Head(None, self.machine)
+        self.head = dg.Head(head, self.machine)
         self.buckets = self._buckets_below_head()
         self.case = self._case()
         self.sim = build_simulation(self.case)

@@ -75,6 +75,25 @@ def test_bad_discharge_input_is_refused_before_any_run(tmp_path, args, words):
     assert not (tmp_path / "d" / "result.json").exists()
 
 
+@pytest.mark.parametrize("head, words", [
+    ({"wall_clearance_m": -0.02}, ["head.wall_clearance_m = -0.02", "lip", "inside the bucket path", "> 0"]),
+    ({"roof_m": 0.1}, ["discharge.head", "roof_m", "not known", "lip_drop_m"]),
+    ({"chute_angle_deg": 85}, ["head.chute_angle_deg = 85", "10 < value <= 80"]),
+])
+def test_bad_head_in_a_case_file_is_refused_before_any_run(tmp_path, head, words):
+    """The case-file form (`--case`, a 'discharge:' section): a chute lip inside the bucket path,
+    an unknown head field, a chute angle out of range: clear errors, nothing written."""
+    import yaml
+
+    case = tmp_path / "discharge.yaml"
+    case.write_text(yaml.safe_dump({"discharge": {"speed_m_per_s": 2.0, "head": head}}))
+    result = runner.invoke(app, ["elevator", "discharge", "--case", str(case), "--out", str(tmp_path / "d")])
+    assert result.exit_code != 0
+    for w in words:
+        assert w in result.output, result.output
+    assert not (tmp_path / "d" / "result.json").exists()
+
+
 def test_single_sphere_sits_at_the_bottom_of_its_bucket():
     """`single_sphere`: one sphere of the largest parcel size per loaded bucket, inside the bucket's
     outline with 1 mm clearance, at the lowest such place, moving with the bucket."""
@@ -91,3 +110,22 @@ def test_single_sphere_sits_at_the_bottom_of_its_bucket():
         assert not outside_convex(xz, poly, np.array([-p.radius[row]]))[0]
         assert xz[0, 1] < poly[:, 1].min() + p.radius[row] + 0.01
         assert np.allclose(p.velocity[row], run.machine.body_state_arrays()[2][k])
+
+
+def test_case_file_runs_and_typed_options_override_it(tmp_path):
+    """`--case` with a 'discharge:' section (one smooth single sphere, F = 3, an open head, speed
+    2 m/s), `--speed 4.22` typed on the line: the run takes the file's fields and the typed speed,
+    and stores them in result.json."""
+    import yaml
+
+    case = tmp_path / "discharge.yaml"
+    case.write_text(yaml.safe_dump({"name": "one sphere", "discharge": {
+        "speed_m_per_s": 2.0, "coarse_grain": 3.0, "loaded_buckets": 1, "single_sphere": True, "smooth": True,
+        "housing": False, "flight_time_s": 0.2}}))
+    result = runner.invoke(app, ["elevator", "discharge", "--case", str(case), "--speed", "4.22", "--quiet", "--json",
+                                 "--out", str(tmp_path / "d")])
+    assert result.exit_code == 0, result.output
+    spec = json.loads(result.stdout)["spec"]
+    assert spec["speed_m_per_s"] == 4.22 and spec["single_sphere"] and not spec["housing"]
+    assert spec["flight_time_s"] == 0.2 and spec["loaded_buckets"] == 1
+    assert json.loads((tmp_path / "d" / "result.json").read_text())["spec"] == spec
