@@ -9,11 +9,16 @@ the cost per member sphere against a free sphere (goal: within 1.3x), the split 
 (the grains' own kernels: loads gathered, kicks, rotation, members placed), the memory per grain and
 per sphere, and the machine.
 
-LIGGGHTS 3.8 (Debian) has `fix multisphere` (it is listed in `liggghts -h`), but this script does not
-run it yet: the multisphere deck (particletemplate/multisphere, insertion, settling) is not written.
+With LIGGGHTS 3.8 on the path (Debian: `apt-get install liggghts`) the same two beds are also built,
+settled and timed there, on one MPI rank: the same box, materials and contact model, dt and skin,
+the grains as `particletemplate/multisphere` integrated by `fix multisphere`, the spheres by
+`fix nve/sphere`, each inserted by `insert/pack` (its own random packing) and settled for the same
+time, then `run --steps` --repeat times (the best taken). Printed beside dembody's: ms per step,
+the cost per member sphere against a free sphere in LIGGGHTS, dembody / LIGGGHTS per bed.
 
     .venv/bin/python benchmarks/multisphere_bed.py [--grains 3000] [--steps 1000] [--repeat 3] [--threads 1]
     .venv/bin/python benchmarks/multisphere_bed.py --quick        # 600 grains, 300 steps
+    .venv/bin/python benchmarks/multisphere_bed.py --no-liggghts  # dembody only
 """
 
 from __future__ import annotations
@@ -108,6 +113,79 @@ def memory_per(sim: Simulation, grains: bool) -> dict:
     return out
 
 
+def liggghts_deck(sim: Simulation, grains: int, as_grains: bool, settle_steps: int, steps: int, repeat: int) -> str:
+    """A LIGGGHTS 3.8 deck of bed A (as_grains: `TRIMER` grains, fix multisphere) or B (3 x grains
+    spheres, fix nve/sphere) in `sim`'s box with its materials, contact model, dt and skin: insert,
+    settle `settle_steps`, then `repeat` timed runs of `steps`."""
+    side, height = _box(grains)
+    top = float(sim.domain[1][2])
+    models = harness._liggghts_models(sim)
+    mats = sim.materials.materials
+    rho = mats[sim.materials.index("pvc")].density
+    skin = sim.skin if sim.skin is not None else 0.4 * RADIUS
+    if as_grains:
+        spheres = " ".join(f"{x:.10g} {y:.10g} {z:.10g} {r:.10g}" for (x, y, z), r in zip(TRIMER.offsets, TRIMER.radii))
+        template = (f"fix pts1 all particletemplate/multisphere 15485863 atom_type 1 density constant {rho:.10g} "
+                    f"nspheres {TRIMER.count} ntry 1000000 spheres {spheres} type 1")
+        count, integrator = grains, "fix integr all multisphere"
+    else:
+        template = (f"fix pts1 all particletemplate/sphere 15485863 atom_type 1 density constant {rho:.10g} "
+                    f"radius constant {RADIUS:.10g}")
+        count, integrator = 3 * grains, "fix integr all nve/sphere"
+    lines = [
+        "atom_style granular", "atom_modify map array", "boundary f f f", "newton off",
+        "communicate single vel yes", "units si", "processors * * 1",
+        f"region domain block 0 {side:.10g} 0 {side:.10g} 0 {top:.10g} units box",
+        f"create_box {len(mats)} domain",
+        "hard_particles yes" if max(m.young for m in mats) > 1e9 else "",
+        f"neighbor {skin:.10g} bin", "neigh_modify delay 0",
+        f"fix m1 all property/global youngsModulus peratomtype {harness._peratomtype(m.young for m in mats)}",
+        f"fix m2 all property/global poissonsRatio peratomtype {harness._peratomtype(m.poisson_ratio for m in mats)}",
+        f"fix m3 all property/global coefficientRestitution peratomtypepair "
+        f"{harness._peratomtypepair(sim, lambda q: q.restitution)}",
+        f"fix m4 all property/global coefficientFriction peratomtypepair "
+        f"{harness._peratomtypepair(sim, lambda q: q.friction)}",
+        f"fix m5 all property/global coefficientRollingFriction peratomtypepair "
+        f"{harness._peratomtypepair(sim, lambda q: q.rolling_friction)}" if sim.contact.rolling != "none" else "",
+        f"pair_style gran {models}", "pair_coeff * *", f"timestep {DT:.10g}",
+        "fix grav all gravity 9.81 vector 0 0 -1",
+        *harness._liggghts_walls(sim, models),
+        f"region fill block 0 {side:.10g} 0 {side:.10g} 0 {top - 1e-3:.10g} units box",
+        template,
+        "fix pdd1 all particledistribution/discrete 32452843 1 pts1 1.0",
+        f"fix ins all insert/pack seed 49979687 distributiontemplate pdd1 insert_every once overlapcheck yes "
+        f"all_in yes particles_in_region {count} region fill",
+        integrator,
+        "thermo_style custom step atoms ke", f"thermo {max(settle_steps, 1)}", "thermo_modify lost ignore norm no",
+        f"run {settle_steps}",
+    ]
+    lines += [f"run {steps}"] * repeat
+    return "\n".join(line for line in lines if line) + "\n"
+
+
+def run_liggghts_bed(binary: str, deck: str, repeat: int) -> dict:
+    """Run `deck` on one rank; the best of the last `repeat` loop times per step, atoms, settling wall time."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="dembody_ms_liggghts_") as work:
+        Path(work, "in.bed").write_text(deck)
+        t0 = time.perf_counter()
+        out = subprocess.run([binary, "-in", "in.bed", "-log", "log.liggghts", "-echo", "none"], cwd=work,
+                             capture_output=True, text=True, errors="replace", timeout=7200,
+                             env=dict(__import__("os").environ, OMP_NUM_THREADS="1"))
+        wall = time.perf_counter() - t0
+        text = out.stdout + out.stderr
+        loops = harness.LOOP_RE.findall(text)
+        if out.returncode != 0 or len(loops) < repeat + 1:
+            tail = "\n".join(text.strip().splitlines()[-20:])
+            raise RuntimeError(f"LIGGGHTS failed (rc {out.returncode}):\n{tail}")
+        timed_loops = loops[-repeat:]
+        best = min(float(sec) / int(n) for sec, _procs, n, _atoms in timed_loops)
+        return {"ms_per_step": 1e3 * best, "atoms": int(timed_loops[-1][3]), "settle_loop_s": float(loops[-repeat - 1][0]),
+                "process_wall_s": wall}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--grains", type=int, default=3000)
@@ -117,6 +195,7 @@ def main() -> None:
     ap.add_argument("--settle", type=float, default=0.25, help="settling time [s] before timing")
     ap.add_argument("--quick", action="store_true", help="600 grains, 300 steps, 2 repeats, 0.1 s settling")
     ap.add_argument("--json", help="write the figures to this file")
+    ap.add_argument("--no-liggghts", action="store_true", help="leave LIGGGHTS out")
     args = ap.parse_args()
     if args.quick:
         args.grains, args.steps, args.repeat, args.settle = 600, 300, 2, 0.1
@@ -159,6 +238,28 @@ def main() -> None:
     mem = result["memory"]
     print(f"memory  : {mem['grains']['bytes_per_grain']:.0f} B per grain in all ({mem['grains']['grain_table_bytes_per_grain']:.0f} B "
           f"of it the grain table), {mem['spheres']['bytes_per_sphere']:.0f} B per free sphere")
+    binary = None if args.no_liggghts else harness.liggghts_binary()
+    if binary is None:
+        print("liggghts: not run (" + ("--no-liggghts" if args.no_liggghts else "no `liggghts` on the path") + ")")
+    else:
+        settle_steps = int(round(args.settle / DT))
+        lig = {}
+        for name, as_grains in (("grains", True), ("spheres", False)):
+            lig[name] = run_liggghts_bed(binary, liggghts_deck(beds[name], args.grains, as_grains, settle_steps,
+                                                               args.steps, args.repeat), args.repeat)
+            print(f"liggghts: {name:8s} {lig[name]['atoms']} spheres, {lig[name]['ms_per_step']:.2f} ms per step "
+                  f"(settled {settle_steps} steps in {lig[name]['settle_loop_s']:.0f} s)")
+        lig_ratio = (lig["grains"]["ms_per_step"] / lig["grains"]["atoms"]) / (lig["spheres"]["ms_per_step"]
+                                                                                / lig["spheres"]["atoms"])
+        result["liggghts"] = {"version": harness.liggghts_versions(binary)["liggghts"], "ranks": 1, "beds": lig,
+                              "cost_per_member_over_free_sphere": lig_ratio,
+                              "dembody_over_liggghts_per_sphere_step": {
+                                  name: (result["ms_per_step"][name] / beds[name].particles.count)
+                                  / (lig[name]["ms_per_step"] / lig[name]["atoms"]) for name in lig}}
+        d = result["liggghts"]["dembody_over_liggghts_per_sphere_step"]
+        print(f"liggghts: cost per member sphere / free sphere = {lig_ratio:.2f}; dembody / LIGGGHTS per sphere-step: "
+              f"grains {d['grains']:.2f}, spheres {d['spheres']:.2f} (dembody {args.threads} thread(s), LIGGGHTS 1 rank)")
+    result["others_busy_cores"] = harness.others_busy_cores()
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
 
