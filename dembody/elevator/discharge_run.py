@@ -684,6 +684,8 @@ def run_all(specs: list[DischargeSpec], folder: Path, scheduler: str | None = No
     atomic_write_text(folder / "table.md", format_table(rows) + "\n\n" + format_findings(findings) + "\n")
     atomic_write_text(folder / "study.json", json.dumps({"cases": rows, "failed": failed, "findings": findings,
                                                          "command": command}, indent=2) + "\n")
+    if rows:
+        plot_study(rows, folder / "study.png")
     return {"cases": rows, "failed": failed, "skipped": skipped, "findings": findings}
 
 
@@ -775,6 +777,41 @@ def format_findings(f: dict) -> str:
                      f"{c['start_deg']['min']:+.1f} ... {c['start_deg']['max']:+.1f} deg ({agree} in kind: "
                      "centrifugal before the top, gravity after it)")
     return "\n".join(lines)
+
+
+def plot_study(rows: list[dict], path: str | Path) -> Path:
+    """The study at a glance: per material (columns) the discharge start angle [deg] and the share
+    thrown back down the return strand against the belt speed, one line per joint stiffness and fill."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    materials = sorted({r["material"] for r in rows})
+    fig, axes = plt.subplots(2, len(materials), figsize=(5.5 * len(materials), 7), squeeze=False, sharex=True,
+                             sharey="row")
+    colours = {5e4: "tab:red", 4e5: "tab:blue", 4e6: "tab:green"}
+    for j, material in enumerate(materials):
+        for k in sorted({r["stiffness_n_m_per_rad"] for r in rows}):
+            for fill, style in ((0.5, "--"), (0.9, "-")):
+                sel = sorted((r for r in rows if r["material"] == material and r["stiffness_n_m_per_rad"] == k
+                              and r["fill"] == fill), key=lambda r: r["speed_m_per_s"])
+                if not sel:
+                    continue
+                v = [r["speed_m_per_s"] for r in sel]
+                kw = {"color": colours.get(k, "k"), "ls": style, "marker": "o", "ms": 3,
+                      "label": f"k {k:g} N m/rad, fill {fill:g}"}
+                axes[0, j].plot(v, [np.nan if r["start_deg"] is None else r["start_deg"] for r in sel], **kw)
+                axes[1, j].plot(v, [100 * r["fractions"]["return strand"] for r in sel], **kw)
+        axes[0, j].axhline(0.0, color="0.5", lw=0.8)
+        axes[0, j].set_title(f"{material} (F = {rows[0]['coarse_grain']:g})")
+        axes[0, j].set_ylabel("discharge start [deg from the top]")
+        axes[1, j].set_ylabel("back down the return strand [% of mass]")
+        axes[1, j].set_xlabel("belt speed [m/s]")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
 
 
 def format_table(rows: list[dict]) -> str:
