@@ -306,8 +306,8 @@ class DischargeRun:
     def _pack_grains(self, rho: float, target: float) -> None:
         """Wheat grains (`spec.wheat_template`) in each loaded bucket up to the fill grade's mass, on a
         lattice inside the bucket's outline from its bottom up: their long axes across the belt (y),
-        5 % apart (random bounding-sphere packing would fill a bucket to a tenth); they settle on
-        the way up. Above the rim only over the bucket's plan."""
+        5 % apart, hexagonal in the x-z plane (random bounding-sphere packing would fill a bucket to a
+        tenth); they settle on the way up. Above the rim only over the bucket's plan."""
         from scipy.spatial.transform import Rotation
 
         from dembody.particles.multisphere import mass_properties
@@ -329,10 +329,12 @@ class DischargeRun:
             v = self.machine.body_state_arrays()[2][k]
             placed = 0.0
             step = 1.05 * thick
-            for z in np.arange(lo[1] + 0.5 * step, hi[1] + 0.3, step):
+            # hexagonal in x-z (rows sqrt(3)/2 apart, every other one shifted by half a step): 15 %
+            # denser than a square lattice, so less of the fill stands above the rim
+            for row, z in enumerate(np.arange(lo[1] + 0.5 * step, hi[1] + 0.3, 0.5 * math.sqrt(3.0) * step)):
                 if placed >= target:
                     break
-                xs = np.arange(lo[0] + 0.5 * step, hi[0], step)
+                xs = np.arange(lo[0] + (0.5 + 0.5 * (row % 2)) * step, hi[0], step)
                 pts = np.c_[xs, np.full(len(xs), z)]
                 if z > hi[1]:
                     keep = (xs > lo[0] + length) & (xs < hi[0] - length)
