@@ -30,6 +30,10 @@ REAL_GRAIN_DIAMETERS_M = (0.0025, 0.006)      # PVC, as the boot study (Table 4-
 # kg/m^3: PVC (docs/reference_dissertation.md section 5), wheat (Table 5-5)
 BULK_DENSITIES = {"pvc": 675.0, "wheat": 743.0}
 SAMPLE_INTERVAL_S = 1e-3                      # release checks and throw samples
+SETTLE_S = 0.6                                # settled fill: rain time and rest in a resting bucket [s],
+SETTLE_MAX_S = 1.5                            # then on in 0.1 s steps up to this [s] until the kept
+SETTLED_SPEED = 0.05                          # grains are all slower than this [m/s]
+RAIN_EXCESS = 1.3                             # settled fill: this much of the target rained in
 IN_FLIGHT_SHARE = 0.01                        # run on until less than this mass share is in flight,
 FLIGHT_EXTRA_S = 1.0                          # for at most this long after the spec's end [s]
 
@@ -46,6 +50,10 @@ class DischargeSpec(Strict):
     time_step_s: float | None = Field(None, gt=0, le=1e-3)
     flight_time_s: float = Field(0.5, gt=0, le=10.0, description="run on after the last bucket leaves the head [s]")
     seed: int = Field(1, ge=0, le=2**31 - 1)
+    fill_method: Literal["settled", "packed"] = Field("settled", description=(
+        "settled: the fill rained into a resting bucket and settled there first (`SETTLE_S`), the "
+        "fill grade's mass kept from the bottom up, copied into every loaded bucket; packed: packed "
+        "loosely in the moving buckets, settling on the way up (session 10)"))
     single_sphere: bool = Field(False, description="one sphere of the largest parcel size at the bottom of each "
                                                      "loaded bucket instead of the fill (the closed-form checks)")
     smooth: bool = Field(False, description="grains frictionless on the steel (friction and rolling friction 0): "
@@ -245,6 +253,9 @@ class DischargeRun:
         if spec.single_sphere:
             self._pack_single(d_max)
             return
+        if spec.fill_method == "settled":
+            self._place_settled(self._settled_fill(rho, target), target)
+            return
         if spec.material == "wheat":
             self._pack_grains(rho, target)
             return
@@ -279,6 +290,105 @@ class DischargeRun:
                     owner += [k] * len(idx)
                 z = z_top
             self.fill_placed_kg.append(placed)
+        self._owner = np.array(owner, int)
+        self.fill_target_kg = target
+
+    def _settled_fill(self, rho: float, target: float) -> dict:
+        """The fill of one bucket settled at rest: the first loaded bucket's mesh alone (at its pose
+        now, not moving), four planes around its plan above it (the belt's, the lip's and the side
+        walls' planes), RAIN_EXCESS x the target's mass rained in from above the rim (PVC parcels or
+        wheat grains packed loosely, at random), SETTLE_S [s] of gravity and on until the kept grains
+        are at rest (SETTLED_SPEED, at most SETTLE_MAX_S); the grains kept from the bottom up (by centre
+        of mass) while the kept mass stays below the target. Returns the kept grains relative to the
+        bucket's joint: {"offsets" [n, 3] m, "diameters" or "quaternions" (template frame), "mass_kg",
+        "settle_time_s", "max_speed_m_per_s", "heap_top_m" (highest kept centre above the joint)}."""
+        from dembody.io.build import build_simulation
+        from dembody.io.case import parse_case
+        from dembody.particles.distributions import SizeUniform
+        from dembody.particles.insertion import RegionBox
+
+        spec = self.spec
+        k0 = self.buckets[0]
+        body = next(b for b in self.machine.bucket_bodies(COUPLED_BUCKET_GEOMETRY) if b.name == self.machine.body_names()[k0])
+        joint = self.machine.body_state_arrays()[0][k0].copy()
+        poly = self.head.bucket_outlines(self.machine, [k0])[0]
+        lo, hi = poly.min(axis=0), poly.max(axis=0)
+        half_w = 0.5 * COUPLED_BUCKET_GEOMETRY.width_m - COUPLED_BUCKET_GEOMETRY.wall_thickness_m
+        d_min, d_max = spec.grain_diameters()
+        material_mass = target * RAIN_EXCESS
+        if spec.material == "wheat":
+            from dembody.particles.multisphere import mass_properties
+            grain = spec.wheat_template()
+            count = int(math.ceil(material_mass / mass_properties(grain, rho).mass))
+            packed_volume = count * 4.0 / 3.0 * math.pi * grain.bounding_radius() ** 3   # their bounding spheres
+        else:
+            packed_volume = material_mass / rho
+        # a loose rain: a fifth of the column's volume (random packing reaches about 0.3)
+        top = hi[1] + 0.01 + packed_volume / (0.2 * (hi[0] - lo[0] - 2e-3) * (2 * half_w - 2e-3))
+        walls = [{"type": "plane", "name": n, "material": "steel", "point": pt, "normal": nv} for n, pt, nv in (
+            ("plane_low_x", [lo[0], 0, 0], [1, 0, 0]), ("plane_high_x", [hi[0], 0, 0], [-1, 0, 0]),
+            ("plane_minus_y", [0, -half_w, 0], [0, 1, 0]), ("plane_plus_y", [0, half_w, 0], [0, -1, 0]))]
+        case = parse_case({
+            "name": "settled_fill", "domain": {"min": [lo[0] - 0.05, -half_w - 0.05, lo[1] - 0.05],
+                                               "max": [hi[0] + 0.05, half_w + 0.05, top + 0.05]},
+            **_materials_part(spec.material, spec.smooth),
+            "bodies": [{"name": "bucket", "material": "steel", "meshes": [mesh_entry(m) for m in body.meshes],
+                        "position": body.position.tolist(), "quaternion": body.quaternion.tolist()}],
+            "walls": walls, "neighbour": {"skin": 0.7 * 0.5 * d_max},
+            "time": {"step": self.sim.dt, "end": SETTLE_S}}, "settled fill")
+        sim = build_simulation(case)
+        region = RegionBox((lo[0] + 1e-3, -half_w + 1e-3, hi[1] + 0.01), (hi[0] - 1e-3, half_w - 1e-3, top))
+        if spec.material == "wheat":
+            sim.insert_packed_clumps(region, grain, spec.material, count, seed=spec.seed)
+        else:
+            sim.insert_packed(region, SizeUniform(d_min, d_max), spec.material, seed=spec.seed, mass=material_mass)
+        p, c = sim.particles, sim.state.clumps
+        wheat = spec.material == "wheat"
+
+        def kept() -> np.ndarray:
+            z, m = (c.position[:, 2], c.mass) if wheat else (p.position[:, 2], p.mass)
+            order = np.argsort(z)
+            return order[np.cumsum(m[order]) <= target]
+
+        def fastest() -> float:
+            v = c.velocity[kept()] if wheat else p.velocity[kept()]
+            return float(np.linalg.norm(v, axis=1).max()) if len(v) else 0.0
+        sim.step(int(round(SETTLE_S / sim.dt)))
+        while fastest() > SETTLED_SPEED and sim.time < SETTLE_MAX_S:      # on until the kept fill is at rest
+            sim.step(int(round(0.1 / sim.dt)))
+        speed = fastest()
+        if wheat:
+            keep = kept()
+            props = sim._clump_properties(spec.wheat_template(), rho)
+            from scipy.spatial.transform import Rotation
+            frame = Rotation.from_matrix(props.principal_axes)
+            turn = Rotation.from_quat(c.quaternion[keep][:, [1, 2, 3, 0]]) * frame.inv()
+            return {"offsets": c.position[keep] - joint, "quaternions": turn.as_quat()[:, [3, 0, 1, 2]],
+                    "mass_kg": float(c.mass[keep].sum()), "settle_time_s": sim.time, "max_speed_m_per_s": speed,
+                    "heap_top_m": float(c.position[keep, 2].max() - joint[2]) if len(keep) else None}
+        keep = kept()
+        return {"offsets": p.position[keep] - joint, "diameters": 2.0 * p.radius[keep],
+                "mass_kg": float(p.mass[keep].sum()), "settle_time_s": sim.time, "max_speed_m_per_s": speed,
+                "heap_top_m": float(p.position[keep, 2].max() - joint[2]) if len(keep) else None}
+
+    def _place_settled(self, fill: dict, target: float) -> None:
+        """The settled fill (`_settled_fill`) into every loaded bucket: the same offsets from each
+        joint (the buckets on the straight loaded strand differ by a shift), moving with the bucket."""
+        spec, sim = self.spec, self.sim
+        positions, velocities = self.machine.body_state_arrays()[0], self.machine.body_state_arrays()[2]
+        owner: list[int] = []
+        self.fill_placed_kg, self.settled_fill = [], {k: v for k, v in fill.items() if k in ("mass_kg", "settle_time_s",
+                                                                                               "max_speed_m_per_s", "heap_top_m")}
+        for k in self.buckets:
+            x = fill["offsets"] + positions[k]
+            if spec.material == "wheat":
+                grain = spec.wheat_template()
+                sim.insert_clumps(grain, x, spec.material, fill["quaternions"], velocities[k])
+                owner += [k] * (len(x) * grain.count)
+            else:
+                sim.insert_spheres(x, fill["diameters"], spec.material, velocity=np.broadcast_to(velocities[k], x.shape))
+                owner += [k] * len(x)
+            self.fill_placed_kg.append(fill["mass_kg"])
         self._owner = np.array(owner, int)
         self.fill_target_kg = target
 
@@ -495,7 +605,8 @@ class DischargeRun:
                 "time_step_s": self.sim.dt, "simulated_time_s": self.sim.time, "end_time_s": self.end_time_s,
                 "wall_seconds": self.wall_seconds, "grains": len(dest), "loaded_buckets": self.buckets,
                 "initial_kg": self.initial_kg, "destinations": counts,
-                "fill": {"target_kg_per_bucket": self.fill_target_kg, "placed_kg": self.fill_placed_kg,
+                "fill": {"method": spec.fill_method, "settled": getattr(self, "settled_fill", None),
+                         "target_kg_per_bucket": self.fill_target_kg, "placed_kg": self.fill_placed_kg,
                          "bucket_volume_m3": float(self.fill_target_kg / (spec.fill * BULK_DENSITIES[spec.material])),
                          "bulk_density_kg_per_m3": BULK_DENSITIES[spec.material]},
                 "mass_balance": {"initial_kg": self.initial_kg, "accounted_kg": accounted,

@@ -34,9 +34,11 @@ def test_quick_discharge_accounts_for_every_grain(tmp_path):
         assert (tmp_path / "d" / name).exists()
 
 
-def test_wheat_grains_leave_the_buckets_whole_and_every_one_is_accounted_for():
-    """WHEAT multisphere grains (F = 3: 20 mm long) on a lattice in one bucket at fill 0.3: the
-    bucket gets its fill grade's mass (0.3 x 0.9 dm^3 x 743 kg/m^3, to one grain row); at the end
+@pytest.mark.parametrize("fill_method", ["settled", "packed"])
+def test_wheat_grains_leave_the_buckets_whole_and_every_one_is_accounted_for(fill_method):
+    """WHEAT multisphere grains (F = 3: 20 mm long) in one bucket at fill 0.3, settled in a resting
+    bucket first or packed on a lattice: the bucket gets its fill grade's mass (0.3 x 0.9 dm^3 x
+    743 kg/m^3; settled: to one grain below, packed: to one lattice row of five grains); at the end
     every member has a destination (less than 2 % still in flight after the run-on), the masses add
     up exactly, and the members of each grain share one destination (the deletion regions decide per grain at its centre of mass)."""
     import numpy as np
@@ -44,9 +46,12 @@ def test_wheat_grains_leave_the_buckets_whole_and_every_one_is_accounted_for():
     from dembody.elevator.discharge_run import QUICK, DischargeRun, spec_from
 
     run = DischargeRun(spec_from({**QUICK, "material": "wheat", "loaded_buckets": 1, "fill": 0.3,
-                                  "flight_time_s": 0.5}))
-    grain_row = 5 * run.sim.state.clumps.mass[0]   # five grains across the bucket per lattice point
-    assert abs(run.fill_placed_kg[0] - run.fill_target_kg) < grain_row + 1e-12
+                                  "flight_time_s": 0.5, "fill_method": fill_method}))
+    grain = run.sim.state.clumps.mass[0]
+    if fill_method == "settled":
+        assert run.fill_target_kg - grain - 1e-12 < run.fill_placed_kg[0] <= run.fill_target_kg + 1e-12
+    else:
+        assert abs(run.fill_placed_kg[0] - run.fill_target_kg) < 5 * grain + 1e-12
     clump = {int(i): int(c) for i, c in zip(run.sim.particles.ids, run.sim.particles.clump)}
     run.run_to_end()
     r = run.result()
@@ -59,6 +64,30 @@ def test_wheat_grains_leave_the_buckets_whole_and_every_one_is_accounted_for():
         by_grain.setdefault(c, set()).add(dest[pid])
     assert all(len(v) == 1 for v in by_grain.values())
     assert np.isfinite(r["discharge_start_deg_mean"])
+
+
+def test_settled_fill_rests_inside_the_bucket_and_nothing_spills_on_the_way_up():
+    """The settled fill (PVC, F = 3, fill 0.9, one bucket): rained into a resting bucket, at rest
+    (every kept parcel slower than 0.05 m/s), the fill grade's mass to one largest parcel below, its
+    top below the rim; copied into the moving bucket, nothing leaves it before the head drum, and the
+    masses add up."""
+    import math
+
+    from dembody.elevator.discharge_run import QUICK, SETTLED_SPEED, DischargeRun, spec_from
+
+    run = DischargeRun(spec_from({**QUICK, "loaded_buckets": 1, "fill": 0.9}))
+    fill = run.settled_fill
+    rho = run.sim.materials.materials[run.sim.materials.index("pvc")].density
+    largest = rho * math.pi / 6 * run.spec.grain_diameters()[1] ** 3
+    assert run.fill_target_kg - largest < run.fill_placed_kg[0] <= run.fill_target_kg
+    assert fill["max_speed_m_per_s"] < SETTLED_SPEED
+    k = run.buckets[0]
+    rim = run.head.bucket_outlines(run.machine, [k])[0][:, 1].max() - run.machine.body_state_arrays()[0][k][2]
+    assert fill["heap_top_m"] < rim
+    run.run_to_end()
+    r = run.result()
+    assert r["buckets"][0]["spilled_before_head"] == 0
+    assert r["mass_balance"]["relative_error"] < 1e-12
 
 
 @pytest.mark.parametrize("args, words", [
