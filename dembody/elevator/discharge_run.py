@@ -688,11 +688,15 @@ def plot_discharge(run: DischargeRun, result: dict, path: str | Path) -> Path:
     if env["x_m"]:
         ax.fill_between(env["x_m"], env["z_min_m"], env["z_max_m"], color="tab:orange", alpha=0.2, label="throw band")
     g = run.grains
-    if g.released.any():
-        first = int(np.nanargmin(np.where(g.released, g.release_time, np.inf)))
+    on_drum = g.released & (g.release_angle >= -0.5 * math.pi)      # not the spill on the way up
+    if on_drum.any():
+        first = int(np.nanargmin(np.where(on_drum, g.release_time, np.inf)))
         x0, z0, vx, vz = g.release_state[first]
         track = dg.free_flight((x0, z0), (vx, vz), np.linspace(0.0, 0.4, 60))
-        ax.plot(track[:, 0], track[:, 1], "r--", lw=1, label="free flight of the first released grain")
+        ax.plot(track[:, 0], track[:, 1], "r--", lw=1, label="free flight of the first grain released on the drum")
+    lines = np.concatenate(list(run.head.polylines().values()))
+    ax.set_xlim(lines[:, 0].min() - 0.1, lines[:, 0].max() + 0.1)     # the housing, not a stray grain's path
+    ax.set_ylim(lines[:, 1].min() - 0.1, lines[:, 1].max() + 0.1)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
