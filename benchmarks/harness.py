@@ -519,17 +519,21 @@ def _types_used(sim) -> int:
     return len(sim.materials.materials)
 
 
-def _peratomtype(values) -> str:
+def peratomtype(values) -> str:
+    """A LIGGGHTS `peratomtype` value list (one value per atom type, in material order)."""
     return " ".join(f"{v:.10g}" for v in values)
 
 
-def _peratomtypepair(sim, getter) -> str:
+def peratomtypepair(sim, getter) -> str:
+    """A LIGGGHTS `peratomtypepair` list: the type count, then getter(pair) for every pair of materials."""
     n = _types_used(sim)
     vals = [getter(sim.materials.pair(i, j)) for i in range(n) for j in range(n)]
     return f"{n} " + " ".join(f"{v:.10g}" for v in vals)
 
 
-def _liggghts_models(sim) -> str:
+def liggghts_models(sim) -> str:
+    """The `pair_style gran` / `wall/gran` model words of the simulation's contact model (Hertz with
+    history, the rolling model); NotImplementedError for what LIGGGHTS' decks here do not translate."""
     c = sim.contact
     if c.normal != "hertz":
         raise NotImplementedError(f"LIGGGHTS deck: normal model {c.normal!r} is not translated (only hertz)")
@@ -543,7 +547,7 @@ def _liggghts_models(sim) -> str:
     return "model hertz tangential history" + rolling[c.rolling]
 
 
-def _liggghts_walls(sim, models: str) -> list[str]:
+def liggghts_walls(sim, models: str) -> list[str]:
     """One `fix wall/gran ... primitive` per axis-aligned plane wall of the simulation."""
     from dembody.engine.walls import G_NORMAL, G_POINT, WALL_PLANE
 
@@ -671,7 +675,7 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
     neighbour skin; `run warmup` (history builds up from zero) then `run steps` (timed). With
     `mesh_loads_every` > 0 the thermo output gives every that many steps each mesh's force [N] and
     torque [N m] about its body's reference point (`run_liggghts` averages them over the timed run)."""
-    models = _liggghts_models(sim)
+    models = liggghts_models(sim)
     mats = sim.materials.materials
     g = np.asarray(sim.gravity, float)
     g_mag = float(np.linalg.norm(g))
@@ -690,20 +694,20 @@ def liggghts_deck(sim, data_file: str, warmup: int, steps: int, mesh_dir: Path |
         f"read_data {data_file}",
         f"neighbor {skin:.10g} bin",
         "neigh_modify delay 0",
-        f"fix m1 all property/global youngsModulus peratomtype {_peratomtype(m.young for m in mats)}",
-        f"fix m2 all property/global poissonsRatio peratomtype {_peratomtype(m.poisson_ratio for m in mats)}",
+        f"fix m1 all property/global youngsModulus peratomtype {peratomtype(m.young for m in mats)}",
+        f"fix m2 all property/global poissonsRatio peratomtype {peratomtype(m.poisson_ratio for m in mats)}",
         f"fix m3 all property/global coefficientRestitution peratomtypepair "
-        f"{_peratomtypepair(sim, lambda q: q.restitution)}",
-        f"fix m4 all property/global coefficientFriction peratomtypepair {_peratomtypepair(sim, lambda q: q.friction)}",
+        f"{peratomtypepair(sim, lambda q: q.restitution)}",
+        f"fix m4 all property/global coefficientFriction peratomtypepair {peratomtypepair(sim, lambda q: q.friction)}",
     ]
     if sim.contact.rolling != "none":
         lines.append(f"fix m5 all property/global coefficientRollingFriction peratomtypepair "
-                     f"{_peratomtypepair(sim, lambda q: q.rolling_friction)}")
+                     f"{peratomtypepair(sim, lambda q: q.rolling_friction)}")
     lines += [f"pair_style gran {models}", "pair_coeff * *", f"timestep {sim.dt:.10g}"]
     if g_mag > 0:
         d = g / g_mag
         lines.append(f"fix grav all gravity {g_mag:.10g} vector {d[0]:.10g} {d[1]:.10g} {d[2]:.10g}")
-    lines += _liggghts_walls(sim, models) if wall_lines is None else [w.replace("{models}", models) for w in wall_lines]
+    lines += liggghts_walls(sim, models) if wall_lines is None else [w.replace("{models}", models) for w in wall_lines]
     lines += _liggghts_meshes(sim, models, mesh_dir)
     mesh_columns = ""
     if mesh_loads_every > 0 and sim.bodies:

@@ -119,7 +119,7 @@ def liggghts_deck(sim: Simulation, grains: int, as_grains: bool, settle_steps: i
     settle `settle_steps`, then `repeat` timed runs of `steps`."""
     side, height = _box(grains)
     top = float(sim.domain[1][2])
-    models = harness._liggghts_models(sim)
+    models = harness.liggghts_models(sim)
     mats = sim.materials.materials
     rho = mats[sim.materials.index("pvc")].density
     skin = sim.skin if sim.skin is not None else 0.4 * RADIUS
@@ -139,17 +139,17 @@ def liggghts_deck(sim: Simulation, grains: int, as_grains: bool, settle_steps: i
         f"create_box {len(mats)} domain",
         "hard_particles yes" if max(m.young for m in mats) > 1e9 else "",
         f"neighbor {skin:.10g} bin", "neigh_modify delay 0",
-        f"fix m1 all property/global youngsModulus peratomtype {harness._peratomtype(m.young for m in mats)}",
-        f"fix m2 all property/global poissonsRatio peratomtype {harness._peratomtype(m.poisson_ratio for m in mats)}",
+        f"fix m1 all property/global youngsModulus peratomtype {harness.peratomtype(m.young for m in mats)}",
+        f"fix m2 all property/global poissonsRatio peratomtype {harness.peratomtype(m.poisson_ratio for m in mats)}",
         f"fix m3 all property/global coefficientRestitution peratomtypepair "
-        f"{harness._peratomtypepair(sim, lambda q: q.restitution)}",
+        f"{harness.peratomtypepair(sim, lambda q: q.restitution)}",
         f"fix m4 all property/global coefficientFriction peratomtypepair "
-        f"{harness._peratomtypepair(sim, lambda q: q.friction)}",
+        f"{harness.peratomtypepair(sim, lambda q: q.friction)}",
         f"fix m5 all property/global coefficientRollingFriction peratomtypepair "
-        f"{harness._peratomtypepair(sim, lambda q: q.rolling_friction)}" if sim.contact.rolling != "none" else "",
+        f"{harness.peratomtypepair(sim, lambda q: q.rolling_friction)}" if sim.contact.rolling != "none" else "",
         f"pair_style gran {models}", "pair_coeff * *", f"timestep {DT:.10g}",
         "fix grav all gravity 9.81 vector 0 0 -1",
-        *harness._liggghts_walls(sim, models),
+        *harness.liggghts_walls(sim, models),
         f"region fill block 0 {side:.10g} 0 {side:.10g} 0 {top - 1e-3:.10g} units box",
         template,
         "fix pdd1 all particledistribution/discrete 32452843 1 pts1 1.0",

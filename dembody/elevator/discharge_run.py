@@ -359,7 +359,7 @@ class DischargeRun:
         speed = fastest()
         if wheat:
             keep = kept()
-            props = sim._clump_properties(spec.wheat_template(), rho)
+            props = mass_properties(spec.wheat_template(), rho)
             from scipy.spatial.transform import Rotation
             frame = Rotation.from_matrix(props.principal_axes)
             turn = Rotation.from_quat(c.quaternion[keep][:, [1, 2, 3, 0]]) * frame.inv()
@@ -909,7 +909,7 @@ def plot_study(rows: list[dict], path: str | Path) -> Path:
     colours = {5e4: "tab:red", 4e5: "tab:blue", 4e6: "tab:green"}
     for j, material in enumerate(materials):
         for k in sorted({r["stiffness_n_m_per_rad"] for r in rows}):
-            for fill, style in ((0.5, "--"), (0.9, "-")):
+            for fill, style in zip(sorted({r["fill"] for r in rows}), ("--", "-", ":", "-.") * 4):
                 sel = sorted((r for r in rows if r["material"] == material and r["stiffness_n_m_per_rad"] == k
                               and r["fill"] == fill), key=lambda r: r["speed_m_per_s"])
                 if not sel:
