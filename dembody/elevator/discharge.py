@@ -199,38 +199,40 @@ def count_destinations(destinations: list[str], masses) -> dict:
     return out
 
 
+def _free_steps(track: np.ndarray, gravity, tolerance_m_per_s: float) -> np.ndarray:
+    """Per sample step j (sample j -> j + 1) of a track [n, >= 5] (t, x, z, vx, vz): whether the
+    velocity changed by g dt only (within the tolerance [m/s]), i.e. nothing but gravity acted."""
+    tr = np.asarray(track, float)
+    dv = np.diff(tr[:, 3:5], axis=0) - np.asarray(gravity, float) * np.diff(tr[:, 0])[:, None]
+    return np.linalg.norm(dv, axis=1) <= tolerance_m_per_s
+
+
 def flight_check(track: np.ndarray, start: int, path_m: float = 0.3, gravity=(0.0, -GRAVITY),
                  tolerance_m_per_s: float = 1e-6) -> dict:
     """A sampled track [n, 5] (t [s], x, z [m], vx, vz [m/s]) against the free-flight parabola from its
     sample `start` (the release): the largest distance [m] between the track and the parabola over
     the first `path_m` [m] of path (or the whole track if it is shorter: `path_m` in the result says
-    how far it reached), `pushed_steps`: the sample steps in it that changed the velocity by more
-    than g dt (a contact), and `free_from`: the first sample from which every later step within that
-    path changes the velocity by g dt only (within `tolerance_m_per_s`), i.e. the last contact lies
-    before it."""
+    how far it reached), and `pushed_steps`: the sample steps in it that changed the velocity by more
+    than g dt (within `tolerance_m_per_s`: a contact)."""
     tr = np.asarray(track, float)[start:]
     if len(tr) < 2:
-        return {"samples": len(tr), "path_m": 0.0, "max_deviation_m": None, "pushed_steps": 0, "free_from": None}
+        return {"samples": len(tr), "path_m": 0.0, "max_deviation_m": None, "pushed_steps": 0}
     step = np.linalg.norm(np.diff(tr[:, 1:3], axis=0), axis=1)
     path = np.r_[0.0, np.cumsum(step)]
     n = int(np.searchsorted(path, path_m, side="right"))
     n = max(2, min(n + 1, len(tr)))
     seg = tr[:n]
     flight = free_flight(seg[0, 1:3], seg[0, 3:5], seg[:, 0] - seg[0, 0], gravity)
-    dv = np.diff(seg[:, 3:5], axis=0) - np.asarray(gravity, float) * np.diff(seg[:, 0])[:, None]
-    pushed = np.flatnonzero(np.linalg.norm(dv, axis=1) > tolerance_m_per_s)
     return {"samples": n, "path_m": float(path[n - 1]),
             "max_deviation_m": float(np.linalg.norm(seg[:, 1:3] - flight, axis=1).max()),
-            "pushed_steps": len(pushed), "free_from": start + (int(pushed[-1]) + 1 if len(pushed) else 0)}
+            "pushed_steps": int((~_free_steps(seg, gravity, tolerance_m_per_s)).sum())}
 
 
 def last_contact(track: np.ndarray, release: int, gravity=(0.0, -GRAVITY), tolerance_m_per_s: float = 1e-6) -> int:
     """The first sample of the contact-free stretch of a sampled track [n, 5] (t, x, z, vx, vz) that
     holds sample `release`: going back from it while each step changed the velocity by g dt only
     (within `tolerance_m_per_s`); the last contact lies in the step before the returned sample."""
-    tr = np.asarray(track, float)
-    dv = np.diff(tr[:, 3:5], axis=0) - np.asarray(gravity, float) * np.diff(tr[:, 0])[:, None]
-    free = np.linalg.norm(dv, axis=1) <= tolerance_m_per_s      # step j: sample j -> j + 1
+    free = _free_steps(track, gravity, tolerance_m_per_s)
     i = release
     while i > 0 and free[i - 1]:
         i -= 1

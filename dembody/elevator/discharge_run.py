@@ -142,6 +142,7 @@ class DischargeRun:
         self.head = dg.Head(head, self.machine)
         self.buckets = self._buckets_below_head()
         self.case = self._case()
+        self.settled_fill: dict | None = None    # what `_settled_fill` reports (the settled fill only)
         self.sim = build_simulation(self.case)
         for region in self.sim.deletion_regions:
             region.log = []
@@ -158,7 +159,7 @@ class DischargeRun:
         self.mass = self.sim.particles.mass.copy()
         self.initial_kg = float(self.mass.sum())
         self.throw_samples: list[np.ndarray] = []
-        self.tracks: dict[int, list] = {}     # single sphere: per grain id the samples (t, x, z, vx, vz)
+        self.tracks: dict[int, list] = {}     # single sphere: per grain id the samples of `_track`
         self.wall_seconds = 0.0
         self.sample_steps = max(1, int(round(SAMPLE_INTERVAL_S / self.sim.dt)))
         head_arc_end = self._head_arc_end()
@@ -319,7 +320,8 @@ class DischargeRun:
         if spec.material == "wheat":
             from dembody.particles.multisphere import mass_properties
             grain = spec.wheat_template()
-            count = int(math.ceil(material_mass / mass_properties(grain, rho).mass))
+            props = mass_properties(grain, rho)
+            count = int(math.ceil(material_mass / props.mass))
             packed_volume = count * 4.0 / 3.0 * math.pi * grain.bounding_radius() ** 3   # their bounding spheres
         else:
             packed_volume = material_mass / rho
@@ -359,7 +361,6 @@ class DischargeRun:
         speed = fastest()
         if wheat:
             keep = kept()
-            props = mass_properties(spec.wheat_template(), rho)
             from scipy.spatial.transform import Rotation
             frame = Rotation.from_matrix(props.principal_axes)
             turn = Rotation.from_quat(c.quaternion[keep][:, [1, 2, 3, 0]]) * frame.inv()
@@ -377,8 +378,9 @@ class DischargeRun:
         spec, sim = self.spec, self.sim
         positions, velocities = self.machine.body_state_arrays()[0], self.machine.body_state_arrays()[2]
         owner: list[int] = []
-        self.fill_placed_kg, self.settled_fill = [], {k: v for k, v in fill.items() if k in ("mass_kg", "settle_time_s",
-                                                                                               "max_speed_m_per_s", "heap_top_m")}
+        self.fill_placed_kg = []
+        self.settled_fill = {k: v for k, v in fill.items()
+                             if k in ("mass_kg", "settle_time_s", "max_speed_m_per_s", "heap_top_m")}
         for k in self.buckets:
             x = fill["offsets"] + positions[k]
             if spec.material == "wheat":
@@ -605,7 +607,7 @@ class DischargeRun:
                 "time_step_s": self.sim.dt, "simulated_time_s": self.sim.time, "end_time_s": self.end_time_s,
                 "wall_seconds": self.wall_seconds, "grains": len(dest), "loaded_buckets": self.buckets,
                 "initial_kg": self.initial_kg, "destinations": counts,
-                "fill": {"method": spec.fill_method, "settled": getattr(self, "settled_fill", None),
+                "fill": {"method": spec.fill_method, "settled": self.settled_fill,
                          "target_kg_per_bucket": self.fill_target_kg, "placed_kg": self.fill_placed_kg,
                          "bucket_volume_m3": float(self.fill_target_kg / (spec.fill * BULK_DENSITIES[spec.material])),
                          "bulk_density_kg_per_m3": BULK_DENSITIES[spec.material]},

@@ -89,10 +89,10 @@ def test_flight_check_and_last_contact_on_a_synthetic_track():
     track = np.c_[t, x, z, vx, vz]
     assert last_contact(track, 30) == 10 and last_contact(track, 10) == 10
     free = flight_check(track, 10)
-    assert free["max_deviation_m"] < 1e-12 and free["path_m"] >= 0.3 and free["free_from"] == 10
+    assert free["max_deviation_m"] < 1e-12 and free["path_m"] >= 0.3
     assert free["pushed_steps"] == 0
     pushed = flight_check(track, 5)
-    assert pushed["free_from"] == 10 and pushed["pushed_steps"] == 5 and pushed["max_deviation_m"] > 1e-3
+    assert pushed["pushed_steps"] == 5 and pushed["max_deviation_m"] > 1e-3
 
 
 def test_bead_on_turning_wall_solves_its_equation():
